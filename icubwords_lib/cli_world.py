@@ -1,0 +1,98 @@
+"""Commands ``record`` and ``simulate``: the world and the training set."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from .errors import InputError
+from .fileio import ensure_writable_dir
+from .objects import OBJECT_NAMES, TRAINING_OBJECTS, check_scale, get_object
+from .recording import N_CYCLES, check_cycles, record_training_set, run_trial, save_training_set
+from .world import check_offset
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; give a positive integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not allowed; give a positive integer")
+    return value
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+    """Record the training set (6, 30, 8) and draw Figures 3 and 4 into --out."""
+    out = ensure_writable_dir(args.out)
+    check_cycles(args.cycles)
+    print(f"recording the scripted reach for {', '.join(TRAINING_OBJECTS)} ...", file=sys.stderr)
+    training_set, trials = record_training_set(cycles=args.cycles)
+    path = save_training_set(out / "training_set.npz", training_set)
+    print(f"wrote {path}  shape {training_set.shape}")
+    from . import plots_world  # noqa: PLC0415 - matplotlib only when needed
+
+    if not args.no_figures:
+        plots_world.figure4(trials, out / "fig4_sensors.png")
+        print(f"wrote {out / 'fig4_sensors.png'}")
+        pictured = [run_trial(name, cycles=args.cycles, frames=True) for name in ("sphere", "box")]
+        plots_world.figure3(pictured, path=out / "fig3_reach_strip.png")
+        print(f"wrote {out / 'fig3_reach_strip.png'}")
+    for name, value, paper in plots_world.roundness_table(trials):
+        print(f"roundness {name:9s} {value:.3f}  (paper {paper:.2f})")
+    return 0
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Run one scripted 30-cycle trial and print its readings (a table, or JSON with --json)."""
+    spec = get_object(args.object)
+    offset = check_offset(args.offset)
+    scale = check_scale(args.scale)
+    cycles = check_cycles(args.cycles)
+    trial = run_trial(spec, offset=(offset[0], offset[1]), scale=scale, cycles=cycles)
+    if args.json:
+        print(json.dumps(trial.to_json()))
+        return 0
+    print(f"object {spec.name}  offset {offset.tolist()} m  scale {scale:g}")
+    print("   t(s)  shoulder  neck_pan  neck_tilt  touch  roundness   object x, y, z (m)")
+    for k in range(cycles):
+        s, xyz = trial.sensors[k], trial.object_xyz[k]
+        print(
+            f"{trial.t[k]:7.1f}  {s[0]:8.3f}  {s[1]:8.3f}  {s[2]:9.3f}  {int(s[3]):5d}  {s[4]:9.3f}   "
+            f"{xyz[0]:.3f}, {xyz[1]:.3f}, {xyz[2]:.3f}"
+        )
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``record`` and ``simulate`` commands."""
+    rec = sub.add_parser("record", help="record the training set and draw Figures 3 and 4", description=cmd_record.__doc__)
+    rec.add_argument("--out", required=True, type=Path, help="folder for training_set.npz and the figures")
+    rec.add_argument("--cycles", type=_positive_int, default=N_CYCLES, help="cycles per sequence (default 30)")
+    rec.add_argument("--no-figures", action="store_true", help="write only the training set")
+    rec.set_defaults(func=cmd_record)
+
+    sim = sub.add_parser("simulate", help="run one scripted trial", description=cmd_simulate.__doc__)
+    sim.add_argument("--object", required=True, metavar="NAME", help=f"one of: {', '.join(OBJECT_NAMES)}")
+    sim.add_argument("--offset", nargs=2, type=_finite_float, default=(0.0, 0.0), metavar=("DX", "DY"),
+                     help="displacement of the object on the desk, metres (each within +-0.15)")
+    sim.add_argument("--scale", type=_finite_float, default=1.0, help="size factor of the object (0.5 to 1.5)")
+    sim.add_argument("--cycles", type=_positive_int, default=N_CYCLES, help="number of 500 ms cycles (default 30)")
+    sim.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    sim.set_defaults(func=cmd_simulate)
+
+
+__all__ = ["register", "cmd_record", "cmd_simulate", "InputError"]

@@ -1,0 +1,169 @@
+"""The objects on the desk: the paper's three training objects and the three probes.
+
+Sizes are the paper's: sphere of diameter 12 cm, box 12 x 7 x 7 cm, cylinder of
+diameter 4 cm and height 25 cm. Every object can be scaled, turned about the
+vertical, laid down (cylinders) and fixed to the desk, so the probes of the
+paper's Figure 8 are the same code with other settings:
+
+* ``rolling-cylinder``: the cylinder, free, lying with its axis along the arm's
+  radius (parallel to the arm at the moment of contact), so the hand's sideways
+  push rolls it away;
+* ``sliding-cylinder``: the same cylinder turned 90 degrees, its axis along the
+  hand's path, so the hand pushes an end face and it slides;
+* ``fixed-box``: the training box, fixed to the desk.
+
+A fixed object is a static body (mass 0): the guide measured that a fixed
+constraint lets a strong arm push a standing cylinder by centimetres, while a
+static body never moves.
+
+Physical constants (masses in kg, friction coefficients dimensionless, Bullet's
+rolling friction in metres of lever arm) are chosen so that the behaviours the
+paper describes are real and measurable (see ``tests/test_world.py``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from .errors import InputError
+
+SHAPES = ("sphere", "box", "cylinder")
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """What an object is and how it sits on the desk.
+
+    Attributes:
+        name: identifier (one of :data:`OBJECT_NAMES` for the presets).
+        shape: ``"sphere"``, ``"box"`` or ``"cylinder"``.
+        size: metres; sphere ``(diameter,)``, box ``(length, width, height)`` with
+            the length along the hand's path, cylinder ``(diameter, length)``.
+        lying: a cylinder lies on its side (axis horizontal) instead of standing.
+        axis_along_path: for a lying cylinder, the axis points along the hand's path
+            (it slides) instead of along the arm (it rolls).
+        fixed: static body attached to the desk (never moves).
+        mass: kg (ignored when fixed).
+        lateral_friction, rolling_friction, spinning_friction, restitution: Bullet's
+            contact parameters for this body (the desk and hand use their own; Bullet
+            multiplies lateral frictions of the two bodies).
+        rgba: colour for pictures.
+        word: index 0, 1, 2 of the word the object is trained with, or None for probes.
+    """
+
+    name: str
+    shape: str
+    size: tuple[float, ...]
+    lying: bool = False
+    axis_along_path: bool = False
+    fixed: bool = False
+    mass: float = 0.1
+    lateral_friction: float = 0.5
+    rolling_friction: float = 0.0
+    spinning_friction: float = 0.0
+    restitution: float = 0.0
+    rgba: tuple[float, float, float, float] = (0.8, 0.2, 0.2, 1.0)
+    word: int | None = None
+
+    def scaled(self, scale: float) -> ObjectSpec:
+        """The same object with every dimension multiplied by ``scale`` (mass by scale**3)."""
+        return dataclasses.replace(
+            self,
+            size=tuple(s * scale for s in self.size),
+            mass=self.mass * scale**3,
+        )
+
+    @property
+    def height(self) -> float:
+        """Height (m) of the object's top above the desk."""
+        if self.shape == "sphere":
+            return self.size[0]
+        if self.shape == "box":
+            return self.size[2]
+        return self.size[0] if self.lying else self.size[1]
+
+
+SPHERE = ObjectSpec(
+    name="sphere",
+    shape="sphere",
+    size=(0.12,),
+    mass=0.15,
+    lateral_friction=0.8,
+    rolling_friction=2e-4,
+    spinning_friction=2e-4,
+    rgba=(0.85, 0.15, 0.15, 1.0),
+    word=0,
+)
+BOX = ObjectSpec(
+    name="box",
+    shape="box",
+    size=(0.12, 0.07, 0.07),
+    mass=0.3,
+    lateral_friction=0.5,
+    restitution=0.0,
+    rgba=(0.15, 0.35, 0.85, 1.0),
+    word=1,
+)
+CYLINDER = ObjectSpec(
+    name="cylinder",
+    shape="cylinder",
+    size=(0.04, 0.25),
+    fixed=True,
+    rgba=(0.15, 0.7, 0.25, 1.0),
+    word=2,
+)
+ROLLING_CYLINDER = dataclasses.replace(
+    CYLINDER,
+    name="rolling-cylinder",
+    lying=True,
+    fixed=False,
+    mass=0.2,
+    lateral_friction=0.8,
+    rolling_friction=2e-3,
+    spinning_friction=2e-3,
+    rgba=(0.2, 0.75, 0.75, 1.0),
+    word=None,
+)
+SLIDING_CYLINDER = dataclasses.replace(
+    ROLLING_CYLINDER,
+    name="sliding-cylinder",
+    axis_along_path=True,
+    lateral_friction=0.5,
+    rgba=(0.75, 0.6, 0.15, 1.0),
+)
+FIXED_BOX = dataclasses.replace(BOX, name="fixed-box", fixed=True, rgba=(0.5, 0.2, 0.7, 1.0), word=None)
+
+PRESETS: dict[str, ObjectSpec] = {
+    o.name: o for o in (SPHERE, BOX, CYLINDER, ROLLING_CYLINDER, SLIDING_CYLINDER, FIXED_BOX)
+}
+#: The names accepted by :func:`get_object` and the command line.
+OBJECT_NAMES: tuple[str, ...] = tuple(PRESETS)
+#: The three objects the network is trained on, in word order.
+TRAINING_OBJECTS: tuple[str, ...] = ("sphere", "box", "cylinder")
+#: The paper's Figure 8 probes.
+PROBE_OBJECTS: tuple[str, ...] = ("rolling-cylinder", "sliding-cylinder", "fixed-box")
+
+
+def get_object(name: str | ObjectSpec) -> ObjectSpec:
+    """Return the preset called ``name`` (an :class:`ObjectSpec` is returned unchanged)."""
+    if isinstance(name, ObjectSpec):
+        return name
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise InputError(f"unknown object {name!r}; allowed: {', '.join(OBJECT_NAMES)}") from None
+
+
+def check_scale(scale: float) -> float:
+    """Return ``scale`` as a float if it is a positive finite number, else raise InputError."""
+    try:
+        s = float(scale)
+    except (TypeError, ValueError):
+        raise InputError(f"scale {scale!r} is not a number; give a positive finite number") from None
+    if not math.isfinite(s) or s <= 0:
+        raise InputError(f"scale {scale!r} is not allowed; give a positive finite number (1 = paper size)")
+    if not 0.5 <= s <= 1.5:
+        raise InputError(f"scale {s:g} is not allowed; the object must fit the desk and hand: 0.5 to 1.5")
+    return s

@@ -1,0 +1,116 @@
+"""Pictures of the world and the recordings: the paper's Figures 3 and 4.
+
+Every function returns a matplotlib Figure and, given ``path``, also writes it
+atomically (temporary name, then rename). Uses the Agg backend unless a
+notebook has chosen another.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+    matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .fileio import atomic_path  # noqa: E402
+from .recording import Trial  # noqa: E402
+from .world import SENSOR_NAMES  # noqa: E402
+
+SENSOR_COLOURS = ("tab:blue", "tab:orange", "tab:green", "black", "tab:red")
+PAPER_ROUNDNESS = {"sphere": 0.87, "box": 0.71, "cylinder": 0.43}
+
+
+def save_figure(fig: plt.Figure, path: str | Path | None, dpi: int = 120) -> plt.Figure:
+    """Write ``fig`` to ``path`` atomically (if a path is given) and return it."""
+    if path is not None:
+        path = Path(path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=path.suffix.lstrip(".") or "png")
+    return fig
+
+
+def plot_sensors(trial: Trial, ax: plt.Axes | None = None, title: str | None = None) -> plt.Axes:
+    """The five sensory units of one trial over time, a dashed line at first contact."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 3))
+    for i, name in enumerate(SENSOR_NAMES):
+        ax.plot(trial.t, trial.sensors[:, i], color=SENSOR_COLOURS[i], label=name, lw=1.6)
+    k = trial.first_contact
+    if k is not None:
+        ax.axvline(trial.t[k], color="grey", ls="--", lw=1)
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("activation")
+    ax.set_title(title or trial.object_name)
+    return ax
+
+
+def figure4(trials: Sequence[Trial], path: str | Path | None = None) -> plt.Figure:
+    """Figure 4: sensory units over the 30 cycles for each object (one panel per trial)."""
+    fig, axes = plt.subplots(1, len(trials), figsize=(4.2 * len(trials), 3.4), sharey=True, squeeze=False)
+    for ax, trial in zip(axes[0], trials, strict=True):
+        paper = PAPER_ROUNDNESS.get(trial.object_name)
+        title = trial.object_name + (
+            f"  (roundness {trial.sensors[0, 4]:.2f}; paper {paper:.2f})" if paper else ""
+        )
+        plot_sensors(trial, ax, title)
+    axes[0, 0].legend(loc="center left", fontsize=8)
+    fig.suptitle("Sensory units during the scripted reach (dashed: first contact)")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def figure3(trials: Sequence[Trial], cycles: Sequence[int] = (0, 4, 6, 8, 12, 20), path=None) -> plt.Figure:
+    """Figure 3: a strip of viewer frames (and the eye's image) at selected cycles, one row per trial.
+
+    The trials must have been run with ``frames=True``.
+    """
+    cycles = [k for k in cycles if all(k < len(t.frames) for t in trials)]
+    fig, axes = plt.subplots(
+        2 * len(trials), len(cycles), figsize=(2.3 * len(cycles), 3.6 * len(trials)), squeeze=False
+    )
+    for row, trial in enumerate(trials):
+        for col, k in enumerate(cycles):
+            viewer, eye = trial.frames[k]
+            a = axes[2 * row, col]
+            a.imshow(viewer)
+            a.set_title(f"{trial.object_name}, t = {trial.t[k]:.1f} s", fontsize=8)
+            b = axes[2 * row + 1, col]
+            b.imshow(eye)
+            b.set_title(f"left eye, touch {int(trial.sensors[k, 3])}", fontsize=8)
+            for x in (a, b):
+                x.set_xticks([])
+                x.set_yticks([])
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def trial_frame(trial: Trial, k: int) -> plt.Figure:
+    """One cycle of a trial as a picture: viewer, eye and the sensor traces up to cycle k.
+
+    Used by the notebooks' Play/slider widget (frames must have been recorded).
+    """
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(12, 3.2), gridspec_kw={"width_ratios": [1.3, 1, 1.6]})
+    viewer, eye = trial.frames[k]
+    a.imshow(viewer)
+    a.set_title(f"{trial.object_name}  t = {trial.t[k]:.1f} s")
+    b.imshow(eye)
+    b.set_title(f"left eye  roundness {trial.sensors[k, 4]:.2f}")
+    for x in (a, b):
+        x.set_xticks([])
+        x.set_yticks([])
+    plot_sensors(trial, c)
+    c.axvline(trial.t[k], color="k", lw=0.8)
+    c.legend(fontsize=7, loc="center right")
+    fig.tight_layout()
+    return fig
+
+
+def roundness_table(trials: Sequence[Trial]) -> list[tuple[str, float, float | None]]:
+    """(object, measured roundness at t = 0, paper's value) for each trial."""
+    return [(t.object_name, float(np.round(t.sensors[0, 4], 3)), PAPER_ROUNDNESS.get(t.object_name)) for t in trials]

@@ -1,0 +1,191 @@
+"""Recording sensorimotor sequences: the scripted reach and the training set.
+
+The paper records one sequence per object while "the shoulder joint of the
+robot is activated so as to move the right arm from the side of the robot to
+the front"; the vision routine keeps the object fixated meanwhile. Here the
+scripted reach is one list of shoulder targets, the same for every object:
+hold the start posture for the first cycle, then move the target towards the
+front at :data:`REACH_SPEED` rad/s until it reaches the front (roll 0) and hold
+it there. The world's PID follows the target; a fixed object stops the arm.
+
+A trial is :data:`N_CYCLES` readings 500 ms apart (t = 0, 0.5, ..., 14.5 s):
+reading k is taken, then target k is applied for one cycle.
+
+The training set (:func:`record_training_set`) is a float array of shape
+(6, 30, 8): sequences 0-2 are the sphere, box and cylinder, 3-5 the same with
+roundness set to 0; along the last axis the five sensors (see
+:data:`icubwords_lib.world.SENSOR_NAMES`) and the three word units, one-hot
+at every step (the network's training code decides how much of the word it
+is shown after t = 0).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .errors import InputError
+from .fileio import save_npz
+from .objects import TRAINING_OBJECTS, ObjectSpec, get_object
+from .world import DEFAULT_SETTINGS, SENSOR_NAMES, Reading, World, WorldSettings
+
+N_CYCLES = 30
+#: Speed (rad/s) at which the scripted reach moves the shoulder target towards the front.
+REACH_SPEED = 0.25
+#: Shoulder roll (rad) at the end of the reach: the arm points to the front.
+REACH_END = 0.0
+WORD_NAMES: tuple[str, ...] = ("word1", "word2", "word3")
+UNIT_NAMES: tuple[str, ...] = SENSOR_NAMES + WORD_NAMES
+#: A policy maps (cycle index, reading) to the next shoulder target scaled to [0, 1].
+Policy = Callable[[int, Reading], float]
+
+
+def check_cycles(cycles: int) -> int:
+    """Return ``cycles`` if it is a positive integer, else raise InputError."""
+    if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or cycles < 1:
+        raise InputError(f"cycle count {cycles!r} is not allowed; give a positive integer (the paper uses 30)")
+    return int(cycles)
+
+
+def scripted_targets(cycles: int = N_CYCLES, settings: WorldSettings = DEFAULT_SETTINGS) -> np.ndarray:
+    """Shoulder targets (rad) of the scripted reach, shape (cycles,): target k is applied after reading k."""
+    cycles = check_cycles(cycles)
+    t_end = settings.cycle * (np.arange(cycles) + 1)  # the time at which cycle k's movement ends
+    moving = np.maximum(0.0, t_end - settings.cycle)
+    return np.maximum(REACH_END, settings.shoulder_start - REACH_SPEED * moving)
+
+
+@dataclass
+class Trial:
+    """The record of one trial: arrays over the cycles (T readings).
+
+    ``sensors`` (T, 5) in [0, 1]; ``object_xyz`` (T, 3) m; ``object_quat`` (T, 4)
+    (x, y, z, w); ``object_angular_velocity`` (T, 3) rad/s; ``t`` (T,) s;
+    ``targets`` (T,) the scaled shoulder targets applied after each reading;
+    ``frames``: optional list of (viewer RGB, eye RGB) pictures.
+    """
+
+    object_name: str
+    offset: tuple[float, float]
+    scale: float
+    t: np.ndarray
+    sensors: np.ndarray
+    object_xyz: np.ndarray
+    object_quat: np.ndarray
+    object_angular_velocity: np.ndarray
+    targets: np.ndarray
+    frames: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+
+    @property
+    def first_contact(self) -> int | None:
+        """Index of the first reading with touch = 1, or None."""
+        idx = np.flatnonzero(self.sensors[:, 3] > 0.5)
+        return int(idx[0]) if idx.size else None
+
+    def to_json(self) -> dict:
+        """The trial as plain JSON types (the ``simulate --json`` output)."""
+        return {
+            "object": self.object_name,
+            "offset": list(self.offset),
+            "scale": self.scale,
+            "sensor_names": list(SENSOR_NAMES),
+            "cycles": [
+                {
+                    "t": float(self.t[k]),
+                    "sensors": [float(v) for v in self.sensors[k]],
+                    "object_xyz": [float(v) for v in self.object_xyz[k]],
+                    "object_quat": [float(v) for v in self.object_quat[k]],
+                    "shoulder_target": float(self.targets[k]),
+                }
+                for k in range(len(self.t))
+            ],
+        }
+
+
+def run_trial(
+    obj: str | ObjectSpec = "sphere",
+    offset: tuple[float, float] = (0.0, 0.0),
+    scale: float = 1.0,
+    cycles: int = N_CYCLES,
+    policy: Policy | None = None,
+    settings: WorldSettings = DEFAULT_SETTINGS,
+    frames: bool = False,
+    frame_size: tuple[int, int] = (320, 240),
+) -> Trial:
+    """Run one trial in a fresh pybullet client and return its record.
+
+    ``policy(k, reading)`` gives the scaled shoulder target after reading k; the
+    default is the scripted reach. With ``frames=True`` a viewer picture and an
+    eye picture are rendered at every reading (slower: the robot's meshes are loaded).
+    """
+    cycles = check_cycles(cycles)
+    spec = get_object(obj)
+    world = World(spec, offset=offset, scale=scale, settings=settings, visuals=frames)
+    script = scripted_targets(cycles, settings)
+    rows: list[Reading] = []
+    targets = np.zeros(cycles)
+    pictures: list[tuple[np.ndarray, np.ndarray]] = []
+    with world:
+        reading = world.reset()
+        for k in range(cycles):
+            rows.append(reading)
+            if frames:
+                pictures.append((world.viewer_image(*frame_size), world.eye_frame().rgb))
+            if policy is None:
+                lo, hi = world.shoulder_limits
+                targets[k] = (script[k] - lo) / (hi - lo)
+            else:
+                targets[k] = float(policy(k, reading))
+            if k < cycles - 1:
+                reading = world.step(targets[k])
+    return Trial(
+        object_name=spec.name,
+        offset=(float(world.offset[0]), float(world.offset[1])),
+        scale=float(scale),
+        t=np.array([r.t for r in rows]),
+        sensors=np.array([r.sensors for r in rows]),
+        object_xyz=np.array([r.object_xyz for r in rows]),
+        object_quat=np.array([r.object_quat for r in rows]),
+        object_angular_velocity=np.array([r.object_angular_velocity for r in rows]),
+        targets=targets,
+        frames=pictures,
+    )
+
+
+def training_set_from_trials(trials: list[Trial]) -> np.ndarray:
+    """Build the (2 * n, T, 8) training set from trials of the training objects, in word order."""
+    seqs = []
+    for word, trial in enumerate(trials):
+        words = np.zeros((len(trial.t), 3))
+        words[:, word] = 1.0
+        seqs.append(np.concatenate([trial.sensors, words], axis=1))
+    with_roundness = np.stack(seqs)
+    without = with_roundness.copy()
+    without[:, :, SENSOR_NAMES.index("roundness")] = 0.0
+    return np.concatenate([with_roundness, without]).astype(np.float64)
+
+
+def record_training_set(
+    settings: WorldSettings = DEFAULT_SETTINGS, cycles: int = N_CYCLES
+) -> tuple[np.ndarray, list[Trial]]:
+    """Record the scripted reach for sphere, box and cylinder; return (training set, trials)."""
+    trials = [run_trial(name, cycles=cycles, settings=settings) for name in TRAINING_OBJECTS]
+    return training_set_from_trials(trials), trials
+
+
+def save_training_set(path: str | Path, training_set: np.ndarray, settings: WorldSettings = DEFAULT_SETTINGS):
+    """Write the training set and what made it to ``path`` (.npz, no pickles), atomically."""
+    return save_npz(
+        path,
+        training_set=np.asarray(training_set, dtype=np.float64),
+        unit_names=np.array(UNIT_NAMES),
+        objects=np.array(TRAINING_OBJECTS),
+        settings_json=np.array(json.dumps(asdict(settings), sort_keys=True)),
+        reach_json=np.array(json.dumps({"reach_speed": REACH_SPEED, "reach_end": REACH_END})),
+        version=np.array(__version__),
+    )

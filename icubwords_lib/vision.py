@@ -1,0 +1,91 @@
+"""The left eye: camera geometry, object silhouette, roundness and fixation.
+
+The eye is a pinhole camera rigidly attached to the head link (the 3.2.0 iCub
+models carry no eye links): :data:`EYE_OFFSET` places it at the left eye, and it
+looks along the head's forward axis. Each sensorimotor cycle one frame is
+rendered with pybullet's TinyRenderer; the segmentation mask gives the object's
+pixels directly (the robot's own body is not drawn in the eye image).
+
+Roundness is the circularity ``4 pi A / P**2`` of the object's silhouette, with
+``A`` the pixel count and ``P`` the length of the silhouette's contour traced by
+marching squares at half-pixel level (``skimage.measure.find_contours``). On
+pixel masks this contour length gives about 0.86 for a disc of radius 15 px and
+0.75 for a 12:7 rectangle (a pixel-edge count would give about 0.62 for any
+disc): the measure behind the paper's 0.87 / 0.71 / 0.43.
+
+Fixation is a proportional visual servo: the angular offset of the silhouette's
+centroid from the image centre is added (times :data:`FIXATION_GAIN`) to the
+current neck pan and tilt to give the neck's targets for the next cycle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from skimage.measure import find_contours
+
+#: Eye image size (pixels) and vertical field of view (degrees).
+IMAGE_WIDTH = 64
+IMAGE_HEIGHT = 48
+FOV_DEG = 40.0
+NEAR, FAR = 0.02, 3.0
+
+#: Left eye position in the head link frame (m): head frame x = robot's left,
+#: y = up, z = forward (measured from the model at zero neck angles).
+EYE_OFFSET = np.array([0.034, 0.07, 0.06])
+HEAD_FORWARD = np.array([0.0, 0.0, 1.0])
+HEAD_UP = np.array([0.0, 1.0, 0.0])
+
+#: Fraction of the measured angular error corrected per cycle by the neck.
+FIXATION_GAIN = 0.9
+
+
+@dataclass(frozen=True)
+class EyeFrame:
+    """One eye image: RGB (H, W, 3) uint8, the object's mask (H, W) bool, and its measures."""
+
+    rgb: np.ndarray
+    mask: np.ndarray
+    centroid_px: tuple[float, float] | None
+    roundness: float
+
+
+def focal_px(height: int = IMAGE_HEIGHT, fov_deg: float = FOV_DEG) -> float:
+    """Focal length in pixels for a vertical field of view of ``fov_deg`` over ``height`` rows."""
+    return 0.5 * height / np.tan(np.radians(fov_deg) / 2)
+
+
+def roundness(mask: np.ndarray) -> float:
+    """Circularity 4 pi A / P^2 of the largest silhouette in a boolean mask (0 if empty).
+
+    ``A`` is the number of object pixels and ``P`` the marching-squares contour
+    length (pixels) of the mask padded by one empty pixel. Result in [0, ~1.1];
+    clipped to [0, 1].
+    """
+    mask = np.asarray(mask, dtype=bool)
+    area = int(mask.sum())
+    if area < 3:
+        return 0.0
+    contours = find_contours(np.pad(mask, 1).astype(np.float32), 0.5)
+    perimeter = sum(float(np.linalg.norm(np.diff(c, axis=0), axis=1).sum()) for c in contours)
+    if perimeter <= 0:
+        return 0.0
+    return float(min(1.0, 4.0 * np.pi * area / perimeter**2))
+
+
+def centroid(mask: np.ndarray) -> tuple[float, float] | None:
+    """(column, row) centroid of the mask in pixels, or None when it is empty."""
+    rows, cols = np.nonzero(mask)
+    if rows.size == 0:
+        return None
+    return float(cols.mean()), float(rows.mean())
+
+
+def angular_error(centroid_px: tuple[float, float], width: int = IMAGE_WIDTH, height: int = IMAGE_HEIGHT):
+    """Angles (rad) by which the eye must turn left (pan) and up (tilt) to centre ``centroid_px``."""
+    f = focal_px(height)
+    cx, cy = centroid_px
+    pan = np.arctan2((width - 1) / 2 - cx, f)  # object left of centre -> turn left (positive)
+    tilt = np.arctan2((height - 1) / 2 - cy, f)  # object above centre -> look up (positive)
+    return float(pan), float(tilt)

@@ -1,0 +1,465 @@
+"""The simulated world: the iCub at a desk with one object, in pybullet.
+
+A :class:`World` is one trial. :meth:`World.reset` makes a fresh pybullet client
+(DIRECT, headless, unless ``gui=True``), loads the reduced official iCub
+(:mod:`icubwords_lib.robot`), the desk and the object, points the eye at the
+object and returns the first reading. :meth:`World.step` takes a shoulder target
+(scaled to [0, 1] by the joint's range, like the encoder), simulates one 500 ms
+sensorimotor cycle and returns the next reading. The shape follows Gymnasium's
+``reset(seed=...)`` / ``step(action)``.
+
+Each reading (:class:`Reading`) holds the paper's five sensory values:
+
+0. shoulder: the right shoulder roll encoder, scaled to [0, 1] by its range;
+1. neck pan and 2. neck tilt: the neck yaw and pitch encoders, scaled likewise;
+3. touch: 1 if the hand touched the object at any physics step of the cycle that
+   ended with this reading (so a brief contact is never missed between two
+   readings), else 0;
+4. roundness of the object's silhouette in the left-eye image.
+
+The shoulder is driven by a PID controller in torque mode (the paper's
+"pre-programmed PID") whose set-point moves towards the target at most
+:attr:`WorldSettings.shoulder_speed` rad/s, as a robot's trajectory generator
+does; the neck follows the fixation routine of :mod:`icubwords_lib.vision`.
+World frame: x forward from the robot, y to its left, z up, metres.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import objects as objects_mod
+from . import robot, vision
+from .errors import InputError
+from .objects import ObjectSpec
+from .quiet import import_pybullet, silenced_fds
+
+p = import_pybullet()
+
+#: Names of the five sensory values, in order.
+SENSOR_NAMES: tuple[str, ...] = ("shoulder", "neck_pan", "neck_tilt", "touch", "roundness")
+
+
+@dataclass(frozen=True)
+class WorldSettings:
+    """Everything that fixes the physics and the geometry of a trial (SI units, radians)."""
+
+    time_step: float = 1.0 / 100.0
+    cycle: float = 0.5
+    solver_iterations: int = 30
+    gravity: float = -9.81
+    root_height: float = 0.60
+    desk_top: float = 0.775
+    desk_size: tuple[float, float] = (1.2, 1.6)
+    desk_near_edge: float = 0.20
+    desk_friction: float = 0.5
+    #: Where an object stands: at this distance (m) from the shoulder's vertical axis...
+    object_radius: float = 0.34
+    #: ...at this angle (deg) from straight ahead (negative = to the robot's right).
+    object_angle_deg: float = -15.0
+    #: Shoulder roll at the start (rad): arm out to the side.
+    shoulder_start: float = 1.4
+    shoulder_kp: float = 30.0
+    shoulder_ki: float = 15.0
+    shoulder_kd: float = 3.0
+    shoulder_max_torque: float = 6.0
+    shoulder_speed: float = 0.45
+    neck_max_speed: float = 3.0
+    neck_force: float = 20.0
+    hand_friction: float = 0.6
+
+
+DEFAULT_SETTINGS = WorldSettings()
+
+#: Vertical axis of the right shoulder roll in the world frame (x, y), measured from the model.
+SHOULDER_AXIS_XY = (0.0106, -0.1094)
+
+
+@dataclass
+class Reading:
+    """One sensorimotor reading at time ``t`` (s).
+
+    ``sensors`` is a float array of shape (5,) in :data:`SENSOR_NAMES` order;
+    ``object_xyz`` (m) and ``object_quat`` (x, y, z, w) give the object's pose;
+    ``shoulder_rad``, ``pan_rad``, ``tilt_rad`` are the raw joint angles.
+    """
+
+    t: float
+    sensors: np.ndarray
+    object_xyz: np.ndarray
+    object_quat: np.ndarray
+    object_velocity: np.ndarray
+    object_angular_velocity: np.ndarray
+    shoulder_rad: float
+    pan_rad: float
+    tilt_rad: float
+    hand_contact_steps: int
+    image_centre_offset_px: tuple[float, float] | None
+    info: dict = field(default_factory=dict)
+
+
+def object_anchor(spec: ObjectSpec, settings: WorldSettings = DEFAULT_SETTINGS) -> np.ndarray:
+    """World position (m) of the object's centre when placed without offset."""
+    a = math.radians(settings.object_angle_deg)
+    x = SHOULDER_AXIS_XY[0] + settings.object_radius * math.cos(a)
+    y = SHOULDER_AXIS_XY[1] + settings.object_radius * math.sin(a)
+    return np.array([x, y, settings.desk_top + spec.height / 2])
+
+
+def path_direction(settings: WorldSettings = DEFAULT_SETTINGS) -> float:
+    """Heading (rad, world yaw) of the hand's motion where it meets the object."""
+    a = math.radians(settings.object_angle_deg)
+    return a + math.pi / 2  # roll decreasing moves the hand anticlockwise seen from above
+
+
+def check_offset(offset: tuple[float, float], settings: WorldSettings = DEFAULT_SETTINGS) -> np.ndarray:
+    """Check that an (dx, dy) offset (m) keeps the object on the desk and within the hand's reach."""
+    try:
+        off = np.array([float(v) for v in offset], dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"offset {offset!r} is not two numbers (metres)") from None
+    if off.shape != (2,) or not np.all(np.isfinite(off)):
+        raise InputError(f"offset {offset!r} must be two finite numbers DX DY in metres")
+    limit = 0.15
+    if np.any(np.abs(off) > limit):
+        raise InputError(
+            f"offset ({off[0]:g}, {off[1]:g}) m puts the object off the desk or out of the hand's reach; "
+            f"each of DX, DY must be within +-{limit:g} m"
+        )
+    return off
+
+
+class World:
+    """One trial of the iCub at the desk with one object (see the module docstring).
+
+    Args:
+        obj: an object name from :data:`icubwords_lib.objects.OBJECT_NAMES` or an ObjectSpec.
+        offset: (dx, dy) displacement of the object on the desk (m), at most 0.15 each.
+        scale: size factor of the object (the paper's +-20 % test uses 0.8 to 1.2).
+        settings: physics and geometry.
+        gui: open pybullet's GUI window instead of the headless DIRECT mode.
+        visuals: also load the robot's visual meshes, for pictures (slower to load).
+    """
+
+    def __init__(
+        self,
+        obj: str | ObjectSpec = "sphere",
+        offset: tuple[float, float] = (0.0, 0.0),
+        scale: float = 1.0,
+        settings: WorldSettings = DEFAULT_SETTINGS,
+        gui: bool = False,
+        visuals: bool = False,
+    ) -> None:
+        self.spec = objects_mod.get_object(obj).scaled(objects_mod.check_scale(scale))
+        self.offset = check_offset(offset, settings)
+        self.settings = settings
+        self.gui = gui
+        self.visuals = visuals
+        self.client: int | None = None
+        self._steps_per_cycle = int(round(settings.cycle / settings.time_step))
+
+    # ------------------------------------------------------------------ setup
+    def reset(self) -> Reading:
+        """Start the trial in a fresh pybullet client; return the reading at t = 0."""
+        self.close()
+        s = self.settings
+        with silenced_fds():
+            self.client = p.connect(p.GUI if self.gui else p.DIRECT)
+            c = self.client
+            p.setTimeStep(s.time_step, physicsClientId=c)
+            p.setGravity(0, 0, s.gravity, physicsClientId=c)
+            p.setPhysicsEngineParameter(
+                numSolverIterations=s.solver_iterations, deterministicOverlappingPairs=1, physicsClientId=c
+            )
+            model = robot.reduced_urdf(visuals=self.visuals)
+            self.robot = p.loadURDF(
+                str(model.path),
+                [0, 0, s.root_height],
+                p.getQuaternionFromEuler([0, 0, math.pi]),
+                useFixedBase=True,
+                flags=p.URDF_MERGE_FIXED_LINKS | p.URDF_USE_INERTIA_FROM_FILE,
+                physicsClientId=c,
+            )
+            self._desk()
+            self._object()
+        self._joints = {
+            p.getJointInfo(self.robot, i, physicsClientId=c)[1].decode(): i
+            for i in range(p.getNumJoints(self.robot, physicsClientId=c))
+        }
+        self.j_shoulder = self._joints[robot.SHOULDER_JOINT]
+        self.j_pan = self._joints[robot.NECK_PAN_JOINT]
+        self.j_tilt = self._joints[robot.NECK_TILT_JOINT]
+        self.j_wrist = self._joints[robot.WRIST_JOINT]
+        self.hand_link = self.j_wrist  # the wrist yaw joint's child is the hand
+        self.head_link = self.j_pan
+        self._limits = {
+            j: p.getJointInfo(self.robot, j, physicsClientId=c)[8:10]
+            for j in (self.j_shoulder, self.j_pan, self.j_tilt)
+        }
+        p.changeDynamics(self.robot, self.hand_link, lateralFriction=s.hand_friction, physicsClientId=c)
+        p.changeDynamics(self.robot, self.j_shoulder, lateralFriction=s.hand_friction, physicsClientId=c)
+        p.resetJointState(self.robot, self.j_shoulder, s.shoulder_start, physicsClientId=c)
+        # Shoulder: torque mode under our PID, so switch off the default velocity motor.
+        p.setJointMotorControl2(self.robot, self.j_shoulder, p.VELOCITY_CONTROL, force=0, physicsClientId=c)
+        p.setJointMotorControl2(
+            self.robot, self.j_wrist, p.POSITION_CONTROL, targetPosition=0.0, force=20.0, physicsClientId=c
+        )
+        self._robot_visual_shapes = p.getVisualShapeData(self.robot, physicsClientId=c)
+        self._set_robot_visible(False)
+        self._setpoint = s.shoulder_start
+        self._target = s.shoulder_start
+        self._integral = 0.0
+        self.t = 0.0
+        self._contact_steps = 0
+        self._aim_eye_at_object()
+        return self._read()
+
+    def _desk(self) -> None:
+        s, c = self.settings, self.client
+        half = [s.desk_size[0] / 2, s.desk_size[1] / 2, 0.02]
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[0.72, 0.6, 0.45, 1], physicsClientId=c)
+        centre = [s.desk_near_edge + half[0], -0.15, s.desk_top - half[2]]
+        self.desk = p.createMultiBody(0, col, vis, centre, physicsClientId=c)
+        p.changeDynamics(self.desk, -1, lateralFriction=s.desk_friction, physicsClientId=c)
+        floor = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
+        self.floor = p.createMultiBody(0, floor, -1, [0, 0, 0], physicsClientId=c)
+
+    def _object(self) -> None:
+        s, c, o = self.settings, self.client, self.spec
+        if o.shape == "sphere":
+            geom = {"shapeType": p.GEOM_SPHERE, "radius": o.size[0] / 2}
+            vgeom = dict(geom)
+        elif o.shape == "box":
+            half = [o.size[0] / 2, o.size[1] / 2, o.size[2] / 2]
+            geom = {"shapeType": p.GEOM_BOX, "halfExtents": half}
+            vgeom = dict(geom)
+        else:
+            geom = {"shapeType": p.GEOM_CYLINDER, "radius": o.size[0] / 2, "height": o.size[1]}
+            vgeom = {"shapeType": p.GEOM_CYLINDER, "radius": o.size[0] / 2, "length": o.size[1]}
+        col = p.createCollisionShape(**geom, physicsClientId=c)
+        vis = p.createVisualShape(**vgeom, rgbaColor=list(o.rgba), physicsClientId=c)
+        pos = object_anchor(o, s)
+        pos[:2] += self.offset
+        heading = path_direction(s)
+        if o.shape == "cylinder" and o.lying:
+            # Lying cylinder: its axis (local z) horizontal, along the arm (rolls) or the path (slides).
+            axis_yaw = heading if o.axis_along_path else heading - math.pi / 2
+            orn = p.getQuaternionFromEuler([0, math.pi / 2, axis_yaw])
+        else:
+            orn = p.getQuaternionFromEuler([0, 0, heading])  # box: length along the hand's path
+        mass = 0.0 if o.fixed else o.mass
+        self.obj = p.createMultiBody(mass, col, vis, pos.tolist(), orn, physicsClientId=c)
+        p.changeDynamics(
+            self.obj,
+            -1,
+            lateralFriction=o.lateral_friction,
+            rollingFriction=o.rolling_friction,
+            spinningFriction=o.spinning_friction,
+            restitution=o.restitution,
+            physicsClientId=c,
+        )
+        self.object_start = np.array(pos)
+
+    def _set_robot_visible(self, visible: bool) -> None:
+        """Show or hide the robot's body in rendered images (it never changes the physics)."""
+        for shape in self._robot_visual_shapes:
+            rgba = list(shape[7])
+            rgba[3] = rgba[3] if visible else 0.0
+            p.changeVisualShape(self.robot, shape[1], rgbaColor=rgba, physicsClientId=self.client)
+
+    # ------------------------------------------------------------------ the eye
+    def eye_pose(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World position of the left eye, its viewing direction and its up vector."""
+        state = p.getLinkState(self.robot, self.head_link, computeForwardKinematics=1, physicsClientId=self.client)
+        pos, orn = np.array(state[4]), state[5]
+        rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        return pos + rot @ vision.EYE_OFFSET, rot @ vision.HEAD_FORWARD, rot @ vision.HEAD_UP
+
+    def eye_frame(self, width: int = vision.IMAGE_WIDTH, height: int = vision.IMAGE_HEIGHT) -> vision.EyeFrame:
+        """Render the left eye's image and measure the object's silhouette in it."""
+        eye, fwd, up = self.eye_pose()
+        view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist())
+        proj = p.computeProjectionMatrixFOV(vision.FOV_DEG, width / height, vision.NEAR, vision.FAR)
+        _, _, rgb, _, seg = p.getCameraImage(
+            width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=self.client
+        )
+        rgb = np.reshape(np.asarray(rgb, dtype=np.uint8), (height, width, 4))[..., :3]
+        mask = np.reshape(np.asarray(seg), (height, width)) == self.obj
+        return vision.EyeFrame(rgb=rgb, mask=mask, centroid_px=vision.centroid(mask), roundness=vision.roundness(mask))
+
+    def _aim_eye_at_object(self) -> None:
+        """Before t = 0: turn the neck so that the eye looks at the object's centre.
+
+        Three passes of the same proportional correction the fixation routine uses,
+        computed from the object's known position instead of the image (at t = 0 the
+        object may be outside the field of view).
+        """
+        target = self.object_start
+        for _ in range(4):
+            eye, fwd, up = self.eye_pose()
+            left = np.cross(up, fwd)
+            d = target - eye
+            d_pan = math.atan2(float(d @ left), float(d @ fwd))
+            d_tilt = math.atan2(float(d @ up), float(math.hypot(d @ fwd, d @ left)))
+            pan = float(np.clip(self._angle(self.j_pan) + d_pan * PAN_SIGN, *self._limits[self.j_pan]))
+            tilt = float(np.clip(self._angle(self.j_tilt) + d_tilt * TILT_SIGN, *self._limits[self.j_tilt]))
+            p.resetJointState(self.robot, self.j_pan, pan, physicsClientId=self.client)
+            p.resetJointState(self.robot, self.j_tilt, tilt, physicsClientId=self.client)
+        self._neck_targets = (self._angle(self.j_pan), self._angle(self.j_tilt))
+        self._apply_neck()
+
+    def _fixation_targets(self, frame: vision.EyeFrame) -> tuple[float, float]:
+        d_pan, d_tilt = vision.angular_error(frame.centroid_px)
+        pan = self._angle(self.j_pan) + vision.FIXATION_GAIN * d_pan * PAN_SIGN
+        tilt = self._angle(self.j_tilt) + vision.FIXATION_GAIN * d_tilt * TILT_SIGN
+        lo_p, hi_p = self._limits[self.j_pan]
+        lo_t, hi_t = self._limits[self.j_tilt]
+        return float(np.clip(pan, lo_p, hi_p)), float(np.clip(tilt, lo_t, hi_t))
+
+    def _apply_neck(self) -> None:
+        s, c = self.settings, self.client
+        for j, target in zip((self.j_pan, self.j_tilt), self._neck_targets, strict=True):
+            p.setJointMotorControl2(
+                self.robot,
+                j,
+                p.POSITION_CONTROL,
+                targetPosition=target,
+                force=s.neck_force,
+                maxVelocity=s.neck_max_speed,
+                physicsClientId=c,
+            )
+
+    # ------------------------------------------------------------------ stepping
+    def _angle(self, j: int) -> float:
+        return p.getJointState(self.robot, j, physicsClientId=self.client)[0]
+
+    def scale_angle(self, j: int, angle: float) -> float:
+        lo, hi = self._limits[j]
+        return (angle - lo) / (hi - lo)
+
+    def unscale_shoulder(self, value: float) -> float:
+        """Shoulder angle (rad) for a scaled value in [0, 1]."""
+        lo, hi = self._limits[self.j_shoulder]
+        return lo + float(np.clip(value, 0.0, 1.0)) * (hi - lo)
+
+    def step(self, shoulder_target: float) -> Reading:
+        """Simulate one cycle towards ``shoulder_target`` (scaled to [0, 1]); return the next reading."""
+        if self.client is None:
+            raise RuntimeError("call reset() before step()")
+        if not math.isfinite(shoulder_target):
+            raise InputError(f"shoulder target {shoulder_target!r} is not a finite number in [0, 1]")
+        s, c, r = self.settings, self.client, self.robot
+        self._target = self.unscale_shoulder(shoulder_target)
+        dt = s.time_step
+        max_move = s.shoulder_speed * dt
+        tau_max = s.shoulder_max_torque
+        contacts = 0
+        for _ in range(self._steps_per_cycle):
+            # Trajectory generator: the set-point approaches the target at most shoulder_speed rad/s.
+            self._setpoint += min(max(self._target - self._setpoint, -max_move), max_move)
+            q, dq = p.getJointState(r, self.j_shoulder, physicsClientId=c)[:2]
+            error = self._setpoint - q
+            # PID: torque = Kp e + Ki integral(e) - Kd dq/dt, clamped to the motor's torque limit.
+            torque = s.shoulder_kp * error + s.shoulder_ki * self._integral - s.shoulder_kd * dq
+            if -tau_max < torque < tau_max:  # anti-windup: integrate only while not saturated
+                self._integral += error * dt
+            else:
+                torque = tau_max if torque > 0 else -tau_max
+            p.setJointMotorControl2(r, self.j_shoulder, p.TORQUE_CONTROL, force=torque, physicsClientId=c)
+            p.stepSimulation(physicsClientId=c)
+            if p.getContactPoints(r, self.obj, self.hand_link, -1, physicsClientId=c):
+                contacts += 1
+        self.t += s.cycle
+        self._contact_steps = contacts
+        return self._read()
+
+    def _read(self) -> Reading:
+        c = self.client
+        frame = self.eye_frame()
+        if frame.centroid_px is not None:
+            self._neck_targets = self._fixation_targets(frame)
+            self._apply_neck()
+            off = (
+                frame.centroid_px[0] - (vision.IMAGE_WIDTH - 1) / 2,
+                frame.centroid_px[1] - (vision.IMAGE_HEIGHT - 1) / 2,
+            )
+        else:
+            off = None
+        if self.t == 0.0:
+            touching = bool(p.getContactPoints(self.robot, self.obj, self.hand_link, -1, physicsClientId=c))
+        else:
+            touching = self._contact_steps > 0
+        q_s, q_p, q_t = (self._angle(j) for j in (self.j_shoulder, self.j_pan, self.j_tilt))
+        sensors = np.clip(
+            [
+                self.scale_angle(self.j_shoulder, q_s),
+                self.scale_angle(self.j_pan, q_p),
+                self.scale_angle(self.j_tilt, q_t),
+                1.0 if touching else 0.0,
+                frame.roundness,
+            ],
+            0.0,
+            1.0,
+        )
+        pos, orn = p.getBasePositionAndOrientation(self.obj, physicsClientId=c)
+        vel, ang = p.getBaseVelocity(self.obj, physicsClientId=c)
+        return Reading(
+            t=self.t,
+            sensors=sensors,
+            object_xyz=np.array(pos),
+            object_quat=np.array(orn),
+            object_velocity=np.array(vel),
+            object_angular_velocity=np.array(ang),
+            shoulder_rad=q_s,
+            pan_rad=q_p,
+            tilt_rad=q_t,
+            hand_contact_steps=self._contact_steps,
+            image_centre_offset_px=off,
+        )
+
+    @property
+    def shoulder_limits(self) -> tuple[float, float]:
+        """The shoulder joint's range (rad) used to scale its encoder to [0, 1]."""
+        return self._limits[self.j_shoulder]
+
+    def viewer_image(self, width: int = 320, height: int = 240, yaw: float = 70.0, pitch: float = -35.0,
+                     distance: float = 1.0) -> np.ndarray:
+        """RGB picture (height, width, 3) uint8 of the scene from a viewer's camera.
+
+        ``yaw``/``pitch`` (degrees) and ``distance`` (m) place the camera around the
+        desk's working area. Shows the robot's meshes when the world was made with
+        ``visuals=True`` (otherwise only its hand and wrist collision shapes).
+        """
+        target = [0.3, -0.1, 0.8]
+        view = p.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2)
+        proj = p.computeProjectionMatrixFOV(45.0, width / height, 0.05, 5.0)
+        self._set_robot_visible(True)
+        try:
+            img = p.getCameraImage(
+                width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=self.client
+            )[2]
+        finally:
+            self._set_robot_visible(False)
+        return np.reshape(np.asarray(img, dtype=np.uint8), (height, width, 4))[..., :3]
+
+    def close(self) -> None:
+        """Disconnect this trial's pybullet client (safe to call twice)."""
+        if self.client is not None:
+            with silenced_fds():
+                p.disconnect(physicsClientId=self.client)
+            self.client = None
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+#: Signs mapping "turn the eye left / up" onto the neck yaw / pitch joints (measured on the model).
+PAN_SIGN = 1.0
+TILT_SIGN = 1.0
