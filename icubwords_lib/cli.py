@@ -12,7 +12,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from typing import NoReturn, Sequence
+from collections.abc import Sequence
+from typing import NoReturn
 
 from .errors import InputError
 
@@ -58,5 +59,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG} {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"{PROG} {args.command}: interrupted; finished files are kept, nothing half-written", file=sys.stderr)
+        print(
+            f"{PROG} {args.command}: interrupted; finished files are kept, nothing half-written",
+            file=sys.stderr,
+        )
         return 130

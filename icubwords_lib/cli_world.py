@@ -79,18 +79,32 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``record`` and ``simulate`` commands."""
-    rec = sub.add_parser("record", help="record the training set and draw Figures 3 and 4", description=cmd_record.__doc__)
+    rec = sub.add_parser(
+        "record", help="record the training set and draw Figures 3 and 4", description=cmd_record.__doc__
+    )
     rec.add_argument("--out", required=True, type=Path, help="folder for training_set.npz and the figures")
-    rec.add_argument("--cycles", type=_positive_int, default=N_CYCLES, help="cycles per sequence (default 30)")
+    rec.add_argument(
+        "--cycles", type=_positive_int, default=N_CYCLES, help="cycles per sequence (default 30)"
+    )
     rec.add_argument("--no-figures", action="store_true", help="write only the training set")
     rec.set_defaults(func=cmd_record)
 
     sim = sub.add_parser("simulate", help="run one scripted trial", description=cmd_simulate.__doc__)
     sim.add_argument("--object", required=True, metavar="NAME", help=f"one of: {', '.join(OBJECT_NAMES)}")
-    sim.add_argument("--offset", nargs=2, type=_finite_float, default=(0.0, 0.0), metavar=("DX", "DY"),
-                     help="displacement of the object on the desk, metres (each within +-0.15)")
-    sim.add_argument("--scale", type=_finite_float, default=1.0, help="size factor of the object (0.5 to 1.5)")
-    sim.add_argument("--cycles", type=_positive_int, default=N_CYCLES, help="number of 500 ms cycles (default 30)")
+    sim.add_argument(
+        "--offset",
+        nargs=2,
+        type=_finite_float,
+        default=(0.0, 0.0),
+        metavar=("DX", "DY"),
+        help="displacement of the object on the desk, metres (each within +-0.15)",
+    )
+    sim.add_argument(
+        "--scale", type=_finite_float, default=1.0, help="size factor of the object (0.5 to 1.5)"
+    )
+    sim.add_argument(
+        "--cycles", type=_positive_int, default=N_CYCLES, help="number of 500 ms cycles (default 30)"
+    )
     sim.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     sim.set_defaults(func=cmd_simulate)
 

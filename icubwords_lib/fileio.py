@@ -11,8 +11,9 @@ import contextlib
 import json
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -28,14 +29,18 @@ def ensure_writable_dir(path: str | os.PathLike[str]) -> Path:
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise InputError(f"output folder {str(p)!r} cannot be created ({exc.strerror}); give a writable folder") from None
+        raise InputError(
+            f"output folder {str(p)!r} cannot be created ({exc.strerror}); give a writable folder"
+        ) from None
     if not p.is_dir():
         raise InputError(f"output folder {str(p)!r} is not a folder; give a writable folder")
     try:
         with tempfile.NamedTemporaryFile(dir=p, prefix=".write-test-"):
             pass
     except OSError as exc:
-        raise InputError(f"output folder {str(p)!r} is not writable ({exc.strerror}); give a writable folder") from None
+        raise InputError(
+            f"output folder {str(p)!r} is not writable ({exc.strerror}); give a writable folder"
+        ) from None
     return p
 
 

@@ -9,7 +9,9 @@ paper's Figure 8 are the same code with other settings:
   radius (parallel to the arm at the moment of contact), so the hand's sideways
   push rolls it away;
 * ``sliding-cylinder``: the same cylinder turned 90 degrees, its axis along the
-  hand's path, so the hand pushes an end face and it slides;
+  hand's path, so the hand pushes an end face and it slides (measured: while
+  pushed head-on less than 10 % of its motion is rolling; when the hand's arc
+  turns away at the end of the contact it is nudged sideways and rolls a little);
 * ``fixed-box``: the training box, fixed to the desk.
 
 A fixed object is a static body (mass 0): the guide measured that a fixed

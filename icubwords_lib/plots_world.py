@@ -113,4 +113,7 @@ def trial_frame(trial: Trial, k: int) -> plt.Figure:
 
 def roundness_table(trials: Sequence[Trial]) -> list[tuple[str, float, float | None]]:
     """(object, measured roundness at t = 0, paper's value) for each trial."""
-    return [(t.object_name, float(np.round(t.sensors[0, 4], 3)), PAPER_ROUNDNESS.get(t.object_name)) for t in trials]
+    return [
+        (t.object_name, float(np.round(t.sensors[0, 4], 3)), PAPER_ROUNDNESS.get(t.object_name))
+        for t in trials
+    ]

@@ -14,7 +14,7 @@ import contextlib
 import os
 import sys
 import threading
-from typing import Iterator
+from collections.abc import Iterator
 
 _lock = threading.RLock()
 _depth = 0

@@ -48,7 +48,9 @@ Policy = Callable[[int, Reading], float]
 def check_cycles(cycles: int) -> int:
     """Return ``cycles`` if it is a positive integer, else raise InputError."""
     if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or cycles < 1:
-        raise InputError(f"cycle count {cycles!r} is not allowed; give a positive integer (the paper uses 30)")
+        raise InputError(
+            f"cycle count {cycles!r} is not allowed; give a positive integer (the paper uses 30)"
+        )
     return int(cycles)
 
 
@@ -65,7 +67,7 @@ class Trial:
     """The record of one trial: arrays over the cycles (T readings).
 
     ``sensors`` (T, 5) in [0, 1]; ``object_xyz`` (T, 3) m; ``object_quat`` (T, 4)
-    (x, y, z, w); ``object_angular_velocity`` (T, 3) rad/s; ``t`` (T,) s;
+    (x, y, z, w); ``object_velocity`` (T, 3) m/s and ``object_angular_velocity`` (T, 3) rad/s; ``t`` (T,) s;
     ``targets`` (T,) the scaled shoulder targets applied after each reading;
     ``frames``: optional list of (viewer RGB, eye RGB) pictures.
     """
@@ -77,6 +79,7 @@ class Trial:
     sensors: np.ndarray
     object_xyz: np.ndarray
     object_quat: np.ndarray
+    object_velocity: np.ndarray
     object_angular_velocity: np.ndarray
     targets: np.ndarray
     frames: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
@@ -151,6 +154,7 @@ def run_trial(
         sensors=np.array([r.sensors for r in rows]),
         object_xyz=np.array([r.object_xyz for r in rows]),
         object_quat=np.array([r.object_quat for r in rows]),
+        object_velocity=np.array([r.object_velocity for r in rows]),
         object_angular_velocity=np.array([r.object_angular_velocity for r in rows]),
         targets=targets,
         frames=pictures,

@@ -221,7 +221,9 @@ class World:
         s, c = self.settings, self.client
         half = [s.desk_size[0] / 2, s.desk_size[1] / 2, 0.02]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
-        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[0.72, 0.6, 0.45, 1], physicsClientId=c)
+        vis = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=half, rgbaColor=[0.72, 0.6, 0.45, 1], physicsClientId=c
+        )
         centre = [s.desk_near_edge + half[0], -0.15, s.desk_top - half[2]]
         self.desk = p.createMultiBody(0, col, vis, centre, physicsClientId=c)
         p.changeDynamics(self.desk, -1, lateralFriction=s.desk_friction, physicsClientId=c)
@@ -246,8 +248,14 @@ class World:
         pos[:2] += self.offset
         heading = path_direction(s)
         if o.shape == "cylinder" and o.lying:
-            # Lying cylinder: its axis (local z) horizontal, along the arm (rolls) or the path (slides).
-            axis_yaw = heading if o.axis_along_path else heading - math.pi / 2
+            # Lying cylinder: its axis (local z) horizontal, along the arm (rolls) or along the hand's
+            # path (slides). For the sliding one the axis follows the hand's heading where the hand
+            # meets its near end face (half a length before the centre on the arc), so the push is
+            # head-on.
+            if o.axis_along_path:
+                axis_yaw = heading - (o.size[1] / 2) / s.object_radius
+            else:
+                axis_yaw = heading - math.pi / 2
             orn = p.getQuaternionFromEuler([0, math.pi / 2, axis_yaw])
         else:
             orn = p.getQuaternionFromEuler([0, 0, heading])  # box: length along the hand's path
@@ -274,12 +282,16 @@ class World:
     # ------------------------------------------------------------------ the eye
     def eye_pose(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World position of the left eye, its viewing direction and its up vector."""
-        state = p.getLinkState(self.robot, self.head_link, computeForwardKinematics=1, physicsClientId=self.client)
+        state = p.getLinkState(
+            self.robot, self.head_link, computeForwardKinematics=1, physicsClientId=self.client
+        )
         pos, orn = np.array(state[4]), state[5]
         rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
         return pos + rot @ vision.EYE_OFFSET, rot @ vision.HEAD_FORWARD, rot @ vision.HEAD_UP
 
-    def eye_frame(self, width: int = vision.IMAGE_WIDTH, height: int = vision.IMAGE_HEIGHT) -> vision.EyeFrame:
+    def eye_frame(
+        self, width: int = vision.IMAGE_WIDTH, height: int = vision.IMAGE_HEIGHT
+    ) -> vision.EyeFrame:
         """Render the left eye's image and measure the object's silhouette in it."""
         eye, fwd, up = self.eye_pose()
         view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist())
@@ -289,7 +301,9 @@ class World:
         )
         rgb = np.reshape(np.asarray(rgb, dtype=np.uint8), (height, width, 4))[..., :3]
         mask = np.reshape(np.asarray(seg), (height, width)) == self.obj
-        return vision.EyeFrame(rgb=rgb, mask=mask, centroid_px=vision.centroid(mask), roundness=vision.roundness(mask))
+        return vision.EyeFrame(
+            rgb=rgb, mask=mask, centroid_px=vision.centroid(mask), roundness=vision.roundness(mask)
+        )
 
     def _aim_eye_at_object(self) -> None:
         """Before t = 0: turn the neck so that the eye looks at the object's centre.
@@ -426,8 +440,14 @@ class World:
         """The shoulder joint's range (rad) used to scale its encoder to [0, 1]."""
         return self._limits[self.j_shoulder]
 
-    def viewer_image(self, width: int = 320, height: int = 240, yaw: float = 70.0, pitch: float = -35.0,
-                     distance: float = 1.0) -> np.ndarray:
+    def viewer_image(
+        self,
+        width: int = 320,
+        height: int = 240,
+        yaw: float = 70.0,
+        pitch: float = -35.0,
+        distance: float = 1.0,
+    ) -> np.ndarray:
         """RGB picture (height, width, 3) uint8 of the scene from a viewer's camera.
 
         ``yaw``/``pitch`` (degrees) and ``distance`` (m) place the camera around the

@@ -1,0 +1,75 @@
+"""Commands record and simulate: outputs, JSON shape, bad input, and no pybullet noise."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from icubwords_lib.cli import main
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run(
+        [sys.executable, "-m", "icubwords_lib", *args], capture_output=True, text=True, env=env, timeout=300
+    )
+
+
+def test_simulate_json_shape_and_silence():
+    res = run_cli("simulate", "--object", "box", "--offset", "0.02", "-0.01", "--json")
+    assert res.returncode == 0, res.stderr
+    data = json.loads(res.stdout)  # exactly one JSON object, nothing else on stdout
+    assert len(data["cycles"]) == 30
+    first = data["cycles"][0]
+    assert len(first["sensors"]) == 5 and len(first["object_xyz"]) == 3 and len(first["object_quat"]) == 4
+    for noise in ("pybullet build time", "b3Warning", "merge", "argv[0]"):
+        assert noise not in res.stdout and noise not in res.stderr
+
+
+def test_simulate_table(capsys):
+    assert main(["simulate", "--object", "cylinder", "--cycles", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "object cylinder" in out and len(out.strip().splitlines()) == 2 + 3
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["simulate", "--object", "ball"], "unknown object 'ball'"),
+        (["simulate", "--object", "box", "--offset", "0.4", "0"], "off the desk"),
+        (["simulate", "--object", "box", "--scale", "-2"], "positive finite"),
+        (["simulate", "--object", "box", "--scale", "nan"], "finite"),
+        (["simulate", "--object", "box", "--cycles", "0"], "positive integer"),
+        (["record", "--out", "/proc/icubwords-cannot-write"], "cannot be created"),
+    ],
+)
+def test_bad_input_one_line_exit_2(args, fragment):
+    res = run_cli(*args)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_record_writes_training_set_atomically(tmp_path):
+    assert main(["record", "--out", str(tmp_path), "--no-figures"]) == 0
+    with np.load(tmp_path / "training_set.npz", allow_pickle=False) as f:
+        ts = f["training_set"]
+        assert ts.shape == (6, 30, 8) and ts.dtype == np.float64
+        assert list(f["unit_names"])[:5] == ["shoulder", "neck_pan", "neck_tilt", "touch", "roundness"]
+        assert str(f["version"])
+    assert np.all(ts[3:, :, 4] == 0) and np.all(ts[:3, :, 4] > 0.3)
+    assert np.array_equal(ts[:3, :, :4], ts[3:, :, :4])
+    assert np.array_equal(ts[:, 0, 5:], np.tile(np.eye(3), (2, 1)))
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left behind
+
+
+def test_help_for_each_command():
+    for cmd in ("record", "simulate"):
+        res = run_cli(cmd, "--help")
+        assert res.returncode == 0 and "usage" in res.stdout
