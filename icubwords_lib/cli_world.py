@@ -62,7 +62,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     offset = check_offset(args.offset)
     scale = check_scale(args.scale)
     cycles = check_cycles(args.cycles)
-    trial = run_trial(spec, offset=(offset[0], offset[1]), scale=scale, cycles=cycles)
+    trial = run_trial(spec, offset=(offset[0], offset[1]), scale=scale, cycles=cycles, gui=args.gui)
     if args.json:
         print(json.dumps(trial.to_json()))
         return 0
@@ -106,6 +106,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--cycles", type=_positive_int, default=N_CYCLES, help="number of 500 ms cycles (default 30)"
     )
     sim.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    sim.add_argument("--gui", action="store_true", help="show pybullet's GUI window (needs a display)")
     sim.set_defaults(func=cmd_simulate)
 
 

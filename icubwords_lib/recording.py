@@ -119,16 +119,18 @@ def run_trial(
     settings: WorldSettings = DEFAULT_SETTINGS,
     frames: bool = False,
     frame_size: tuple[int, int] = (320, 240),
+    gui: bool = False,
 ) -> Trial:
     """Run one trial in a fresh pybullet client and return its record.
 
     ``policy(k, reading)`` gives the scaled shoulder target after reading k; the
     default is the scripted reach. With ``frames=True`` a viewer picture and an
     eye picture are rendered at every reading (slower: the robot's meshes are loaded).
+    ``gui=True`` opens pybullet's window (needs a display); the physics is the same.
     """
     cycles = check_cycles(cycles)
     spec = get_object(obj)
-    world = World(spec, offset=offset, scale=scale, settings=settings, visuals=frames)
+    world = World(spec, offset=offset, scale=scale, settings=settings, visuals=frames or gui, gui=gui)
     script = scripted_targets(cycles, settings)
     rows: list[Reading] = []
     targets = np.zeros(cycles)

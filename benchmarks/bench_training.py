@@ -1,0 +1,97 @@
+"""Training speed: replication-epochs per second on one core.
+
+Prints, for the (6, 30, 8) training set (the real one if given with --data, else the
+synthetic stand-in of the same shape):
+
+* the vectorised trainer (:func:`icubwords_lib.training.train_replications`), 10
+  replications together;
+* the straightforward reference: one replication at a time, a plain loop over epochs
+  calling the readable :func:`icubwords_lib.bptt.loss_and_gradients` and Eq. 4;
+* their ratio.
+
+Each figure is the best of ``--repeats`` timed blocks (the machine is a shared VM whose
+speed varies by up to ~2x from one millisecond to the next), and the median is printed
+beside it. Usage: ``python benchmarks/bench_training.py [--epochs 2000] [--data FILE]``.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS"):
+    os.environ[_var] = "1"  # one core; must be set before numpy is imported
+
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from icubwords_lib import bptt  # noqa: E402
+from icubwords_lib.training import (  # noqa: E402
+    initial_params,
+    load_training_set,
+    synthetic_training_set,
+    train_replications,
+)
+
+
+def reference(s_star: np.ndarray, n_rep: int, n_epochs: int) -> None:
+    """One replication at a time, plain NumPy loop (readable BPTT + Eq. 4)."""
+    for r in range(n_rep):
+        p = {k: v[r] for k, v in initial_params(n_rep, 0).items()}
+        dw = {k: np.zeros_like(v) for k, v in p.items()}
+        for _ in range(n_epochs):
+            _, g = bptt.loss_and_gradients(p, s_star)
+            for k in p:
+                dw[k] = -0.2 * g[k] + 0.3 * dw[k]
+                p[k] = p[k] + dw[k]
+
+
+def timed(fn, repeats: int) -> tuple[float, float]:
+    """(best, median) seconds of ``repeats`` calls."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), float(np.median(times))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--epochs", type=int, default=2000, help="epochs per timed block (vectorised)")
+    ap.add_argument("--ref-epochs", type=int, default=300, help="epochs per replication (reference)")
+    ap.add_argument("--replications", type=int, default=10)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--data", default=None, help="training-set .npz (default: synthetic stand-in)")
+    args = ap.parse_args()
+    s_star = load_training_set(args.data) if args.data else synthetic_training_set()
+    n_rep = args.replications
+    source = f"file {args.data}" if args.data else "synthetic stand-in"
+    print(f"training set {s_star.shape} ({source}), one core")
+
+    def vec() -> None:  # threshold below reach: nobody stops early, every epoch counts R replications
+        train_replications(s_star, n_rep, 0, max_epochs=args.epochs - 1, threshold=1e-300, record_every=10)
+
+    vec()  # warm-up
+    best, med = timed(vec, args.repeats)
+    work = n_rep * args.epochs
+    v_best, v_med = work / best, work / med
+    print(f"vectorised, {n_rep} replications together: {v_best:8.0f} rep-epochs/s (median {v_med:.0f})")
+
+    ref_work = n_rep * args.ref_epochs
+    r_best, r_med = timed(lambda: reference(s_star, n_rep, args.ref_epochs), max(1, args.repeats // 2))
+    print(
+        f"reference, one replication at a time:   {ref_work / r_best:8.0f} rep-epochs/s "
+        f"(median {ref_work / r_med:.0f})"
+    )
+    ratio_best, ratio_med = v_best / (ref_work / r_best), v_med / (ref_work / r_med)
+    print(f"ratio vectorised / reference: {ratio_best:.1f}x (medians {ratio_med:.1f}x)")
+    print(
+        f"target >= 8000 rep-epochs/s: {'met' if v_best >= 8000 else 'NOT met'} (best), "
+        f"{'met' if v_med >= 8000 else 'NOT met'} (median)"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,520 @@
+"""Back-propagation through time, by hand, for the closed-loop training of the paper.
+
+Read this next to the paper's section "Training phase" and Eqs. 1-4. The network is
+the one of :mod:`icubwords_lib.network` (8 inputs, 10 recurrent hidden units, 8
+outputs; logistic units; biases subtracted as in Eq. 1). No autograd library is used:
+the backward pass is written out line by line, like Karpathy's min-char-rnn.
+
+The training set ``s_star`` has shape (S, T, 8): S sequences (the paper: 6) of T
+recorded patterns (the paper: 30), units in the order of
+:data:`icubwords_lib.network.UNIT_NAMES`, values in [0, 1]. The word units hold the
+sequence's one-hot word at every step.
+
+Closed-loop forward pass (Figure 2A; the decisions marked "decision" are ours, the
+paper does not say)::
+
+    x(0)   = s*(0)                                     the recorded pattern in full
+    u_h(t) = w_hx x(t) + w_hh h(t-1) - k_h             Eq. 1, h(-1) = 0.5 (decision)
+    h(t)   = sigma(u_h(t))                             Eq. 2 (sign corrected)
+    u_y(t) = w_yh h(t) - k_y                           Eq. 1
+    y(t)   = sigma(u_y(t))                             Eq. 2; target y*(t) = s*(t+1)
+    x(t+1) = 0.1 s*(t+1) + 0.9 y(t)                    s = 0.1 s* + 0.9 s+  (and m)
+
+for t = 0 .. T-2: T-1 = 29 predictions per sequence. The same mixing is used for the
+sensory units (s) and the word units (m); ``m*`` is the experimenter's word at every
+step (decision; ``word_after_start="zero"`` uses m* = 0 after t = 0 instead, so that
+the word is "given explicitly only at the start").
+
+The error (Eq. 3 as interpreted). Eq. 3 is printed as
+``sum_S sum_t sum_i ((y* - y)(y - (1 - y)))^2``; its intent is the squared delta of a
+logistic output unit, ``delta = (y* - y) y (1 - y)``. Gradient descent with Eq. 4
+(``Delta w_ij = eta delta_i y_j + alpha Delta w_ij(n-1)``) and this delta is gradient
+descent on the plain squared error, so (decision)::
+
+    L = c * 1/2 * sum_{s,t,i} (y*_{i,t,s} - y_{i,t,s})^2       the minimised loss
+    E = c *       sum_{s,t,i} delta_{i,t,s}^2                  Eq. 3: the stop criterion
+    delta_{i,t,s} = (y*_{i,t,s} - y_{i,t,s}) y_{i,t,s} (1 - y_{i,t,s})
+
+with ``c`` the normalisation (``normalisation="sum"``: c = 1, the sums as printed;
+``"sequence"``: c = 1/S; ``"mean"``: c = 1/(S (T-1) 8)). E alone is not a measure of
+fit: delta -> 0 also when an output saturates at the wrong value (y(1-y) -> 0). So
+the plain sum of squared errors, its mean, and the largest |y* - y| are always
+computed beside E. Which normalisation reproduces the paper is measured in
+``docs/training_decisions.md``.
+
+Gradients through the closed loop (decision, ``feedback_gradient=True``): x(t+1)
+depends on y(t), so dL/dy(t) receives 0.9 dL/dx(t+1) as well as the direct error.
+This is the exact gradient of L (verified by :func:`gradient_check`).
+``feedback_gradient=False`` treats the fed-back 0.9 y(t) as a constant input (the
+error signal then stops at each step's output, as in teacher forcing); that is not the
+gradient of L and the gradient check does not apply to it.
+
+Two implementations compute the same thing:
+
+* :func:`loss_and_gradients`: one replication, the readable reference, one line per
+  equation.
+* :class:`BatchedBPTT`: R replications at once (parameters with a leading axis R),
+  with preallocated buffers and fused weight matrices, used by training.
+  :func:`batched_loss_and_gradients` is its dict-in, dict-out front end.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .network import H_INIT, N_HIDDEN, N_INPUT, N_OUTPUT, PARAM_SHAPES, WORD_UNITS, sigmoid
+
+#: Fraction of the recorded input mixed into the closed-loop input (s = 0.1 s* + 0.9 s+).
+MIX_RECORDED: float = 0.1
+
+NORMALISATIONS: tuple[str, ...] = ("sum", "sequence", "mean")
+WORD_MODES: tuple[str, ...] = ("recorded", "zero")
+
+
+def normalisation_factor(normalisation: str, n_seq: int, n_steps: int) -> float:
+    """The factor c of L and E: 1 ("sum"), 1/S ("sequence") or 1/(S (T-1) 8) ("mean")."""
+    if normalisation == "sum":
+        return 1.0
+    if normalisation == "sequence":
+        return 1.0 / n_seq
+    if normalisation == "mean":
+        return 1.0 / (n_seq * (n_steps - 1) * N_OUTPUT)
+    raise ValueError(f"normalisation must be one of {NORMALISATIONS}, not {normalisation!r}")
+
+
+def recorded_part(s_star: np.ndarray, word_after_start: str = "recorded") -> np.ndarray:
+    """The recorded input s*(t) (and m*(t)) that the closed loop mixes in; shape like ``s_star``.
+
+    ``"recorded"``: the training set itself (the word at every step). ``"zero"``:
+    word units set to 0 after t = 0 (the word only "at the beginning of the sequence").
+    """
+    if word_after_start == "recorded":
+        return s_star
+    if word_after_start == "zero":
+        m = np.array(s_star, dtype=float)
+        m[..., 1:, WORD_UNITS] = 0.0
+        return m
+    raise ValueError(f"word_after_start must be one of {WORD_MODES}, not {word_after_start!r}")
+
+
+# ----------------------------------------------------------------------------------
+# One replication: the readable reference
+# ----------------------------------------------------------------------------------
+
+
+def forward_closed_loop(
+    params: dict[str, np.ndarray], s_star: np.ndarray, *, word_after_start: str = "recorded"
+) -> dict[str, np.ndarray]:
+    """Run one controller in closed loop over every sequence of the training set at once.
+
+    Args:
+        params: one controller (see :data:`icubwords_lib.network.PARAM_SHAPES`).
+        s_star: training set, shape (S, T, 8), values in [0, 1].
+        word_after_start: how m* is given after t = 0 (see :func:`recorded_part`).
+
+    Returns:
+        dict with ``x`` (S, T-1, 8) the inputs actually fed, ``h`` (S, T-1, 10) the
+        hidden activations, ``y`` (S, T-1, 8) the outputs, ``target`` (S, T-1, 8) =
+        s*(t+1).
+    """
+    s_star = np.asarray(s_star, dtype=float)
+    n_seq, n_t, _ = s_star.shape
+    m_star = recorded_part(s_star, word_after_start)
+    w_hx, w_hh, k_h, w_yh, k_y = (params[k] for k in ("w_hx", "w_hh", "k_h", "w_yh", "k_y"))
+    x = np.empty((n_seq, n_t - 1, N_INPUT))
+    h = np.empty((n_seq, n_t - 1, N_HIDDEN))
+    y = np.empty((n_seq, n_t - 1, N_OUTPUT))
+    h_prev = np.full((n_seq, N_HIDDEN), H_INIT)
+    x[:, 0] = s_star[:, 0]  # x(0) = s*(0): the first input is the recorded pattern in full
+    for t in range(n_t - 1):
+        u_h = x[:, t] @ w_hx.T + h_prev @ w_hh.T - k_h  # Eq. 1 (hidden units)
+        h[:, t] = sigmoid(u_h)  # Eq. 2
+        u_y = h[:, t] @ w_yh.T - k_y  # Eq. 1 (output units)
+        y[:, t] = sigmoid(u_y)  # Eq. 2
+        if t + 1 < n_t - 1:
+            x[:, t + 1] = (
+                MIX_RECORDED * m_star[:, t + 1] + (1 - MIX_RECORDED) * y[:, t]
+            )  # s = 0.1 s* + 0.9 s+
+        h_prev = h[:, t]
+    return {"x": x, "h": h, "y": y, "target": s_star[:, 1:]}
+
+
+def fit_metrics(y: np.ndarray, target: np.ndarray, normalisation: str = "sum") -> dict[str, float]:
+    """E (Eq. 3 as interpreted), plain squared errors and the largest |y* - y| of one controller.
+
+    ``y`` and ``target`` have shape (S, T-1, 8). Returns ``E`` = c sum delta^2,
+    ``sse`` = sum (y* - y)^2, ``mse`` = its mean over all S (T-1) 8 outputs and
+    ``max_abs`` = max |y* - y| (activation units, outputs are in [0, 1]).
+    """
+    n_seq, n_steps = y.shape[0], y.shape[1] + 1
+    c = normalisation_factor(normalisation, n_seq, n_steps)
+    err = target - y
+    delta = err * y * (1 - y)  # Eq. 3: the delta of a logistic output unit
+    return {
+        "E": float(c * np.sum(delta**2)),
+        "sse": float(np.sum(err**2)),
+        "mse": float(np.mean(err**2)),
+        "max_abs": float(np.max(np.abs(err))),
+    }
+
+
+def loss_and_gradients(
+    params: dict[str, np.ndarray],
+    training_set: np.ndarray,
+    *,
+    normalisation: str = "sum",
+    feedback_gradient: bool = True,
+    word_after_start: str = "recorded",
+) -> tuple[float, dict[str, np.ndarray]]:
+    """The minimised loss L and its gradient dL/dparam for one controller, by BPTT.
+
+    Args:
+        params: one controller (see :data:`icubwords_lib.network.PARAM_SHAPES`).
+        training_set: s*, shape (S, T, 8), values in [0, 1].
+        normalisation: the factor c of L (see module docstring).
+        feedback_gradient: propagate the error back through the fed-back 0.9 y(t).
+        word_after_start: how m* is given after t = 0.
+
+    Returns:
+        ``L = c/2 sum (y* - y)^2`` (a float) and a dict with the same keys and shapes
+        as ``params`` holding dL/dparam. Eq. 4's update is ``-eta dL/dw``, i.e.
+        ``eta delta y`` with ``delta = -dL/du``.
+    """
+    s_star = np.asarray(training_set, dtype=float)
+    n_seq, n_t, _ = s_star.shape
+    c = normalisation_factor(normalisation, n_seq, n_t)
+    fwd = forward_closed_loop(params, s_star, word_after_start=word_after_start)
+    x, h, y, y_star = fwd["x"], fwd["h"], fwd["y"], fwd["target"]
+    loss = c * 0.5 * float(np.sum((y_star - y) ** 2))
+
+    w_hx, w_hh, w_yh = params["w_hx"], params["w_hh"], params["w_yh"]
+    grads = {name: np.zeros(shape) for name, shape in PARAM_SHAPES.items()}
+    dx_next = np.zeros((n_seq, N_INPUT))  # dL/dx(t+1), nothing after the last step
+    dh_next = np.zeros((n_seq, N_HIDDEN))  # dL/dh(t) through u_h(t+1)
+    for t in reversed(range(n_t - 1)):
+        dy = c * (y[:, t] - y_star[:, t])  # dL/dy(t), the direct error
+        if feedback_gradient:
+            dy = dy + (1 - MIX_RECORDED) * dx_next  # x(t+1) = 0.1 s*(t+1) + 0.9 y(t)
+        du_y = dy * y[:, t] * (1 - y[:, t])  # = -c delta (Eq. 3's delta) plus the fed-back part
+        grads["w_yh"] += du_y.T @ h[:, t]  # Eq. 4: Delta w_ij = -eta dL/dw_ij = eta delta_i y_j
+        grads["k_y"] -= du_y.sum(axis=0)  # u = ... - k, so dL/dk = -dL/du
+        dh = du_y @ w_yh + dh_next  # dL/dh(t): through the outputs and through u_h(t+1)
+        du_h = dh * h[:, t] * (1 - h[:, t])  # back through Eq. 2: sigma' = h (1 - h)
+        h_prev = h[:, t - 1] if t > 0 else np.full((n_seq, N_HIDDEN), H_INIT)
+        grads["w_hx"] += du_h.T @ x[:, t]
+        grads["w_hh"] += du_h.T @ h_prev
+        grads["k_h"] -= du_h.sum(axis=0)
+        dh_next = du_h @ w_hh  # into h(t-1)
+        dx_next = du_h @ w_hx  # into x(t), hence into y(t-1)
+    return loss, grads
+
+
+def gradient_check(
+    params: dict[str, np.ndarray],
+    training_set: np.ndarray,
+    eps: float = 1e-6,
+    *,
+    normalisation: str = "sum",
+    word_after_start: str = "recorded",
+) -> float:
+    """Compare :func:`loss_and_gradients` with central finite differences; return the error.
+
+    Every parameter is perturbed by +-eps in float64, giving
+    ``g_num = (L(p + eps) - L(p - eps)) / (2 eps)``. For each parameter array the
+    relative error ``||g - g_num|| / (||g|| + ||g_num||)`` is computed; the largest over
+    the arrays is returned. Below 1e-6 means the hand-written BPTT is right (about
+    1e-9 is typical). Costs 2 x 278 forward passes (about 0.1 s).
+
+    The difference L(p + eps) - L(p - eps) is summed output by output (see the code), so
+    that rounding in the large L itself does not swamp the small differences.
+    """
+    params = {k: np.array(v, dtype=np.float64) for k, v in params.items()}
+    s_star = np.asarray(training_set, dtype=np.float64)
+    c = normalisation_factor(normalisation, s_star.shape[0], s_star.shape[1])
+    _, grads = loss_and_gradients(
+        params, s_star, normalisation=normalisation, word_after_start=word_after_start, feedback_gradient=True
+    )
+    worst = 0.0
+    for name, p in params.items():
+        numeric = np.zeros_like(p)
+        for idx in np.ndindex(p.shape):
+            old = p[idx]
+            p[idx] = old + eps
+            fwd_plus = forward_closed_loop(params, s_star, word_after_start=word_after_start)
+            p[idx] = old - eps
+            fwd_minus = forward_closed_loop(params, s_star, word_after_start=word_after_start)
+            p[idx] = old
+            y_plus, y_minus, y_star = fwd_plus["y"], fwd_minus["y"], fwd_plus["target"]
+            # L+ - L- = c/2 sum[(y* - y+)^2 - (y* - y-)^2] = c/2 sum (y- - y+)(2 y* - y+ - y-),
+            # summed output by output so that the large L itself never cancels.
+            diff = 0.5 * c * np.sum((y_minus - y_plus) * (2 * y_star - y_plus - y_minus))
+            numeric[idx] = diff / (2 * eps)
+        denom = np.linalg.norm(grads[name]) + np.linalg.norm(numeric)
+        rel = float(np.linalg.norm(grads[name] - numeric) / denom) if denom > 0 else 0.0
+        worst = max(worst, rel)
+    return worst
+
+
+# ----------------------------------------------------------------------------------
+# R replications at once: the fast version used by training
+# ----------------------------------------------------------------------------------
+
+
+def fuse_params(params: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Pack R controllers into two fused matrices acting on [activations, -1].
+
+    ``W_h = [w_hx | w_hh | k_h]`` of shape (R, 10, 19) acts on z = [x(t), h(t-1), -1],
+    so ``W_h z = w_hx x + w_hh h - k_h`` is Eq. 1; ``W_y = [w_yh | k_y]`` of shape
+    (R, 8, 11) acts on [h(t), -1].
+    """
+    w_h = np.concatenate([params["w_hx"], params["w_hh"], params["k_h"][..., None]], axis=-1)
+    w_y = np.concatenate([params["w_yh"], params["k_y"][..., None]], axis=-1)
+    return np.ascontiguousarray(w_h, dtype=float), np.ascontiguousarray(w_y, dtype=float)
+
+
+def split_params(w_h: np.ndarray, w_y: np.ndarray) -> dict[str, np.ndarray]:
+    """Inverse of :func:`fuse_params` (copies)."""
+    return {
+        "w_hx": w_h[..., :N_INPUT].copy(),
+        "w_hh": w_h[..., N_INPUT : N_INPUT + N_HIDDEN].copy(),
+        "k_h": w_h[..., -1].copy(),
+        "w_yh": w_y[..., :N_HIDDEN].copy(),
+        "k_y": w_y[..., -1].copy(),
+    }
+
+
+@dataclass
+class BatchMetrics:
+    """Per-replication fit measures of one epoch, each an array of shape (R,)."""
+
+    loss: np.ndarray  #: L = c/2 sum (y* - y)^2, the minimised quantity
+    E: np.ndarray  #: Eq. 3 as interpreted, c sum delta^2, the stop criterion
+    sse: np.ndarray  #: plain sum of squared errors sum (y* - y)^2
+    max_abs: np.ndarray  #: max |y* - y|
+
+
+class BatchedBPTT:
+    """Closed-loop forward and backward pass for R replications, with reusable buffers.
+
+    The same equations as :func:`loss_and_gradients` (the tests check agreement to
+    1e-12), arranged for speed. At 10 replications the cost is the number of NumPy
+    calls, not arithmetic, so: each call handles all R replications and all S sequences
+    of one time step; per-step buffers are contiguous (R, S, n) blocks (time axis
+    first); biases, the closed-loop mixing and sums are folded into matrix products;
+    the weight gradients are one matmul over all (T-1) S rows after the backward
+    sweep. Per time step: 4 NumPy calls forward, 4 backward.
+
+    Forward, in t-activations tau = tanh(u/2), using sigma(u) = (1 + tanh(u/2)) / 2
+    (Eq. 2) and the closed-loop input x(t) = 0.1 m*(t) + 0.9 y(t-1) = 0.45 tau_y(t-1) + o(t)
+    with o(t) = 0.45 + 0.1 m*(t) (o(0) = s*(0) and tau_y(-1) = 0, so x(0) = s*(0))::
+
+        row t of tz:   z~(t) = [tau_y(t-1), tau_h(t-1), 1, o(t)]            (27 columns)
+        u_h(t)/2 = z~(t) . [0.225 w_hx, 0.25 w_hh, (0.5 w_hh 1 - k_h)/2, 0.5 w_hx]   Eq. 1
+        tau_h(t) = tanh(u_h(t)/2)                                             Eq. 2
+        u_y(t)/2 = [tau_h(t), 1] . [0.25 w_yh, (0.5 w_yh 1 - k_y)/2]            Eq. 1
+        tau_y(t) = tanh(u_y(t)/2)                                             Eq. 2
+
+    Backward, with ``d`` (T, R, S, 26) holding in row t+1
+    [dL/du_y(t), dL/du_h(t+1), e(t)], e(t) = c (y(t) - y*(t)) / 0.9::
+
+        dL/dx(t+1) + e(t) = [dL/du_h(t+1), e(t)] . [w_hx; I]          (one matmul)
+        dL/du_y(t) = 0.9 y (1 - y) (dL/dx(t+1) + e(t))   = y(1-y) (c (y - y*) + 0.9 dL/dx(t+1))
+        dL/dh(t)   = [dL/du_y(t), dL/du_h(t+1)] . [w_yh; w_hh]         (one matmul)
+        dL/du_h(t) = h (1 - h) dL/dh(t)
+
+    Results for replication r do not depend on R (tests check bit equality).
+    """
+
+    # column blocks of a row of tz
+    _TY = slice(0, N_INPUT)
+    _TH = slice(N_INPUT, N_INPUT + N_HIDDEN)
+    _ONE = N_INPUT + N_HIDDEN
+    _O = slice(N_INPUT + N_HIDDEN + 1, 2 * N_INPUT + N_HIDDEN + 1)
+    # column blocks of a row of d
+    _DY = slice(0, N_OUTPUT)
+    _DH = slice(N_OUTPUT, N_OUTPUT + N_HIDDEN)
+    _E = slice(N_OUTPUT + N_HIDDEN, 2 * N_OUTPUT + N_HIDDEN)
+
+    def __init__(
+        self,
+        training_set: np.ndarray,
+        n_rep: int,
+        *,
+        normalisation: str = "sum",
+        feedback_gradient: bool = True,
+        word_after_start: str = "recorded",
+    ) -> None:
+        s_star = np.asarray(training_set, dtype=float)
+        if s_star.ndim != 3 or s_star.shape[2] != N_INPUT or s_star.shape[1] < 2 or s_star.shape[0] < 1:
+            raise ValueError(f"training set must have shape (S>=1, T>=2, {N_INPUT}), not {s_star.shape}")
+        n_seq, n_t, _ = s_star.shape
+        self.n_rep, self.n_seq, self.n_t = n_rep, n_seq, n_t
+        self.c = normalisation_factor(normalisation, n_seq, n_t)
+        self.feedback_gradient = feedback_gradient
+        self.target = np.ascontiguousarray(s_star[:, 1:].transpose(1, 0, 2))[:, None]  # y*(t) = s*(t+1)
+        m_star = recorded_part(s_star, word_after_start).transpose(1, 0, 2)  # (T, S, 8)
+        o = 0.5 * (1.0 - MIX_RECORDED) + MIX_RECORDED * m_star  # x(t) = 0.45 tau_y(t-1) + o(t)
+        o[0] = s_star[:, 0]  # x(0) = s*(0): the recorded pattern in full
+
+        self.tz = np.zeros((n_t, n_rep, n_seq, 2 * N_INPUT + N_HIDDEN + 1))
+        self.tz[:, :, :, self._ONE] = 1.0
+        self.tz[:, :, :, self._O] = o[:, None]
+        self.tz[0, :, :, self._TY] = 0.0  # tau_y(-1) = 0
+        self.tz[0, :, :, self._TH] = 2.0 * H_INIT - 1.0  # tau_h(-1), h(-1) = (1 + tau_h(-1)) / 2
+        self.d = np.zeros((n_t, n_rep, n_seq, 2 * N_OUTPUT + N_HIDDEN))  # d[T-1, :, :, _DH] stays 0
+        rows = (n_t - 1) * n_seq
+        self._a_h = np.empty((n_rep, n_seq, N_HIDDEN))
+        self._dx = np.empty((n_rep, n_seq, N_INPUT))
+        self._dh = np.empty((n_rep, n_seq, N_HIDDEN))
+        # epoch-sized work arrays, allocated once (fresh ~100 kB arrays each epoch cost page faults)
+        self._y = np.empty((n_t - 1, n_rep, n_seq, N_OUTPUT))
+        self._err = np.empty_like(self._y)
+        self._dsig_y = np.empty_like(self._y)
+        self._delta = np.empty_like(self._y)
+        self._h = np.empty((n_t - 1, n_rep, n_seq, N_HIDDEN))
+        self._dsig_h = np.empty_like(self._h)
+        self._sq_r = np.empty((n_rep, 2, n_t - 1, n_seq, N_OUTPUT))
+        self._tz_r = np.empty((n_rep, n_t, n_seq, self.tz.shape[-1]))
+        self._d_r = np.empty((n_rep, n_t, n_seq, self.d.shape[-1]))
+        self._eye = np.broadcast_to(np.eye(N_OUTPUT), (n_rep, N_OUTPUT, N_OUTPUT))
+        self.rows = rows
+        # Views of the buffers for every time step, made once: indexing inside the loops
+        # would cost as much as the arithmetic.
+        ty, th, th1 = self._TY, self._TH, slice(self._TH.start, self._ONE + 1)
+        tz, d = self.tz, self.d
+        self._fwd_views = [
+            (tz[t], tz[t + 1, :, :, th], tz[t + 1, :, :, th1], tz[t + 1, :, :, ty]) for t in range(n_t - 1)
+        ]
+        dh_sl, dy_sl = self._DH, self._DY
+        self._bwd_views = [
+            (
+                d[t + 1, :, :, dh_sl.start :],
+                d[t + 1, :, :, dy_sl],
+                d[t + 1, :, :, : dh_sl.stop],
+                d[t, :, :, dh_sl],
+            )
+            for t in reversed(range(n_t - 1))
+        ]
+
+    def forward(self, w_h: np.ndarray, w_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Closed-loop forward pass; returns y (T-1, R, S, 8) and h (T-1, R, S, 10)."""
+        tz, a_h = self.tz, self._a_h
+        w_hx, w_hh, k_h = w_h[:, :, :N_INPUT], w_h[:, :, N_INPUT:-1], w_h[:, :, -1]
+        w_yh, k_y = w_y[:, :, :N_HIDDEN], w_y[:, :, -1]
+        c_x = 0.25 * (1.0 - MIX_RECORDED)  # (u/2) of 0.45 tau_y
+        bias_h = 0.25 * w_hh.sum(axis=2) - 0.5 * k_h  # (u/2) of w_hh (0.5 + ...) - k_h
+        a_w = np.concatenate([c_x * w_hx, 0.25 * w_hh, bias_h[..., None], 0.5 * w_hx], axis=2)  # (R, 10, 27)
+        a_t = np.ascontiguousarray(a_w.transpose(0, 2, 1))
+        bias_y = 0.25 * w_yh.sum(axis=2) - 0.5 * k_y
+        b_t = np.ascontiguousarray(
+            np.concatenate([0.25 * w_yh, bias_y[..., None]], axis=2).transpose(0, 2, 1)
+        )
+        matmul, tanh = np.matmul, np.tanh
+        # z_t = z~(t); tau_h = tau_h(t); th_one = [tau_h(t), 1]; tau_y = tau_y(t), all views into tz
+        for z_t, tau_h, th_one, tau_y in self._fwd_views:
+            matmul(z_t, a_t, out=a_h)  # Eq. 1: u_h(t)/2 = (w_hx x(t) + w_hh h(t-1) - k_h) / 2
+            tanh(a_h, out=tau_h)  # Eq. 2: h(t) = (1 + tanh(u_h(t)/2)) / 2
+            matmul(th_one, b_t, out=tau_y)  # Eq. 1: u_y(t)/2 = (w_yh h(t) - k_y) / 2
+            tanh(tau_y, out=tau_y)  # Eq. 2: y(t) = (1 + tau_y(t)) / 2; x(t+1) = 0.45 tau_y(t) + o(t+1)
+        y = np.multiply(tz[1:, :, :, self._TY], 0.5, out=self._y)
+        y += 0.5
+        h = np.multiply(tz[1:, :, :, self._TH], 0.5, out=self._h)
+        h += 0.5
+        return y, h
+
+    def run(self, w_h: np.ndarray, w_y: np.ndarray) -> tuple[BatchMetrics, np.ndarray, np.ndarray]:
+        """Forward and backward pass. Returns (metrics, dL/dW_h (R,10,19), dL/dW_y (R,8,11))."""
+        y, h = self.forward(w_h, w_y)
+        d, c, n_rep = self.d, self.c, self.n_rep
+        dy_sl, dh_sl, e_sl = self._DY, self._DH, self._E
+
+        err = np.subtract(y, self.target, out=self._err)  # y - y*, (T-1, R, S, 8)
+        dsig_y = np.subtract(1.0, y, out=self._dsig_y)
+        dsig_y *= y  # sigma'(u_y) = y (1 - y)
+        dsig_h = np.subtract(1.0, h, out=self._dsig_h)
+        dsig_h *= h  # sigma'(u_h) = h (1 - h)
+        delta = np.multiply(err, dsig_y, out=self._delta)  # minus the delta of Eq. 3
+        # per-replication sums over contiguous rows, so that they do not depend on R
+        sq_r = self._sq_r
+        np.copyto(sq_r[:, 0], err.transpose(1, 0, 2, 3))
+        np.copyto(sq_r[:, 1], delta.transpose(1, 0, 2, 3))
+        max_abs = np.abs(sq_r[:, 0].reshape(n_rep, -1)).max(axis=1)
+        sq_r *= sq_r
+        sums = sq_r.reshape(n_rep, 2, -1).sum(axis=2)
+        metrics = BatchMetrics(
+            loss=0.5 * c * sums[:, 0],
+            E=c * sums[:, 1],  # Eq. 3: E = c sum delta^2
+            sse=sums[:, 0],
+            max_abs=max_abs,
+        )
+        w_cat = np.ascontiguousarray(np.concatenate([w_y[:, :, :N_HIDDEN], w_h[:, :, N_INPUT:-1]], axis=1))
+        dh, matmul, multiply = self._dh, np.matmul, np.multiply
+        if self.feedback_gradient:
+            np.multiply(err, c / (1.0 - MIX_RECORDED), out=d[1:, :, :, e_sl])  # e(t) = c (y - y*) / 0.9
+            fb = dsig_y
+            fb *= 1.0 - MIX_RECORDED  # dx(t+1)/du_y(t) = 0.9 y (1 - y)
+            w_x_eye = np.ascontiguousarray(
+                np.concatenate([w_h[:, :, :N_INPUT], self._eye], axis=1)
+            )  # (R, 18, 8)
+            dx = self._dx
+            # duh_e = [dL/du_h(t+1), e(t)]; du_y = dL/du_y(t); duy_duh = [dL/du_y(t), dL/du_h(t+1)];
+            # du_h = dL/du_h(t); all views into d, t = T-2 .. 0
+            for (duh_e, du_y, duy_duh, du_h), fb_t, dsig_h_t in zip(
+                self._bwd_views, fb[::-1], dsig_h[::-1], strict=True
+            ):
+                matmul(duh_e, w_x_eye, out=dx)  # dL/dx(t+1) + e(t)
+                multiply(dx, fb_t, out=du_y)  # dL/du_y(t) = y (1 - y) (c (y - y*) + 0.9 dL/dx(t+1))
+                matmul(duy_duh, w_cat, out=dh)  # dL/dh(t) = dL/du_y(t) w_yh + dL/du_h(t+1) w_hh
+                multiply(dh, dsig_h_t, out=du_h)  # dL/du_h(t) = h (1 - h) dL/dh(t)
+        else:  # the fed-back 0.9 y(t) is treated as a constant input: no error flows through it
+            np.multiply(delta, c, out=d[1:, :, :, dy_sl])  # dL/du_y(t) = c (y - y*) y (1 - y)
+            for (_, _, duy_duh, du_h), dsig_h_t in zip(self._bwd_views, dsig_h[::-1], strict=True):
+                matmul(duy_duh, w_cat, out=dh)  # dL/dh(t)
+                multiply(dh, dsig_h_t, out=du_h)  # dL/du_h(t)
+
+        # Weight gradients, summed over steps and sequences in one matmul each
+        # (Eq. 4: Delta w_ij = -eta dL/dw_ij = eta sum_{s,t} delta_i y_j), first against the
+        # columns of tz, then mapped back: x = 0.45 tau_y + o, h = 0.5 tau_h + 0.5, bias -1.
+        tz_r, d_r, rows = self._tz_r, self._d_r, self.rows
+        np.copyto(tz_r, self.tz.transpose(1, 0, 2, 3))
+        np.copyto(d_r, d.transpose(1, 0, 2, 3))
+        du_h = d_r[:, :-1, :, dh_sl].reshape(n_rep, rows, N_HIDDEN).transpose(0, 2, 1)  # (R, 10, rows)
+        du_y = d_r[:, 1:, :, dy_sl].reshape(n_rep, rows, N_OUTPUT).transpose(0, 2, 1)  # (R, 8, rows)
+        gz = du_h @ tz_r[:, :-1].reshape(n_rep, rows, -1)  # (R, 10, 27)
+        gy = du_y @ tz_r[:, 1:, :, self._TH.start : self._ONE + 1].reshape(n_rep, rows, -1)  # (R, 8, 11)
+        g_h = np.empty((n_rep, N_HIDDEN, N_INPUT + N_HIDDEN + 1))
+        g_h[:, :, :N_INPUT] = 0.5 * (1.0 - MIX_RECORDED) * gz[:, :, self._TY] + gz[:, :, self._O]  # w_hx
+        g_h[:, :, N_INPUT:-1] = 0.5 * (gz[:, :, self._TH] + gz[:, :, self._ONE, None])  # w_hh
+        g_h[:, :, -1] = -gz[:, :, self._ONE]  # k_h
+        g_y = np.empty((n_rep, N_OUTPUT, N_HIDDEN + 1))
+        g_y[:, :, :-1] = 0.5 * (gy[:, :, :-1] + gy[:, :, -1:])  # w_yh
+        g_y[:, :, -1] = -gy[:, :, -1]  # k_y
+        return metrics, g_h, g_y
+
+
+def batched_loss_and_gradients(
+    params: dict[str, np.ndarray],
+    training_set: np.ndarray,
+    *,
+    normalisation: str = "sum",
+    feedback_gradient: bool = True,
+    word_after_start: str = "recorded",
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """:func:`loss_and_gradients` for R controllers at once.
+
+    ``params`` has a leading replication axis (``w_hx`` of shape (R, 10, 8), ...).
+    Returns the losses, shape (R,), and the gradients, same keys and shapes as
+    ``params``.
+    """
+    w_h, w_y = fuse_params(params)
+    engine = BatchedBPTT(
+        training_set,
+        w_h.shape[0],
+        normalisation=normalisation,
+        feedback_gradient=feedback_gradient,
+        word_after_start=word_after_start,
+    )
+    metrics, g_h, g_y = engine.run(w_h, w_y)
+    return metrics.loss, split_params(g_h, g_y)

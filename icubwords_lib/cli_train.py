@@ -1,0 +1,137 @@
+"""The ``train`` command: train R controllers on a recorded training set.
+
+``python -m icubwords_lib train --data FILE [--replications N] [--seed S] --out DIR``
+writes ``DIR/controllers.npz`` (see :func:`icubwords_lib.training.save_controllers`)
+and ``DIR/fig5_training.png`` (the paper's Figure 5 for this run), shows a tqdm
+progress bar on stderr and prints one summary line per replication on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .fileio import ensure_writable_dir
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not >= 1")
+    return value
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} is not >= 0")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not np.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"{text} is not a positive number")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``train`` command."""
+    from .bptt import NORMALISATIONS
+
+    p = subparsers.add_parser(
+        "train",
+        help="train controllers (BPTT, closed loop) on a training set",
+        description="Train R controllers together on a training set (.npz with key 'training_set', "
+        "shape (6, 30, 8), values in [0, 1]); each stops at its own E < threshold.",
+    )
+    p.add_argument("--data", required=True, metavar="FILE", help="training-set .npz")
+    p.add_argument(
+        "--out", required=True, metavar="DIR", help="folder for controllers.npz and fig5_training.png"
+    )
+    p.add_argument(
+        "--replications", type=_positive_int, default=10, metavar="N", help="replications (default 10)"
+    )
+    p.add_argument("--seed", type=_nonneg_int, default=0, metavar="S", help="seed (default 0)")
+    p.add_argument(
+        "--max-epochs", type=_nonneg_int, default=100_000, metavar="N", help="cap (default 100000)"
+    )
+    p.add_argument(
+        "--threshold", type=_positive_float, default=0.001, metavar="E", help="stop at E < E (default 0.001)"
+    )
+    p.add_argument(
+        "--normalisation",
+        choices=NORMALISATIONS,
+        default=None,
+        help="normalisation of E and the gradient (default: the documented decision)",
+    )
+    p.add_argument("--learning-rate", type=_positive_float, default=None, metavar="ETA", help="default 0.2")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Train, save, plot and print the summary; return 0."""
+    from .plots_training import plot_figure5
+    from .training import TrainingSettings, load_training_set, save_controllers, train_replications
+
+    s_star = load_training_set(args.data)
+    out = ensure_writable_dir(args.out)
+    overrides: dict[str, object] = {"max_epochs": args.max_epochs, "threshold": args.threshold}
+    if args.normalisation is not None:
+        overrides["normalisation"] = args.normalisation
+    if args.learning_rate is not None:
+        overrides["learning_rate"] = args.learning_rate
+    settings = TrainingSettings(**{**TrainingSettings().__dict__, **overrides})
+    settings.validate()
+
+    bar = None
+    progress = None
+    if not args.no_progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(
+            total=settings.max_epochs, unit="epoch", file=sys.stderr, dynamic_ncols=True, mininterval=0.5
+        )
+
+        def progress(epoch: int, e: np.ndarray, done: np.ndarray) -> None:
+            bar.n = epoch
+            bar.set_postfix_str(
+                f"done {int(done.sum())}/{done.size} E " + " ".join(f"{v:.2g}" for v in e), refresh=False
+            )
+            bar.refresh()
+
+    try:
+        result = train_replications(
+            s_star, args.replications, args.seed, settings, progress=progress, progress_every=200
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    ctrl = Path(out) / "controllers.npz"
+    save_controllers(ctrl, result)
+    fig = plot_figure5(result, Path(out) / "fig5_training.png")
+    print(f"{'rep':>3} {'epochs':>7} {'conv':>5} {'E':>10} {'SSE':>10} {'MSE':>10} {'max|err|':>9}")
+    for row in result.summary_rows():
+        print(
+            f"{row['replication']:>3} {row['epochs']:>7} {'yes' if row['converged'] else 'no':>5} "
+            f"{row['E']:>10.3g} {row['sse']:>10.3g} {row['mse']:>10.3g} {row['max_abs']:>9.3g}"
+        )
+    print(f"wrote {ctrl} and {fig}")
+    return 0
+
+
+__all__ = ["register", "run", "InputError"]

@@ -1,0 +1,166 @@
+"""The paper's neural controller: a recurrent network of logistic units (Eqs. 1-2).
+
+Marocco et al. (2010) use "a fully connected recurrent neural network with 10 hidden
+units, eight input units and eight output units". The outputs predict the next input.
+This module holds the network itself: its sizes and unit names, its parameters, and
+one step of activation. Training (BPTT through the closed loop) lives in
+:mod:`icubwords_lib.bptt` and :mod:`icubwords_lib.training`.
+
+Connectivity (a decision; the paper's Figure 2 shows input -> hidden -> output with
+recurrent hidden units, and gives no further detail):
+
+* each hidden unit receives the 8 inputs of this cycle and the 10 hidden activations
+  of the previous cycle (all of them, including its own), plus a bias;
+* each output unit receives the 10 hidden activations of this cycle, plus a bias;
+* there are no direct input -> output weights and no output -> hidden weights (the
+  outputs reach the network again only through the next cycle's input, which is the
+  closed loop of Figure 2A). "Fully connected" is read as "every layer fully connected
+  to the next, and the hidden layer fully connected to itself" - the Elman-type
+  architecture of the Yamashita & Tani (2008) line of work the paper follows.
+
+Equations, with ``sigma`` the logistic function (Eq. 2; the printed ``1 - e^-u`` is a
+typo for ``1 + e^-u``: with a minus sign the "activation" diverges at u = 0)::
+
+    u_h(t) = w_hx x(t) + w_hh h(t-1) - k_h        (Eq. 1 for the hidden units)
+    h(t)   = sigma(u_h(t))                         (Eq. 2)
+    u_y(t) = w_yh h(t) - k_y                       (Eq. 1 for the output units)
+    y(t)   = sigma(u_y(t))                         (Eq. 2)
+
+The bias ``k`` is *subtracted*, as printed in Eq. 1. ``w_ab`` is the matrix of weights
+from layer ``b`` to layer ``a`` (row = receiving unit ``i``, column = sending unit
+``j``, as in the paper's ``w_ij``).
+
+The initial hidden state ``h(-1)`` is fixed at :data:`H_INIT` = 0.5 for every unit
+(the logistic's midpoint, i.e. the activation of a unit with zero net input); it is
+not learned.
+
+Every function works for one controller (parameters ``w_hx`` of shape (10, 8), ...)
+and for ``R`` controllers at once (parameters with a leading replication axis,
+``w_hx`` of shape (R, 10, 8), and states with a matching leading axis).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Number of input units: 5 sensory + 3 linguistic.
+N_INPUT: int = 8
+#: Number of hidden (recurrent) units.
+N_HIDDEN: int = 10
+#: Number of output units: the prediction of the next input, unit by unit.
+N_OUTPUT: int = 8
+
+#: Names of the input units, in order (the output units predict the same quantities).
+UNIT_NAMES: tuple[str, ...] = (
+    "shoulder",
+    "neck_pan",
+    "neck_tilt",
+    "touch",
+    "roundness",
+    "word1",
+    "word2",
+    "word3",
+)
+#: The five sensory units (indices 0-4) and the three linguistic units (5-7).
+SENSORY_UNITS: slice = slice(0, 5)
+WORD_UNITS: slice = slice(5, 8)
+
+#: Fixed initial hidden activation h(-1) of every hidden unit (not learned).
+H_INIT: float = 0.5
+
+#: Parameter names and their shapes for one controller.
+PARAM_SHAPES: dict[str, tuple[int, ...]] = {
+    "w_hx": (N_HIDDEN, N_INPUT),  # input -> hidden
+    "w_hh": (N_HIDDEN, N_HIDDEN),  # hidden(t-1) -> hidden(t), the recurrence
+    "k_h": (N_HIDDEN,),  # hidden biases (subtracted, Eq. 1)
+    "w_yh": (N_OUTPUT, N_HIDDEN),  # hidden -> output
+    "k_y": (N_OUTPUT,),  # output biases (subtracted, Eq. 1)
+}
+
+
+def init_params(rng: np.random.Generator, scale: float = 0.01) -> dict[str, np.ndarray]:
+    """Draw one controller's parameters uniformly in [-scale, scale] (paper: 0.01).
+
+    Weights and biases alike are drawn, in the order of :data:`PARAM_SHAPES`, from
+    ``rng``. Returns a dict name -> float64 array of the shape in :data:`PARAM_SHAPES`.
+    """
+    return {name: rng.uniform(-scale, scale, size=shape) for name, shape in PARAM_SHAPES.items()}
+
+
+def stack_params(params_list: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Stack R controllers' parameters along a new leading replication axis."""
+    return {name: np.stack([p[name] for p in params_list]) for name in PARAM_SHAPES}
+
+
+def unstack_params(params: dict[str, np.ndarray], r: int) -> dict[str, np.ndarray]:
+    """Return a copy of replication ``r``'s parameters from a stacked dict."""
+    return {name: np.array(params[name][r]) for name in PARAM_SHAPES}
+
+
+def sigmoid(u: np.ndarray) -> np.ndarray:
+    """The logistic function 1 / (1 + e^-u) (Eq. 2, sign corrected), elementwise."""
+    return 1.0 / (1.0 + np.exp(-u))
+
+
+def initial_hidden(n_batch: tuple[int, ...] | int = ()) -> np.ndarray:
+    """The hidden state before the first step, h(-1) = :data:`H_INIT`; shape (*n_batch, 10)."""
+    if isinstance(n_batch, int):
+        n_batch = (n_batch,)
+    return np.full((*n_batch, N_HIDDEN), H_INIT)
+
+
+def _matvec(w: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Weights times activations: w (i, j) with v (..., j), or w (R, i, j) with v (R, ..., j)."""
+    if w.ndim == 2:
+        return v @ w.T
+    return np.einsum("rij,r...j->r...i", w, v)
+
+
+def step(params: dict[str, np.ndarray], x_t: np.ndarray, h_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One sensorimotor cycle (Eqs. 1-2): input ``x_t`` and previous hidden state -> (y_t, h_t).
+
+    Args:
+        params: one controller (``w_hx`` of shape (10, 8), ...) or R controllers
+            (``w_hx`` of shape (R, 10, 8), ...).
+        x_t: input activations in [0, 1], in the order of :data:`UNIT_NAMES`;
+            shape (8,) or (..., 8) for one controller, (R, 8) or (R, ..., 8) for R.
+        h_prev: hidden activations of the previous cycle, shape like ``x_t`` with 10
+            in the last axis (use :func:`initial_hidden` for the first cycle).
+
+    Returns:
+        ``y_t``: output activations (the predicted next input), shape like ``x_t``;
+        ``h_t``: the new hidden activations, shape like ``h_prev``.
+    """
+    x_t = np.asarray(x_t, dtype=float)
+    h_prev = np.asarray(h_prev, dtype=float)
+    batched = params["w_hx"].ndim == 3
+    k_h, k_y = params["k_h"], params["k_y"]
+    if batched:  # biases (R, n) broadcast over any batch axes between R and the unit axis
+        k_h = k_h.reshape(k_h.shape[0], *([1] * (x_t.ndim - 2)), k_h.shape[1])
+        k_y = k_y.reshape(k_y.shape[0], *([1] * (x_t.ndim - 2)), k_y.shape[1])
+    u_h = _matvec(params["w_hx"], x_t) + _matvec(params["w_hh"], h_prev) - k_h  # Eq. 1 (hidden)
+    h_t = sigmoid(u_h)  # Eq. 2
+    u_y = _matvec(params["w_yh"], h_t) - k_y  # Eq. 1 (output)
+    y_t = sigmoid(u_y)  # Eq. 2
+    return y_t, h_t
+
+
+def run_open_loop(params: dict[str, np.ndarray], inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Feed a given input sequence (open loop) through one or R controllers.
+
+    ``inputs`` has shape (T, ..., 8) for one controller or (R, T, ..., 8) for R; returns
+    the outputs ``y`` (same shape) and hidden activations (same shape with 10 units),
+    starting from :func:`initial_hidden`.
+    """
+    inputs = np.asarray(inputs, dtype=float)
+    batched = params["w_hx"].ndim == 3
+    t_axis = 1 if batched else 0
+    n_t = inputs.shape[t_axis]
+    x0 = np.take(inputs, 0, axis=t_axis)
+    h = initial_hidden(x0.shape[:-1])
+    ys, hs = [], []
+    for t in range(n_t):
+        y, h = step(params, np.take(inputs, t, axis=t_axis), h)
+        ys.append(y)
+        hs.append(h)
+    return np.stack(ys, axis=t_axis), np.stack(hs, axis=t_axis)

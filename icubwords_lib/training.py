@@ -1,0 +1,457 @@
+"""Training the paper's ten controllers: batch BPTT with momentum, all replications at once.
+
+The recipe of Marocco et al. (2010), "Training phase": BPTT in batch mode (one update
+per epoch, after all sequences), learning rate 0.2, momentum 0.3 (Eq. 4), initial
+weights uniform in [-0.01, 0.01], closed-loop input s = 0.1 s* + 0.9 s+, stop when
+E < 0.001, 10 replications with different initial weights.
+
+Eq. 4 as implemented, for every weight and bias w (biases are weights from a unit
+held at -1, Eq. 1)::
+
+    Delta w(n+1) = -eta dL/dw + alpha Delta w(n)      (= eta delta_i y_j + alpha Delta w(n))
+    w(n+1)       = w(n) + Delta w(n+1)
+
+with Delta w(0) = 0. "Epochs to threshold" is the number n of updates after which
+the weights give E < threshold (E is evaluated on the weights before each update; a
+replication whose initial weights already fit would have 0 epochs).
+
+The R replications are trained together: one :class:`~icubwords_lib.bptt.BatchedBPTT`
+pass computes all of them per epoch. A replication that reaches the threshold is
+frozen (its weights, epochs and errors recorded) and removed from the batch; the
+others go on, up to ``max_epochs``. Replication i's initial weights come from
+``numpy.random.default_rng([seed, i])``, so they do not depend on how many
+replications are trained, and the result for replication i is bit-identical whether
+it is trained alone or with nine others.
+
+The decisions where the paper is silent or garbled (E's normalisation, gradients
+through the feedback, the word after t = 0, h(-1)) are listed and measured in
+``docs/training_decisions.md``; the defaults of :class:`TrainingSettings` are the
+decisions taken there.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, fields
+
+import numpy as np
+
+from .bptt import NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
+from .errors import InputError
+from .fileio import save_npz
+from .network import N_INPUT, PARAM_SHAPES, init_params, stack_params
+
+#: Format version written into controller files.
+CONTROLLERS_FORMAT = 1
+
+#: Epochs to threshold reported by the paper (fastest, slowest, "most below by").
+PAPER_EPOCHS_FASTEST = 22_695
+PAPER_EPOCHS_SLOWEST = 42_254
+PAPER_EPOCHS_MOST = 28_000
+
+
+@dataclass(frozen=True)
+class TrainingSettings:
+    """The training recipe. Defaults: the paper's numbers and the decisions of the docs."""
+
+    learning_rate: float = 0.2  #: eta of Eq. 4 (paper: 0.2)
+    momentum: float = 0.3  #: alpha of Eq. 4 (paper: 0.3)
+    threshold: float = 0.001  #: stop when E < threshold (paper: 0.001)
+    max_epochs: int = 100_000  #: cap; a replication not below threshold by then is "not converged"
+    init_scale: float = 0.01  #: initial weights uniform in [-init_scale, init_scale] (paper: 0.01)
+    normalisation: str = "sum"  #: factor c of L and E: "sum", "sequence" or "mean" (see bptt)
+    feedback_gradient: bool = True  #: BPTT through the fed-back 0.9 y(t)
+    word_after_start: str = "recorded"  #: m* after t = 0: "recorded" (the word) or "zero"
+    record_every: int = 10  #: record the error curves every this many epochs
+
+    def validate(self) -> None:
+        """Raise :class:`InputError` with one line if a setting is out of range."""
+        if not (np.isfinite(self.learning_rate) and self.learning_rate > 0):
+            raise InputError(f"learning rate must be a positive number, not {self.learning_rate}")
+        if not (np.isfinite(self.momentum) and 0 <= self.momentum < 1):
+            raise InputError(f"momentum must be in [0, 1), not {self.momentum}")
+        if not (np.isfinite(self.threshold) and self.threshold > 0):
+            raise InputError(f"threshold must be a positive number, not {self.threshold}")
+        if int(self.max_epochs) != self.max_epochs or self.max_epochs < 0:
+            raise InputError(f"max epochs must be a whole number >= 0, not {self.max_epochs}")
+        if not (np.isfinite(self.init_scale) and self.init_scale > 0):
+            raise InputError(f"init scale must be a positive number, not {self.init_scale}")
+        if self.normalisation not in NORMALISATIONS:
+            raise InputError(
+                f"normalisation must be one of {', '.join(NORMALISATIONS)}, not {self.normalisation!r}"
+            )
+        if self.word_after_start not in WORD_MODES:
+            raise InputError(
+                f"word_after_start must be one of {', '.join(WORD_MODES)}, not {self.word_after_start!r}"
+            )
+        if int(self.record_every) != self.record_every or self.record_every < 1:
+            raise InputError(f"record_every must be a whole number >= 1, not {self.record_every}")
+
+
+@dataclass
+class TrainingResult:
+    """R trained controllers with their history.
+
+    Per-replication arrays have shape (R,); curves have shape (K, R) with K recorded
+    epochs ``curve_epochs`` (every ``settings.record_every`` epochs, plus the last one).
+    After a replication stops, its curve holds its final values.
+    """
+
+    params: dict[str, np.ndarray]  #: stacked parameters, ``w_hx`` of shape (R, 10, 8), ...
+    epochs: np.ndarray  #: updates until E < threshold (or max_epochs if not converged), int
+    converged: np.ndarray  #: E < threshold reached within max_epochs, bool
+    E: np.ndarray  #: final E (Eq. 3 as interpreted, normalised as in settings)
+    sse: np.ndarray  #: final plain sum of squared errors over S (T-1) 8 outputs
+    mse: np.ndarray  #: final mean squared error (sse / (S (T-1) 8))
+    max_abs: np.ndarray  #: final largest |y* - y| (activation units)
+    curve_epochs: np.ndarray  #: (K,) epochs at which the curves were recorded
+    curve_E: np.ndarray  #: (K, R)
+    curve_sse: np.ndarray  #: (K, R)
+    curve_max_abs: np.ndarray  #: (K, R)
+    settings: TrainingSettings = field(default_factory=TrainingSettings)
+    seed: int = 0
+    replication_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+
+    @property
+    def n_replications(self) -> int:
+        """Number of replications R."""
+        return int(self.epochs.shape[0])
+
+    def summary_rows(self) -> list[dict[str, float | int | bool]]:
+        """One dict per replication: id, epochs, converged, E, sse, mse, max_abs."""
+        return [
+            {
+                "replication": int(self.replication_ids[r]),
+                "epochs": int(self.epochs[r]),
+                "converged": bool(self.converged[r]),
+                "E": float(self.E[r]),
+                "sse": float(self.sse[r]),
+                "mse": float(self.mse[r]),
+                "max_abs": float(self.max_abs[r]),
+            }
+            for r in range(self.n_replications)
+        ]
+
+
+#: progress(epoch, E of every replication (R,), done mask (R,)) - called every few hundred epochs.
+ProgressCallback = Callable[[int, np.ndarray, np.ndarray], None]
+
+
+def initial_params(n_replications: int, seed: int, init_scale: float = 0.01) -> dict[str, np.ndarray]:
+    """Stacked initial parameters; replication i from ``default_rng([seed, i])``."""
+    return stack_params(
+        [init_params(np.random.default_rng([seed, i]), scale=init_scale) for i in range(n_replications)]
+    )
+
+
+def train_replications(
+    training_set: np.ndarray,
+    n_replications: int = 10,
+    seed: int = 0,
+    settings: TrainingSettings | None = None,
+    *,
+    progress: ProgressCallback | None = None,
+    progress_every: int = 500,
+    **overrides: object,
+) -> TrainingResult:
+    """Train R controllers together, each until its own E < threshold (or max_epochs).
+
+    Args:
+        training_set: s*, shape (S, T, 8), values in [0, 1] (the paper: (6, 30, 8)).
+        n_replications: R >= 1.
+        seed: >= 0; replication i starts from ``default_rng([seed, i])``.
+        settings: the recipe; keyword ``overrides`` replace single fields
+            (e.g. ``max_epochs=5000``).
+        progress: optional callback, see :data:`ProgressCallback`.
+        progress_every: call ``progress`` every this many epochs.
+
+    Returns:
+        A :class:`TrainingResult`.
+    """
+    settings = settings or TrainingSettings()
+    if overrides:
+        settings = TrainingSettings(**{**asdict(settings), **overrides})
+    settings.validate()
+    s_star = np.asarray(training_set, dtype=float)
+    check_training_set(s_star)
+    if int(n_replications) != n_replications or n_replications < 1:
+        raise InputError(f"number of replications must be a whole number >= 1, not {n_replications}")
+    if int(seed) != seed or seed < 0:
+        raise InputError(f"seed must be a whole number >= 0, not {seed}")
+    n_rep, max_epochs, every = int(n_replications), int(settings.max_epochs), int(settings.record_every)
+    lr, mom, thr = settings.learning_rate, settings.momentum, settings.threshold
+    n_out = s_star.shape[0] * (s_star.shape[1] - 1) * N_INPUT
+
+    w_h_all, w_y_all = fuse_params(initial_params(n_rep, seed, settings.init_scale))
+    epochs = np.full(n_rep, max_epochs, dtype=np.int64)
+    converged = np.zeros(n_rep, dtype=bool)
+    final = {k: np.full(n_rep, np.nan) for k in ("E", "sse", "max_abs")}
+    n_rec = max_epochs // every + 2
+    curve_epochs = np.zeros(n_rec, dtype=np.int64)
+    curves = {k: np.full((n_rec, n_rep), np.nan) for k in ("E", "sse", "max_abs")}
+    last_E = np.full(n_rep, np.nan)
+
+    def make_engine(n: int) -> BatchedBPTT:
+        return BatchedBPTT(
+            s_star,
+            n,
+            normalisation=settings.normalisation,
+            feedback_gradient=settings.feedback_gradient,
+            word_after_start=settings.word_after_start,
+        )
+
+    active = np.arange(n_rep)  # replications still training, in order
+    w_h, w_y = w_h_all.copy(), w_y_all.copy()
+    v_h, v_y = np.zeros_like(w_h), np.zeros_like(w_y)  # Delta w(n) of Eq. 4
+    engine = make_engine(n_rep)
+    k = 0
+    for epoch in range(max_epochs + 1):
+        m, g_h, g_y = engine.run(w_h, w_y)
+        last_E[active] = m.E
+        record = epoch % every == 0 or epoch == max_epochs
+        if record:
+            curve_epochs[k] = epoch
+            curves["E"][k, active] = m.E
+            curves["sse"][k, active] = m.sse
+            curves["max_abs"][k, active] = m.max_abs
+            k += 1
+        done = m.E < thr
+        if epoch == max_epochs:
+            done[:] = True
+        if done.any():  # freeze: keep the weights that gave E < threshold, drop them from the batch
+            idx = active[done]
+            w_h_all[idx], w_y_all[idx] = w_h[done], w_y[done]
+            epochs[idx] = epoch
+            converged[idx] = m.E[done] < thr
+            final["E"][idx], final["sse"][idx], final["max_abs"][idx] = (
+                m.E[done],
+                m.sse[done],
+                m.max_abs[done],
+            )
+            if not record:  # make the curves end exactly at the stop epoch
+                curves["E"][k, idx], curves["sse"][k, idx], curves["max_abs"][k, idx] = (
+                    m.E[done],
+                    m.sse[done],
+                    m.max_abs[done],
+                )
+            keep = ~done
+            active = active[keep]
+            if active.size == 0:
+                if not record:
+                    curve_epochs[k] = epoch
+                    k += 1
+                break
+            w_h, w_y, v_h, v_y = w_h[keep], w_y[keep], v_h[keep], v_y[keep]
+            g_h, g_y = g_h[keep], g_y[keep]
+            engine = make_engine(active.size)
+        if progress is not None and epoch % progress_every == 0:
+            progress(epoch, last_E.copy(), ~np.isin(np.arange(n_rep), active))
+        # Eq. 4: Delta w(n+1) = -eta dL/dw + alpha Delta w(n); batch mode, one update per epoch
+        v_h *= mom
+        v_h -= lr * g_h
+        v_y *= mom
+        v_y -= lr * g_y
+        w_h += v_h
+        w_y += v_y
+    if progress is not None:
+        progress(int(epochs.max()), last_E.copy(), np.ones(n_rep, dtype=bool))
+
+    # trim the curves and hold each replication's final value after it stopped
+    curve_epochs = curve_epochs[:k]
+    for name in curves:
+        c = curves[name][:k]
+        for r in range(n_rep):
+            after = curve_epochs >= epochs[r]
+            c[after, r] = final[name][r]
+        curves[name] = c
+    return TrainingResult(
+        params=split_params(w_h_all, w_y_all),
+        epochs=epochs,
+        converged=converged,
+        E=final["E"],
+        sse=final["sse"],
+        mse=final["sse"] / n_out,
+        max_abs=final["max_abs"],
+        curve_epochs=curve_epochs,
+        curve_E=curves["E"],
+        curve_sse=curves["sse"],
+        curve_max_abs=curves["max_abs"],
+        settings=settings,
+        seed=int(seed),
+        replication_ids=np.arange(n_rep, dtype=np.int64),
+    )
+
+
+# ----------------------------------------------------------------------------------
+# Files
+# ----------------------------------------------------------------------------------
+
+_PER_REP = ("epochs", "converged", "E", "sse", "mse", "max_abs", "replication_ids")
+_CURVES = ("curve_E", "curve_sse", "curve_max_abs")
+
+
+def save_controllers(path: str | os.PathLike[str], result: TrainingResult) -> None:
+    """Save trained controllers, settings, seed, epochs and errors to ``path`` (.npz, atomic).
+
+    The file loads with ``numpy.load(path, allow_pickle=False)``; settings are stored as
+    a JSON string.
+    """
+    arrays: dict[str, np.ndarray] = {
+        f"param_{k}": np.asarray(v, dtype=np.float64) for k, v in result.params.items()
+    }
+    for name in _PER_REP:
+        arrays[name] = np.asarray(getattr(result, name))
+    arrays["curve_epochs"] = np.asarray(result.curve_epochs, dtype=np.int64)
+    for name in _CURVES:
+        arrays[name] = np.asarray(getattr(result, name), dtype=np.float64)
+    arrays["seed"] = np.asarray(result.seed, dtype=np.int64)
+    arrays["settings_json"] = np.asarray(json.dumps(asdict(result.settings), sort_keys=True))
+    arrays["format_version"] = np.asarray(CONTROLLERS_FORMAT, dtype=np.int64)
+    save_npz(path, **arrays)
+
+
+def _read_npz(path: str | os.PathLike[str], what: str) -> dict[str, np.ndarray]:
+    """Read every array of an .npz eagerly; one InputError for any unreadable file."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except FileNotFoundError:
+        raise InputError(f"{what} file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise InputError(f"{what} file {str(path)!r} is a folder, not an .npz file") from None
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(
+            f"{what} file {str(path)!r} is not a readable .npz (truncated or corrupt? {reason})"
+        ) from None
+
+
+def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
+    """Load controllers saved by :func:`save_controllers`, checking everything at once.
+
+    Raises :class:`InputError` (one line) for a missing, truncated or corrupt file,
+    missing keys, wrong shapes or dtypes, and NaN or infinite values.
+    """
+    data = _read_npz(path, "controllers")
+    where = f"controllers file {str(path)!r}"
+    needed = (
+        [f"param_{k}" for k in PARAM_SHAPES]
+        + list(_PER_REP)
+        + ["curve_epochs", *_CURVES, "seed", "settings_json"]
+    )
+    missing = [k for k in needed if k not in data]
+    if missing:
+        raise InputError(f"{where} lacks {', '.join(missing)}; is it a file written by 'train'?")
+    n_rep = data["epochs"].shape[0] if data["epochs"].ndim == 1 else -1
+    if n_rep < 1:
+        raise InputError(f"{where}: 'epochs' must be a 1-d array with one entry per replication")
+    params = {}
+    for k, shape in PARAM_SHAPES.items():
+        a = data[f"param_{k}"]
+        if a.shape != (n_rep, *shape) or a.dtype.kind != "f":
+            raise InputError(
+                f"{where}: {k} has shape {a.shape} ({a.dtype}), expected {(n_rep, *shape)} floats"
+            )
+        if not np.all(np.isfinite(a)):
+            raise InputError(f"{where}: {k} contains NaN or infinite values")
+        params[k] = a.astype(np.float64)
+    for name in _PER_REP:
+        if data[name].shape != (n_rep,):
+            raise InputError(f"{where}: {name} has shape {data[name].shape}, expected ({n_rep},)")
+    for name in ("E", "sse", "mse", "max_abs"):
+        if not np.all(np.isfinite(data[name])):
+            raise InputError(f"{where}: {name} contains NaN or infinite values")
+    n_k = data["curve_epochs"].shape[0] if data["curve_epochs"].ndim == 1 else -1
+    for name in _CURVES:
+        if data[name].shape != (n_k, n_rep):
+            raise InputError(f"{where}: {name} has shape {data[name].shape}, expected ({n_k}, {n_rep})")
+    try:
+        raw = json.loads(str(data["settings_json"]))
+        known = {f.name for f in fields(TrainingSettings)}
+        settings = TrainingSettings(**{k: v for k, v in raw.items() if k in known})
+        settings.validate()
+    except (ValueError, TypeError, InputError) as exc:
+        raise InputError(f"{where}: settings are unreadable ({exc})") from None
+    return TrainingResult(
+        params=params,
+        epochs=data["epochs"].astype(np.int64),
+        converged=data["converged"].astype(bool),
+        E=data["E"].astype(float),
+        sse=data["sse"].astype(float),
+        mse=data["mse"].astype(float),
+        max_abs=data["max_abs"].astype(float),
+        curve_epochs=data["curve_epochs"].astype(np.int64),
+        curve_E=data["curve_E"].astype(float),
+        curve_sse=data["curve_sse"].astype(float),
+        curve_max_abs=data["curve_max_abs"].astype(float),
+        settings=settings,
+        seed=int(data["seed"]),
+        replication_ids=data["replication_ids"].astype(np.int64),
+    )
+
+
+def check_training_set(s_star: np.ndarray, where: str = "training set") -> None:
+    """Raise :class:`InputError` unless ``s_star`` is a finite float array (S>=1, T>=2, 8) in [0, 1]."""
+    if s_star.ndim != 3 or s_star.shape[0] < 1 or s_star.shape[1] < 2 or s_star.shape[2] != N_INPUT:
+        raise InputError(
+            f"{where} has shape {s_star.shape}; expected (sequences >= 1, steps >= 2, {N_INPUT}), "
+            "e.g. (6, 30, 8)"
+        )
+    if not np.all(np.isfinite(s_star)):
+        raise InputError(f"{where} contains NaN or infinite values")
+    if s_star.min() < 0 or s_star.max() > 1:
+        raise InputError(
+            f"{where} has values in [{s_star.min():.3g}, {s_star.max():.3g}]; all must be in [0, 1]"
+        )
+
+
+def load_training_set(path: str | os.PathLike[str]) -> np.ndarray:
+    """Load and check a training set .npz (key ``"training_set"``); return float64 (S, T, 8)."""
+    data = _read_npz(path, "training-set")
+    where = f"training set in {str(path)!r}"
+    if "training_set" not in data:
+        raise InputError(
+            f"{str(path)!r} has no array 'training_set' (it has: {', '.join(sorted(data)) or 'none'})"
+        )
+    a = data["training_set"]
+    if a.dtype.kind not in "fiub":
+        raise InputError(f"{where} has dtype {a.dtype}; expected numbers")
+    a = a.astype(np.float64)
+    check_training_set(a, where)
+    return a
+
+
+def synthetic_training_set(n_steps: int = 30) -> np.ndarray:
+    """A stand-in training set of the paper's layout, (6, n_steps, 8), for tests and development.
+
+    Sequences 0-2: sphere, box, cylinder with roundness 0.87, 0.71, 0.43; 3-5: the same
+    with roundness 0. The shoulder ramps up until contact; touch is a short pulse
+    (sphere, rolls away), a long one (box, slides) or stays on (cylinder, blocks the
+    arm, which stops); the neck follows the object. Not a recording: shapes and value
+    ranges only.
+    """
+    t = np.arange(n_steps, dtype=float)
+    out = np.zeros((6, n_steps, N_INPUT))
+    roundness = (0.87, 0.71, 0.43)
+    for k in range(3):
+        contact = n_steps // 3 + k - 1
+        shoulder = np.clip(0.2 + 0.6 * t / n_steps, 0, 1)
+        touch = np.zeros(n_steps)
+        if k == 0:
+            touch[contact : contact + 2] = 1
+        elif k == 1:
+            touch[contact : contact + n_steps // 4] = 1
+        else:
+            touch[contact:] = 1
+            shoulder = np.where(t < contact, shoulder, shoulder[contact])
+        moved = np.clip(t - contact, 0, None) / n_steps
+        pan = 0.5 + (0.4, 0.2, 0.0)[k] * moved
+        tilt = 0.4 + (0.3, 0.1, 0.0)[k] * moved
+        for j, rnd in ((k, roundness[k]), (k + 3, 0.0)):
+            out[j, :, 0], out[j, :, 1], out[j, :, 2], out[j, :, 3] = shoulder, pan, tilt, touch
+            out[j, :, 4] = rnd
+            out[j, :, 5 + k] = 1.0
+    return out

@@ -1,0 +1,110 @@
+"""Tests of the hand-written BPTT: gradient check, batched == single, closed-loop forward."""
+
+import numpy as np
+import pytest
+
+from icubwords_lib import bptt
+from icubwords_lib import network as net
+from icubwords_lib.training import synthetic_training_set
+
+
+@pytest.fixture(scope="module")
+def s_star():
+    return synthetic_training_set()
+
+
+def _random_params(seed, scale):
+    rng = np.random.default_rng(seed)
+    return {k: rng.uniform(-scale, scale, s) for k, s in net.PARAM_SHAPES.items()}
+
+
+def test_gradient_check_near_init(s_star):
+    p = net.init_params(np.random.default_rng(0))
+    assert bptt.gradient_check(p, s_star) < 1e-6
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_gradient_check_far_from_init(s_star, seed):
+    assert bptt.gradient_check(_random_params(seed, 2.0), s_star) < 1e-6
+
+
+@pytest.mark.parametrize("kw", [{"normalisation": "mean"}, {"word_after_start": "zero"}])
+def test_gradient_check_other_settings(s_star, kw):
+    assert bptt.gradient_check(_random_params(3, 1.0), s_star[:, :12], **kw) < 1e-6
+
+
+def test_gradient_check_detects_a_wrong_gradient(s_star, monkeypatch):
+    """The check must fail when the gradient is wrong: drop the closed-loop term."""
+    p = _random_params(4, 1.0)
+    real = bptt.loss_and_gradients
+
+    def wrong(params, training_set, **kw):
+        kw["feedback_gradient"] = False
+        return real(params, training_set, **kw)
+
+    monkeypatch.setattr(bptt, "loss_and_gradients", wrong)
+    assert bptt.gradient_check(p, s_star[:, :10]) > 1e-3
+
+
+def test_loss_and_gradients_shapes_and_value(s_star):
+    p = _random_params(5, 1.0)
+    loss, g = bptt.loss_and_gradients(p, s_star)
+    assert isinstance(loss, float)
+    assert set(g) == set(p) and all(g[k].shape == p[k].shape for k in p)
+    fwd = bptt.forward_closed_loop(p, s_star)
+    assert fwd["y"].shape == (6, 29, 8)
+    assert loss == pytest.approx(0.5 * np.sum((fwd["y"] - s_star[:, 1:]) ** 2), rel=1e-12)
+
+
+def test_closed_loop_inputs_follow_the_mixing_rule(s_star):
+    p = _random_params(6, 1.0)
+    fwd = bptt.forward_closed_loop(p, s_star)
+    np.testing.assert_array_equal(fwd["x"][:, 0], s_star[:, 0])  # first input: the recorded pattern
+    np.testing.assert_allclose(fwd["x"][:, 1:], 0.1 * s_star[:, 1:-1] + 0.9 * fwd["y"][:, :-1], rtol=1e-14)
+    fz = bptt.forward_closed_loop(p, s_star, word_after_start="zero")
+    np.testing.assert_allclose(fz["x"][:, 1:, 5:], 0.9 * fz["y"][:, :-1, 5:], rtol=1e-14)
+
+
+@pytest.mark.parametrize("feedback", [True, False])
+@pytest.mark.parametrize("word", ["recorded", "zero"])
+@pytest.mark.parametrize("norm", ["sum", "mean"])
+def test_batched_equals_single(s_star, feedback, word, norm):
+    ps = [_random_params(10 + r, 2.0 if r % 2 else 0.01) for r in range(3)]
+    kw = {"feedback_gradient": feedback, "word_after_start": word, "normalisation": norm}
+    losses, grads = bptt.batched_loss_and_gradients(net.stack_params(ps), s_star, **kw)
+    assert losses.shape == (3,)
+    for r, p in enumerate(ps):
+        loss, g = bptt.loss_and_gradients(p, s_star, **kw)
+        assert losses[r] == pytest.approx(loss, rel=1e-12, abs=1e-15)
+        for k in p:
+            assert grads[k].shape == (3, *p[k].shape)
+            np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-10, atol=1e-13 * np.abs(g[k]).max())
+
+
+def test_batched_metrics(s_star):
+    p = _random_params(20, 1.0)
+    w_h, w_y = bptt.fuse_params(net.stack_params([p]))
+    m, _, _ = bptt.BatchedBPTT(s_star, 1).run(w_h, w_y)
+    ref = bptt.fit_metrics(bptt.forward_closed_loop(p, s_star)["y"], s_star[:, 1:])
+    assert m.E[0] == pytest.approx(ref["E"], rel=1e-10)
+    assert m.sse[0] == pytest.approx(ref["sse"], rel=1e-10)
+    assert m.max_abs[0] == pytest.approx(ref["max_abs"], rel=1e-10)
+
+
+def test_fuse_split_roundtrip():
+    p = net.stack_params([_random_params(r, 1.0) for r in range(2)])
+    q = bptt.split_params(*bptt.fuse_params(p))
+    assert all(np.array_equal(p[k], q[k]) for k in p)
+
+
+def test_bad_normalisation_raises(s_star):
+    with pytest.raises(ValueError):
+        bptt.loss_and_gradients(_random_params(0, 1.0), s_star, normalisation="median")
+
+
+def test_no_autograd_library_imported():
+    import icubwords_lib.bptt as mod
+
+    src = open(mod.__file__).read()
+    for lib in ("torch", "jax", "autograd", "tensorflow"):
+        assert f"import {lib}" not in src

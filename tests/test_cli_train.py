@@ -1,0 +1,111 @@
+"""Tests of the ``train`` command: a short run, and one-line errors with exit status 2."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from icubwords_lib import cli
+from icubwords_lib.training import load_controllers, synthetic_training_set
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def data_file(tmp_path):
+    path = tmp_path / "ts.npz"
+    np.savez(path, training_set=synthetic_training_set())
+    return path
+
+
+def _one_line_error(capsys, argv):
+    code = cli.main(argv)
+    err = capsys.readouterr().err
+    assert code == 2
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def test_train_short_run(tmp_path, data_file, capsys):
+    out = tmp_path / "out"
+    code = cli.main(
+        [
+            "train",
+            "--data",
+            str(data_file),
+            "--out",
+            str(out),
+            "--replications",
+            "2",
+            "--max-epochs",
+            "30",
+            "--no-progress",
+        ]
+    )
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "epochs" in printed and len(printed.splitlines()) >= 3
+    res = load_controllers(out / "controllers.npz")
+    assert res.n_replications == 2 and np.all(res.epochs <= 30)
+    assert (out / "fig5_training.png").stat().st_size > 1000
+
+
+def test_bad_arguments(tmp_path, data_file, capsys):
+    out = str(tmp_path / "o")
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["train", "--data", str(data_file), "--out", out, "--replications", "0"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "replications" in err
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["train", "--data", str(data_file), "--out", out, "--seed", "x"])
+    assert exc.value.code == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["train", "--out", out])
+    assert exc.value.code == 2
+
+
+def test_bad_data_files(tmp_path, capsys):
+    out = str(tmp_path / "o")
+    s = synthetic_training_set()
+    cases = {
+        "shape.npz": {"training_set": s[:, :, :5]},
+        "range.npz": {"training_set": s * 2},
+        "nan.npz": {"training_set": np.where(s == 1, np.nan, s)},
+        "key.npz": {"x": s},
+    }
+    for name, arrays in cases.items():
+        np.savez(tmp_path / name, **arrays)
+        line = _one_line_error(capsys, ["train", "--data", str(tmp_path / name), "--out", out])
+        assert "error" in line
+    (tmp_path / "junk.npz").write_bytes(b"not a zip file")
+    _one_line_error(capsys, ["train", "--data", str(tmp_path / "junk.npz"), "--out", out])
+    _one_line_error(capsys, ["train", "--data", str(tmp_path / "none.npz"), "--out", out])
+
+
+def test_subprocess_bad_data_has_no_traceback(tmp_path):
+    np.savez(tmp_path / "bad.npz", training_set=np.full((6, 30, 8), 3.0))
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "icubwords_lib",
+            "train",
+            "--data",
+            str(tmp_path / "bad.npz"),
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=60,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

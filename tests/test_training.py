@@ -1,0 +1,165 @@
+"""Tests of training: error decreases, freezing at threshold, 1 vs 10 replications, files."""
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from icubwords_lib import training as tr
+from icubwords_lib.errors import InputError
+
+
+@pytest.fixture(scope="module")
+def s_star():
+    return tr.synthetic_training_set()
+
+
+@pytest.fixture(scope="module")
+def short_run(s_star):
+    return tr.train_replications(s_star, 3, seed=1, max_epochs=200, threshold=1e-12)
+
+
+def test_training_reduces_error(short_run):
+    assert short_run.curve_E.shape == (len(short_run.curve_epochs), 3)
+    assert np.all(short_run.curve_E[-1] < 0.8 * short_run.curve_E[0])
+    assert np.all(short_run.curve_sse[-1] < short_run.curve_sse[0])
+    assert not short_run.converged.any()
+    assert np.all(short_run.epochs == 200)
+
+
+def test_one_vs_ten_replications_identical(s_star):
+    ten = tr.train_replications(s_star, 10, seed=7, max_epochs=60, record_every=5)
+    one = tr.train_replications(s_star, 1, seed=7, max_epochs=60, record_every=5)
+    for k in one.params:
+        assert np.array_equal(one.params[k][0], ten.params[k][0])
+    assert np.array_equal(one.curve_E[:, 0], ten.curve_E[:, 0])
+    assert one.E[0] == ten.E[0]
+    # and different seeds give different controllers
+    assert not np.array_equal(ten.params["w_hx"][0], ten.params["w_hx"][1])
+
+
+def test_replication_freezes_at_its_threshold_epoch(s_star):
+    # with a threshold between the replications' errors at some epoch, each stops on its own
+    probe = tr.train_replications(s_star, 4, seed=2, max_epochs=150, normalisation="mean", threshold=1e-12)
+    thr = float(np.median(probe.curve_E[-1]))
+    res = tr.train_replications(
+        s_star, 4, seed=2, max_epochs=150, normalisation="mean", threshold=thr, record_every=1
+    )
+    assert res.converged.any() and not res.converged.all()
+    for r in range(4):
+        if res.converged[r]:
+            n = res.epochs[r]
+            assert res.E[r] < thr
+            assert res.curve_E[res.curve_epochs == n - 1, r][0] >= thr  # not below one epoch earlier
+            # frozen: the curve holds the final value afterwards
+            assert np.all(res.curve_E[res.curve_epochs >= n, r] == res.E[r])
+            # the saved weights are the ones of that epoch: retraining with max_epochs=n gives them
+            alone = tr.train_replications(
+                s_star, r + 1, seed=2, max_epochs=int(n), normalisation="mean", threshold=1e-12
+            )
+            assert np.array_equal(alone.params["w_yh"][r], res.params["w_yh"][r])
+        else:
+            assert res.epochs[r] == 150 and res.E[r] >= thr
+
+
+def test_momentum_update_matches_eq4(s_star):
+    from icubwords_lib import bptt
+
+    res = tr.train_replications(s_star, 1, seed=3, max_epochs=2, threshold=1e-12)
+    p0 = tr.initial_params(1, 3)
+    _, g0 = bptt.batched_loss_and_gradients(p0, s_star)
+    p1 = {k: p0[k] - 0.2 * g0[k] for k in p0}
+    _, g1 = bptt.batched_loss_and_gradients(p1, s_star)
+    p2 = {k: p1[k] + (-0.2 * g1[k] + 0.3 * (-0.2 * g0[k])) for k in p0}
+    for k in p0:
+        np.testing.assert_allclose(res.params[k], p2[k], rtol=1e-12, atol=1e-15)
+
+
+def test_save_load_roundtrip(tmp_path, short_run):
+    path = tmp_path / "c.npz"
+    tr.save_controllers(path, short_run)
+    with np.load(path, allow_pickle=False) as d:
+        assert "settings_json" in d.files
+    back = tr.load_controllers(path)
+    for k in short_run.params:
+        assert np.array_equal(back.params[k], short_run.params[k])
+    assert np.array_equal(back.epochs, short_run.epochs)
+    assert np.array_equal(back.curve_E, short_run.curve_E)
+    assert back.settings == short_run.settings and back.seed == 1
+
+
+def _resave(src, dst, **changes):
+    with np.load(src, allow_pickle=False) as d:
+        arrays = {k: d[k] for k in d.files}
+    arrays.update(changes)
+    np.savez(dst, **arrays)
+
+
+def test_load_errors(tmp_path, short_run):
+    good = tmp_path / "good.npz"
+    tr.save_controllers(good, short_run)
+    raw = good.read_bytes()
+    (tmp_path / "trunc.npz").write_bytes(raw[: len(raw) // 2])
+    with pytest.raises(InputError, match="truncated or corrupt"):
+        tr.load_controllers(tmp_path / "trunc.npz")
+    bad = short_run.params["w_hx"].copy()
+    bad[0, 0, 0] = np.nan
+    _resave(good, tmp_path / "nan.npz", param_w_hx=bad)
+    with pytest.raises(InputError, match="NaN"):
+        tr.load_controllers(tmp_path / "nan.npz")
+    _resave(good, tmp_path / "shape.npz", param_w_hh=np.zeros((3, 10, 9)))
+    with pytest.raises(InputError, match="w_hh has shape"):
+        tr.load_controllers(tmp_path / "shape.npz")
+    with pytest.raises(InputError, match="does not exist"):
+        tr.load_controllers(tmp_path / "missing.npz")
+    np.savez(tmp_path / "other.npz", a=np.zeros(3))
+    with pytest.raises(InputError, match="lacks"):
+        tr.load_controllers(tmp_path / "other.npz")
+    _resave(good, tmp_path / "settings.npz", settings_json=np.asarray(json.dumps({"momentum": 5.0})))
+    with pytest.raises(InputError, match="settings"):
+        tr.load_controllers(tmp_path / "settings.npz")
+    assert zipfile.is_zipfile(good)
+
+
+def test_load_training_set(tmp_path, s_star):
+    np.savez(tmp_path / "ok.npz", training_set=s_star)
+    np.testing.assert_array_equal(tr.load_training_set(tmp_path / "ok.npz"), s_star)
+    np.savez(tmp_path / "shape.npz", training_set=s_star[:, :, :7])
+    with pytest.raises(InputError, match="shape"):
+        tr.load_training_set(tmp_path / "shape.npz")
+    high = s_star.copy()
+    high[0, 0, 0] = 1.5
+    np.savez(tmp_path / "high.npz", training_set=high)
+    with pytest.raises(InputError, match=r"\[0, 1\]"):
+        tr.load_training_set(tmp_path / "high.npz")
+    nan = s_star.copy()
+    nan[1, 2, 3] = np.nan
+    np.savez(tmp_path / "nan.npz", training_set=nan)
+    with pytest.raises(InputError, match="NaN"):
+        tr.load_training_set(tmp_path / "nan.npz")
+    np.savez(tmp_path / "key.npz", data=s_star)
+    with pytest.raises(InputError, match="no array 'training_set'"):
+        tr.load_training_set(tmp_path / "key.npz")
+
+
+def test_bad_settings_raise(s_star):
+    with pytest.raises(InputError):
+        tr.train_replications(s_star, 0)
+    with pytest.raises(InputError):
+        tr.train_replications(s_star, 1, momentum=1.5)
+    with pytest.raises(InputError):
+        tr.train_replications(s_star, 1, seed=-1)
+
+
+def test_progress_callback_is_called(s_star):
+    calls = []
+    tr.train_replications(
+        s_star,
+        2,
+        max_epochs=20,
+        progress=lambda e, E, d: calls.append((e, E.shape, d.copy())),
+        progress_every=10,
+    )
+    assert calls[0][0] == 0 and calls[0][1] == (2,)
+    assert calls[-1][2].all()
