@@ -21,6 +21,8 @@ from .errors import InputError
 COMMAND_MODULES: tuple[str, ...] = (
     "icubwords_lib.cli_world",
     "icubwords_lib.cli_train",
+    "icubwords_lib.cli_experiments",
+    "icubwords_lib.cli_reproduce",
 )
 
 PROG = "python -m icubwords_lib"

@@ -44,8 +44,9 @@ class ObjectSpec:
         size: metres; sphere ``(diameter,)``, box ``(length, width, height)`` with
             the length along the hand's path, cylinder ``(diameter, length)``.
         lying: a cylinder lies on its side (axis horizontal) instead of standing.
-        axis_along_path: for a lying cylinder, the axis points along the hand's path
-            (it slides) instead of along the arm (it rolls).
+        axis_angle_deg: for a lying cylinder, the angle (deg) of its axis from the
+            arm's direction (0: along the arm, the push rolls it) towards the hand's
+            path (90: along the path, the push slides it).
         fixed: static body attached to the desk (never moves).
         mass: kg (ignored when fixed).
         lateral_friction, rolling_friction, spinning_friction, restitution: Bullet's
@@ -59,7 +60,7 @@ class ObjectSpec:
     shape: str
     size: tuple[float, ...]
     lying: bool = False
-    axis_along_path: bool = False
+    axis_angle_deg: float = 0.0
     fixed: bool = False
     mass: float = 0.1
     lateral_friction: float = 0.5
@@ -131,7 +132,7 @@ ROLLING_CYLINDER = dataclasses.replace(
 SLIDING_CYLINDER = dataclasses.replace(
     ROLLING_CYLINDER,
     name="sliding-cylinder",
-    axis_along_path=True,
+    axis_angle_deg=90.0,
     lateral_friction=0.5,
     rgba=(0.75, 0.6, 0.15, 1.0),
 )

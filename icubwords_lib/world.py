@@ -248,14 +248,17 @@ class World:
         pos[:2] += self.offset
         heading = path_direction(s)
         if o.shape == "cylinder" and o.lying:
-            # Lying cylinder: its axis (local z) horizontal, along the arm (rolls) or along the hand's
-            # path (slides). For the sliding one the axis follows the hand's heading where the hand
-            # meets its near end face (half a length before the centre on the arc), so the push is
-            # head-on.
-            if o.axis_along_path:
-                axis_yaw = heading - (o.size[1] / 2) / s.object_radius
-            else:
-                axis_yaw = heading - math.pi / 2
+            # Lying cylinder: its axis (local z) horizontal, turned axis_angle_deg from the arm's
+            # direction (rolls) towards the hand's path (slides). Along the path, the axis follows the
+            # hand's heading where the hand meets the near end face (half a length before the
+            # centre on the arc), so that the push is head-on.
+            frac = o.axis_angle_deg / 90.0
+            axis_yaw = (
+                heading
+                - math.pi / 2
+                + math.radians(o.axis_angle_deg)
+                - frac * (o.size[1] / 2) / s.object_radius
+            )
             orn = p.getQuaternionFromEuler([0, math.pi / 2, axis_yaw])
         else:
             orn = p.getQuaternionFromEuler([0, 0, heading])  # box: length along the hand's path

@@ -1,0 +1,205 @@
+"""What the words mean: Figure 7 and 8 runs, the probes for all controllers,
+the meaning map and the hidden-state trajectories.
+
+All runs are open loop without word input (the paper's "no linguistic input"),
+through :func:`icubwords_lib.experiments.open_loop_trial`.
+
+* :func:`choose_analysis_controller`: the paper used "the controller of
+  replication 2 ... the best one in the previous generalisation tests"; here the
+  controller with the highest mean success over the ``position`` and ``size``
+  conditions (ties: the higher NoLing rate, then the lower index).
+* :func:`probe_statistics`: each Figure 8 probe for every controller over many
+  trials (each with the battery's 5 mm position jitter), as label counts.
+* :func:`meaning_map`: the label given to a lying cylinder as two physical
+  properties are swept on a grid: the angle of its axis (0 deg: along the arm,
+  it rolls; 90 deg: along the hand's path, it slides) and its mass (light: it
+  moves; heavy: the arm's torque limit cannot move it, like a fixed object).
+* :func:`hidden_trajectories` / :func:`pca_project`: hidden activations of the
+  three training objects projected on their first two principal components, and
+  the distance between the categories over time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from .experiments import (
+    BatteryResult,
+    BatterySettings,
+    OpenLoopTrial,
+    open_loop_trial,
+    run_tasks,
+)
+from .objects import PROBE_OBJECTS, ROLLING_CYLINDER, TRAINING_OBJECTS, ObjectSpec
+from .world import DEFAULT_SETTINGS, WorldSettings
+
+
+def choose_analysis_controller(battery: BatteryResult) -> int:
+    """Index of the controller best in the generalisation tests (see the module docstring)."""
+    gen = (battery.rates("position") + battery.rates("size")) / 2
+    noling = battery.rates("noling")
+    order = sorted(range(len(gen)), key=lambda r: (-gen[r], -noling[r], r))
+    return int(order[0])
+
+
+def word_runs(
+    params: dict[str, np.ndarray],
+    objects: Sequence[str] = TRAINING_OBJECTS,
+    roundness_input: bool = True,
+    settings: WorldSettings = DEFAULT_SETTINGS,
+) -> dict[str, OpenLoopTrial]:
+    """Open-loop trials without word input for each object (Figure 7 and 8 runs)."""
+    return {
+        name: open_loop_trial(params, name, word=None, roundness_input=roundness_input, settings=settings)
+        for name in objects
+    }
+
+
+def _probe_task(task: tuple) -> tuple[int, str, int, int]:
+    controller, name, index, params, test, settings = task
+    rng = np.random.default_rng([test.seed, 100 + PROBE_OBJECTS.index(name), controller, index])
+    offset = rng.uniform(-test.jitter, test.jitter, size=2)
+    trial = open_loop_trial(
+        params, name, word=None, offset=(float(offset[0]), float(offset[1])), settings=settings
+    )
+    return controller, name, index, trial.label
+
+
+def probe_statistics(
+    controllers: Sequence[dict[str, np.ndarray]],
+    trials: int = 10,
+    test: BatterySettings | None = None,
+    workers: int = 1,
+    settings: WorldSettings = DEFAULT_SETTINGS,
+    progress: Callable[[int], None] | None = None,
+) -> dict:
+    """Label counts and rates of each probe, per controller and pooled (plain JSON).
+
+    Returns ``{probe: {"counts": [n1, n2, n3], "rates": [...], "per_controller": [[n1, n2, n3], ...],
+    "majority_label": L}}``.
+    """
+    test = test or BatterySettings()
+    tasks = [
+        (r, name, i, controllers[r], test, settings)
+        for name in PROBE_OBJECTS
+        for r in range(len(controllers))
+        for i in range(trials)
+    ]
+    results = run_tasks(_probe_task, tasks, workers, progress)
+    out = {}
+    for name in PROBE_OBJECTS:
+        per = np.zeros((len(controllers), 3), dtype=int)
+        for r, n, _, label in results:
+            if n == name:
+                per[r, label - 1] += 1
+        counts = per.sum(axis=0)
+        out[name] = {
+            "counts": counts.tolist(),
+            "rates": (counts / counts.sum()).round(4).tolist(),
+            "per_controller": per.tolist(),
+            "majority_label": int(np.argmax(counts)) + 1,
+        }
+    return out
+
+
+MAP_ANGLES_DEG: tuple[float, ...] = (0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 90.0)
+MAP_MASSES_KG: tuple[float, ...] = (0.05, 0.2, 0.8, 3.0, 10.0, 40.0)
+
+
+def map_object(angle_deg: float, mass: float) -> ObjectSpec:
+    """The lying cylinder with its axis turned ``angle_deg`` from the arm towards the path, of ``mass`` kg."""
+    return dataclasses.replace(
+        ROLLING_CYLINDER,
+        name=f"cylinder-{angle_deg:g}deg-{mass:g}kg",
+        axis_angle_deg=float(angle_deg),
+        mass=float(mass),
+    )
+
+
+def _map_task(task: tuple) -> tuple[int, int, int, float]:
+    i, j, angle, mass, params, settings = task
+    trial = open_loop_trial(params, map_object(angle, mass), word=None, settings=settings)
+    moved = float(np.linalg.norm(trial.trial.object_xyz[-1, :2] - trial.trial.object_xyz[0, :2]))
+    return i, j, trial.label, moved
+
+
+def meaning_map(
+    params: dict[str, np.ndarray],
+    angles_deg: Sequence[float] = MAP_ANGLES_DEG,
+    masses_kg: Sequence[float] = MAP_MASSES_KG,
+    workers: int = 1,
+    settings: WorldSettings = DEFAULT_SETTINGS,
+    progress: Callable[[int], None] | None = None,
+) -> dict:
+    """Labels (1-3) on the (mass, angle) grid; also how far the object moved (m)."""
+    tasks = [
+        (i, j, a, m, params, settings) for i, m in enumerate(masses_kg) for j, a in enumerate(angles_deg)
+    ]
+    labels = np.zeros((len(masses_kg), len(angles_deg)), dtype=int)
+    moved = np.zeros_like(labels, dtype=float)
+    for i, j, label, dist in run_tasks(_map_task, tasks, workers, progress):
+        labels[i, j] = label
+        moved[i, j] = dist
+    return {
+        "angles_deg": [float(a) for a in angles_deg],
+        "masses_kg": [float(m) for m in masses_kg],
+        "labels": labels.tolist(),
+        "moved_m": moved.round(4).tolist(),
+    }
+
+
+def pca_project(hidden: Sequence[np.ndarray], n_components: int = 2) -> tuple[list[np.ndarray], np.ndarray]:
+    """Project hidden trajectories (each (T, 10)) on the principal components of all of them.
+
+    Returns the projected trajectories (each (T, n_components)) and the explained
+    variance ratio of each component.
+    """
+    stacked = np.concatenate(hidden)
+    mean = stacked.mean(axis=0)
+    _, s, vt = np.linalg.svd(stacked - mean, full_matrices=False)
+    var = s**2 / max(1, (len(stacked) - 1))
+    ratio = var / var.sum() if var.sum() > 0 else np.zeros_like(var)
+    return [(h - mean) @ vt[:n_components].T for h in hidden], ratio[:n_components]
+
+
+def category_separation(hidden: Sequence[np.ndarray]) -> np.ndarray:
+    """Smallest pairwise distance between the objects' hidden states at each cycle, shape (T,)."""
+    h = np.stack(hidden)  # (objects, T, 10)
+    n = len(h)
+    d = [np.linalg.norm(h[a] - h[b], axis=1) for a in range(n) for b in range(a + 1, n)]
+    return np.min(d, axis=0)
+
+
+def hidden_trajectories(
+    params: dict[str, np.ndarray], roundness_input: bool = True, settings: WorldSettings = DEFAULT_SETTINGS
+) -> dict:
+    """Hidden states of the three training objects (no word input), PCA and separation over time."""
+    runs = word_runs(params, TRAINING_OBJECTS, roundness_input=roundness_input, settings=settings)
+    hidden = [runs[n].hidden for n in TRAINING_OBJECTS]
+    projected, ratio = pca_project(hidden)
+    sep = category_separation(hidden)
+    contact = [runs[n].trial.first_contact for n in TRAINING_OBJECTS]
+    first = min(c for c in contact if c is not None) if any(c is not None for c in contact) else None
+    return {
+        "objects": list(TRAINING_OBJECTS),
+        "projected": projected,
+        "explained_variance": ratio,
+        "separation": sep,
+        "first_contact": contact,
+        "separation_before_contact": float(sep[:first].max()) if first else float("nan"),
+        "separation_after_contact": float(sep[first:].max()) if first is not None else float("nan"),
+        "t": runs[TRAINING_OBJECTS[0]].trial.t,
+    }
+
+
+def label_name(label: int) -> str:
+    """The paper's reading of a label: 1 rolls, 2 slides, 3 is fixed."""
+    return {1: "label 1 (rolls)", 2: "label 2 (slides)", 3: "label 3 (fixed)"}[int(label)]
+
+
+def probe_runs(params: dict[str, np.ndarray], settings: WorldSettings = DEFAULT_SETTINGS) -> dict:
+    """Figure 8 runs: each probe once with the given controller, no word input."""
+    return word_runs(params, PROBE_OBJECTS, roundness_input=True, settings=settings)

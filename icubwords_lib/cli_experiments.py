@@ -1,0 +1,133 @@
+"""Commands ``test`` (the open-loop battery, Figure 6) and ``probe`` (Figures 7, 8 and beyond)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .cli_world import _positive_int
+from .errors import InputError
+from .fileio import ensure_writable_dir, save_json
+from .progress import progress_bar
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; give an integer >= 0") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} is not allowed; give an integer >= 0")
+    return value
+
+
+def load_controller_list(path: Path) -> tuple[list[dict], object]:
+    """Load a controllers file and split it into one parameter dict per controller."""
+    from .network import unstack_params  # noqa: PLC0415
+    from .training import load_controllers  # noqa: PLC0415
+
+    result = load_controllers(path)
+    n = result.params["w_hx"].shape[0]
+    return [unstack_params(result.params, r) for r in range(n)], result
+
+
+def cmd_test(args: argparse.Namespace) -> int:
+    """Run the four conditions (Ling, NoLing, position, size) for every controller; draw Figure 6."""
+    from . import experiments, pipeline  # noqa: PLC0415
+
+    out = ensure_writable_dir(args.out)
+    workers = experiments.check_workers(args.workers)
+    controllers, training = load_controller_list(args.controllers)
+    test = experiments.BatterySettings(trials=args.trials, seed=args.seed)
+    test.validate()
+    total = len(experiments.CONDITIONS) * len(controllers) * test.trials
+    with progress_bar(total, "open-loop trials", disable=args.no_progress) as bar:
+        battery = experiments.run_battery(controllers, test, workers=workers, progress=bar.update)
+    summary = experiments.battery_summary(battery)
+    save_json(out / "battery.json", summary)
+    pipeline.draw_figure6(summary, out / "fig6_generalization.png")
+    print(pipeline.battery_table(summary, getattr(training, "epochs", None)))
+    print(f"wrote {out / 'battery.json'} and {out / 'fig6_generalization.png'}")
+    return 0
+
+
+def cmd_probe(args: argparse.Namespace) -> int:
+    """Figures 7 and 8 for one controller, the probe table for all, the meaning map and hidden states."""
+    from . import experiments, pipeline  # noqa: PLC0415
+
+    out = ensure_writable_dir(args.out)
+    workers = experiments.check_workers(args.workers)
+    controllers, _ = load_controller_list(args.controllers)
+    if args.controller is not None:
+        if args.controller >= len(controllers):
+            raise InputError(
+                f"controller {args.controller} does not exist; the file holds 0 to {len(controllers) - 1}"
+            )
+        analysis_controller = args.controller
+    elif args.battery is not None:
+        try:
+            summary = json.loads(Path(args.battery).read_text())
+        except (OSError, ValueError) as exc:
+            raise InputError(f"battery file {str(args.battery)!r} cannot be read as JSON ({exc})") from None
+        analysis_controller = pipeline.analysis_controller_from_summary(summary)
+    else:
+        raise InputError("say which controller to analyse: --controller I, or --battery FILE from 'test'")
+    test = experiments.BatterySettings(seed=args.seed)
+    result = pipeline.meaning_stage(
+        controllers,
+        analysis_controller,
+        out,
+        trials=args.trials,
+        test=test,
+        workers=workers,
+        show_progress=not args.no_progress,
+    )
+    save_json(out / "probes.json", result)
+    print(f"analysis controller: {analysis_controller}")
+    for name, info in result["probes"].items():
+        print(f"{name:18s} label {info['label']}")
+    from .plots_experiments import probe_table_text  # noqa: PLC0415
+
+    print(probe_table_text(result["probe_statistics"]))
+    print(f"wrote {out / 'probes.json'} and the figures into {out}", file=sys.stderr)
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``test`` and ``probe`` commands."""
+    t = sub.add_parser(
+        "test",
+        help="open-loop battery: 4 conditions x trials x controllers (Figure 6)",
+        description=cmd_test.__doc__,
+    )
+    t.add_argument("--controllers", required=True, type=Path, help="controllers.npz from 'train'")
+    t.add_argument("--out", required=True, type=Path, help="folder for battery.json and Figure 6")
+    t.add_argument(
+        "--trials", type=_positive_int, default=100, help="trials per condition and controller (100)"
+    )
+    t.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: CPUs)")
+    t.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the trial-to-trial variation (0)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.set_defaults(func=cmd_test)
+
+    p = sub.add_parser(
+        "probe",
+        help="what the words mean: Figures 7, 8, probe table, meaning map, PCA",
+        description=cmd_probe.__doc__,
+    )
+    p.add_argument("--controllers", required=True, type=Path, help="controllers.npz from 'train'")
+    p.add_argument("--out", required=True, type=Path, help="folder for probes.json and the figures")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument(
+        "--controller", type=_nonneg_int, default=None, help="index of the controller to analyse"
+    )
+    which.add_argument(
+        "--battery", type=Path, default=None, help="battery.json from 'test': analyse the best"
+    )
+    p.add_argument("--trials", type=_positive_int, default=10, help="trials per probe and controller (10)")
+    p.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: CPUs)")
+    p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the position jitter (0)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_probe)

@@ -1,0 +1,45 @@
+"""Command ``reproduce``: the whole pipeline, restartable, into one folder (default ``figures/``)."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from .cli_world import _positive_int
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """Record, train 10 replications, run the 4 x 100-trial battery, the meaning analysis and the
+    probes; write every figure, results.json and REPRODUCTION.md. Finished stages are reused."""
+    from .pipeline import ReproduceSettings, reproduce  # noqa: PLC0415
+
+    settings = ReproduceSettings.quick_settings() if args.quick else ReproduceSettings()
+    t0 = time.perf_counter()
+    results = reproduce(
+        args.out, settings, workers=args.workers, force=args.force, show_progress=not args.no_progress
+    )
+    print(
+        f"reproduction {'(QUICK) ' if args.quick else ''}written to {args.out} in "
+        f"{time.perf_counter() - t0:.0f} s (stage times in results.json)"
+    )
+    print(
+        f"analysis controller {results['analysis_controller']}; probe labels: "
+        + ", ".join(f"{k} {v['label']}" for k, v in results["probes"].items())
+    )
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``reproduce`` command."""
+    r = sub.add_parser(
+        "reproduce", help="run the whole reproduction (restartable)", description=cmd_reproduce.__doc__
+    )
+    r.add_argument("--out", type=Path, default=Path("figures"), help="output folder (default: figures)")
+    r.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: CPUs)")
+    r.add_argument(
+        "--quick", action="store_true", help="reduced run (under a minute), marked QUICK in every output"
+    )
+    r.add_argument("--force", action="store_true", help="recompute every stage")
+    r.add_argument("--no-progress", action="store_true", help="no progress bars")
+    r.set_defaults(func=cmd_reproduce)

@@ -1,0 +1,374 @@
+"""Open-loop tests: the trained network drives the simulated robot (the paper's Figure 2B).
+
+Each cycle the network reads the real sensors and a word input; its shoulder
+output becomes the shoulder's target angle for the next cycle, the neck stays
+with the fixation routine, and all eight outputs (the predicted next input:
+the word outputs and the roundness prediction among them) and the hidden
+activations are recorded.
+
+Word input (decided here; the paper says "the linguistic input provided at the
+beginning of the trial" and "set to zero during the whole duration"):
+
+* ``ling``: the object's word at t = 0; after that the network's own word output
+  of the previous cycle (in training, 90 % of the word input after t = 0 is
+  self-generated);
+* ``noling`` and the variation conditions: 0 at every cycle.
+
+Trial-to-trial variation (the paper: "given the variation of the initial
+condition"): every trial displaces the object by a uniform random offset of at
+most :attr:`BatterySettings.jitter` (5 mm) in x and y, drawn from a Generator seeded
+by (seed, condition, controller, trial), so results do not depend on the number
+of worker processes. ``position`` adds an offset along the hand's path, uniform
+in +-10 cm (moving the object earlier or later on the hand's arc; a radial
+offset of 10 cm would move it outside the hand's reach, where no controller
+can succeed); ``size`` scales the object uniformly in 0.8 to 1.2. Trial i of
+a condition uses object i mod 3 (sphere, box, cylinder): 100 trials are 34
+spheres, 33 boxes, 33 cylinders. Roundness is available in all conditions.
+
+Success (the paper: "at the end of 30 sensorimotor cycles ... the activation
+of the output units were the same as the desired output ... a deviation of
++-0.1 was allowed for every output unit"): the three word outputs at the last
+cycle are each within :attr:`BatterySettings.tolerance` of the object's one-hot
+word. Only the word units are checked: the desired value of the sensory
+outputs depends on the varied world (where the arm stops, where the object
+rolls), so there is no fixed "desired output" for them; their prediction error
+at the last cycle is recorded beside (``final_prediction_error``).
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .errors import InputError
+from .network import initial_hidden, step
+from .objects import TRAINING_OBJECTS, ObjectSpec, get_object
+from .recording import N_CYCLES, Trial, run_trial
+from .world import DEFAULT_SETTINGS, SENSOR_NAMES, Reading, WorldSettings, path_direction
+
+CONDITIONS: tuple[str, ...] = ("ling", "noling", "position", "size")
+ROUNDNESS = SENSOR_NAMES.index("roundness")
+WORD_SLICE = slice(5, 8)
+
+
+@dataclass(frozen=True)
+class BatterySettings:
+    """How the open-loop battery is run (lengths in m, scale factors dimensionless)."""
+
+    trials: int = 100
+    jitter: float = 0.005
+    position_range: float = 0.10
+    size_range: float = 0.20
+    tolerance: float = 0.1
+    cycles: int = N_CYCLES
+    seed: int = 0
+
+    def validate(self) -> None:
+        """Raise InputError (one line) if a setting is out of range."""
+        if int(self.trials) != self.trials or self.trials < 1:
+            raise InputError(f"trial count {self.trials!r} is not allowed; give a positive integer")
+        if int(self.seed) != self.seed or self.seed < 0:
+            raise InputError(f"seed {self.seed!r} is not allowed; give an integer >= 0")
+        if int(self.cycles) != self.cycles or self.cycles < 2:
+            raise InputError(f"cycle count {self.cycles!r} is not allowed; give an integer >= 2")
+        for name in ("jitter", "position_range", "size_range", "tolerance"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"{name} {v!r} is not allowed; give a finite number >= 0")
+
+
+@dataclass
+class OpenLoopTrial:
+    """One open-loop trial: the world's record plus the network's side.
+
+    ``inputs`` (T, 8) what the network read; ``outputs`` (T, 8) what it produced
+    (output k predicts reading k + 1; output k's shoulder unit was the target
+    after reading k); ``hidden`` (T, 10).
+    """
+
+    trial: Trial
+    word: int | None
+    roundness_input: bool
+    inputs: np.ndarray
+    outputs: np.ndarray
+    hidden: np.ndarray
+
+    @property
+    def word_outputs(self) -> np.ndarray:
+        """The three word outputs over the cycles, shape (T, 3)."""
+        return self.outputs[:, WORD_SLICE]
+
+    @property
+    def label(self) -> int:
+        """The label (1, 2 or 3) the network gives at the last cycle: its largest word output."""
+        return int(np.argmax(self.outputs[-1, WORD_SLICE])) + 1
+
+    def success(self, correct_word: int, tolerance: float = 0.1) -> bool:
+        """True when every word output at the last cycle is within ``tolerance`` of the one-hot word."""
+        desired = np.eye(3)[correct_word]
+        return bool(np.all(np.abs(self.outputs[-1, WORD_SLICE] - desired) <= tolerance))
+
+    @property
+    def final_prediction_error(self) -> float:
+        """Largest |predicted - actual| of the five sensory units over the last predicted cycle."""
+        return float(np.max(np.abs(self.outputs[-2, :5] - self.inputs[-1, :5])))
+
+
+class NetworkPolicy:
+    """A trained controller as a world policy (see the module docstring for the word input).
+
+    Call it with (cycle index, reading); it returns the next shoulder target, scaled
+    to [0, 1], and records what the network read and produced.
+    """
+
+    def __init__(self, params: dict[str, np.ndarray], word: int | None, roundness_input: bool = True):
+        self.params = params
+        self.word = word
+        self.roundness_input = roundness_input
+        self.h = initial_hidden()
+        self.inputs: list[np.ndarray] = []
+        self.outputs: list[np.ndarray] = []
+        self.hidden: list[np.ndarray] = []
+
+    def __call__(self, k: int, reading: Reading) -> float:
+        x = np.zeros(8)
+        x[:5] = reading.sensors
+        if not self.roundness_input:
+            x[ROUNDNESS] = 0.0
+        if self.word is not None:
+            if k == 0:
+                x[5 + self.word] = 1.0
+            else:
+                x[WORD_SLICE] = self.outputs[-1][WORD_SLICE]
+        y, self.h = step(self.params, x, self.h)
+        self.inputs.append(x)
+        self.outputs.append(y)
+        self.hidden.append(self.h)
+        return float(y[0])
+
+
+def open_loop_trial(
+    params: dict[str, np.ndarray],
+    obj: str | ObjectSpec,
+    word: int | None = None,
+    offset: tuple[float, float] = (0.0, 0.0),
+    scale: float = 1.0,
+    roundness_input: bool = True,
+    cycles: int = N_CYCLES,
+    settings: WorldSettings = DEFAULT_SETTINGS,
+    frames: bool = False,
+    frame_size: tuple[int, int] = (320, 240),
+) -> OpenLoopTrial:
+    """Run one controller on the robot for ``cycles`` cycles (fresh pybullet client).
+
+    ``word`` is the index 0, 1, 2 given at t = 0 (``ling``), or None (no word input).
+    """
+    policy = NetworkPolicy(params, word, roundness_input)
+    trial = run_trial(
+        obj,
+        offset=offset,
+        scale=scale,
+        cycles=cycles,
+        policy=policy,
+        settings=settings,
+        frames=frames,
+        frame_size=frame_size,
+    )
+    return OpenLoopTrial(
+        trial=trial,
+        word=word,
+        roundness_input=roundness_input,
+        inputs=np.array(policy.inputs),
+        outputs=np.array(policy.outputs),
+        hidden=np.array(policy.hidden),
+    )
+
+
+def trial_conditions(
+    condition: str,
+    controller: int,
+    index: int,
+    test: BatterySettings,
+    settings: WorldSettings = DEFAULT_SETTINGS,
+) -> tuple[str, tuple[float, float], float]:
+    """Object name, offset (m) and scale of trial ``index`` of ``condition`` for ``controller``.
+
+    Drawn from ``default_rng([seed, condition number, controller, index])``.
+    """
+    if condition not in CONDITIONS:
+        raise InputError(f"unknown condition {condition!r}; allowed: {', '.join(CONDITIONS)}")
+    rng = np.random.default_rng([test.seed, CONDITIONS.index(condition), controller, index])
+    name = TRAINING_OBJECTS[index % 3]
+    offset = rng.uniform(-test.jitter, test.jitter, size=2)
+    scale = 1.0
+    if condition == "position":
+        along = rng.uniform(-test.position_range, test.position_range)
+        heading = path_direction(settings)
+        offset = offset + along * np.array([math.cos(heading), math.sin(heading)])
+    elif condition == "size":
+        scale = float(rng.uniform(1.0 - test.size_range, 1.0 + test.size_range))
+    return name, (float(offset[0]), float(offset[1])), scale
+
+
+@dataclass
+class TrialOutcome:
+    """What the battery keeps of one trial."""
+
+    condition: str
+    controller: int
+    index: int
+    object_name: str
+    offset: tuple[float, float]
+    scale: float
+    success: bool
+    label: int
+    final_words: tuple[float, float, float]
+    final_prediction_error: float
+    first_contact: int | None
+
+
+def _run_task(task: tuple) -> TrialOutcome:
+    """Worker entry point: one battery trial (module level so that it pickles)."""
+    condition, controller, index, params, test, settings = task
+    name, offset, scale = trial_conditions(condition, controller, index, test, settings)
+    word = get_object(name).word
+    result = open_loop_trial(
+        params,
+        name,
+        word=word if condition == "ling" else None,
+        offset=offset,
+        scale=scale,
+        cycles=test.cycles,
+        settings=settings,
+    )
+    return TrialOutcome(
+        condition=condition,
+        controller=controller,
+        index=index,
+        object_name=name,
+        offset=offset,
+        scale=scale,
+        success=result.success(word, test.tolerance),
+        label=result.label,
+        final_words=tuple(float(v) for v in result.word_outputs[-1]),
+        final_prediction_error=result.final_prediction_error,
+        first_contact=result.trial.first_contact,
+    )
+
+
+def check_workers(workers: int | None) -> int:
+    """Return a valid worker count (None -> the number of CPUs); InputError if < 1."""
+    if workers is None:
+        return max(1, os.cpu_count() or 1)
+    if isinstance(workers, bool) or int(workers) != workers or workers < 1:
+        raise InputError(f"worker count {workers!r} is not allowed; give a positive integer")
+    return int(workers)
+
+
+def run_tasks(
+    fn: Callable, tasks: Sequence, workers: int = 1, progress: Callable[[int], None] | None = None
+) -> list:
+    """Run ``fn`` over ``tasks`` in order, in ``workers`` processes; results in task order.
+
+    Each task builds its own pybullet client inside the worker, so the results are
+    the same whatever the number of workers.
+    """
+    workers = check_workers(workers)
+    results = []
+    if workers == 1 or len(tasks) <= 1:
+        for t in tasks:
+            results.append(fn(t))
+            if progress:
+                progress(1)
+        return results
+    # fork: works from scripts without a __main__ guard and from notebooks; no pybullet client is
+    # open in the parent at this point (every trial connects and disconnects its own).
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    chunk = max(1, min(16, len(tasks) // (4 * workers)))
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        for r in pool.map(fn, tasks, chunksize=chunk):
+            results.append(r)
+            if progress:
+                progress(1)
+    return results
+
+
+@dataclass
+class BatteryResult:
+    """The generalisation battery: ``success[condition]`` is an (R, trials) bool array."""
+
+    test: BatterySettings
+    conditions: tuple[str, ...]
+    n_controllers: int
+    outcomes: list[TrialOutcome] = field(default_factory=list)
+
+    def success(self, condition: str) -> np.ndarray:
+        """(R, trials) bool array of successes for one condition."""
+        out = np.zeros((self.n_controllers, self.test.trials), dtype=bool)
+        for o in self.outcomes:
+            if o.condition == condition:
+                out[o.controller, o.index] = o.success
+        return out
+
+    def rates(self, condition: str) -> np.ndarray:
+        """Success rate (0 to 1) per controller, shape (R,)."""
+        return self.success(condition).mean(axis=1)
+
+    def rates_by_object(self, condition: str) -> dict[str, np.ndarray]:
+        """Success rate per controller for each training object."""
+        s = self.success(condition)
+        idx = np.arange(self.test.trials)
+        return {
+            name: s[:, idx % 3 == i].mean(axis=1)
+            for i, name in enumerate(TRAINING_OBJECTS)
+            if np.any(idx % 3 == i)
+        }
+
+
+def run_battery(
+    controllers: Sequence[dict[str, np.ndarray]],
+    test: BatterySettings | None = None,
+    conditions: Sequence[str] = CONDITIONS,
+    workers: int = 1,
+    settings: WorldSettings = DEFAULT_SETTINGS,
+    progress: Callable[[int], None] | None = None,
+) -> BatteryResult:
+    """Run ``test.trials`` trials of each condition for each controller (see the module docstring)."""
+    test = test or BatterySettings()
+    test.validate()
+    for c in conditions:
+        if c not in CONDITIONS:
+            raise InputError(f"unknown condition {c!r}; allowed: {', '.join(CONDITIONS)}")
+    tasks = [
+        (c, r, i, controllers[r], test, settings)
+        for c in conditions
+        for r in range(len(controllers))
+        for i in range(test.trials)
+    ]
+    outcomes = run_tasks(_run_task, tasks, workers, progress)
+    return BatteryResult(
+        test=test, conditions=tuple(conditions), n_controllers=len(controllers), outcomes=outcomes
+    )
+
+
+def battery_summary(battery: BatteryResult) -> dict:
+    """Plain-JSON summary: success rates per condition and controller, and by object."""
+    return {
+        "settings": asdict(battery.test),
+        "conditions": {
+            c: {
+                "rates": [float(v) for v in battery.rates(c)],
+                "mean": float(battery.rates(c).mean()),
+                "std": float(battery.rates(c).std()),
+                "by_object": {k: [float(x) for x in v] for k, v in battery.rates_by_object(c).items()},
+            }
+            for c in battery.conditions
+        },
+    }

@@ -1,0 +1,139 @@
+"""Figures of the open-loop tests and of the meaning analysis (the paper's 6, 7, 8, and beyond)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .plots_world import plt, save_figure
+
+WORD_COLOURS = ("tab:red", "tab:blue", "tab:green")
+WORD_LABELS = ("linguistic_output_1", "linguistic_output_2", "linguistic_output_3")
+CONDITION_TITLES = {
+    "ling": "Ling",
+    "noling": "NoLing",
+    "position": "NoLing\npos. +-10 cm",
+    "size": "NoLing\nsize +-20 %",
+}
+
+
+def figure6(
+    rates: Mapping[str, Sequence[float]], path: str | Path | None = None, note: str = ""
+) -> plt.Figure:
+    """Figure 6: success rate (%) per condition, mean and standard deviation over the controllers.
+
+    ``rates[condition]`` lists the success rate (0 to 1) of each controller.
+    """
+    conds = list(rates)
+    vals = [100 * np.asarray(rates[c], dtype=float) for c in conds]
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    means = [v.mean() for v in vals]
+    stds = [v.std() for v in vals]
+    ax.bar(range(len(conds)), means, yerr=stds, capsize=5, color="0.7", edgecolor="k")
+    for i, v in enumerate(vals):
+        ax.scatter(np.full(len(v), i) + np.linspace(-0.25, 0.25, len(v)), v, s=10, color="k", zorder=3)
+    ax.set_xticks(range(len(conds)), [CONDITION_TITLES.get(c, c) for c in conds])
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("successful trials (%)")
+    ax.set_title("Generalisation: mean +- s.d. over controllers (dots: each controller)" + note, fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def plot_word_outputs(run, ax: plt.Axes, title: str) -> plt.Axes:
+    """Word outputs and roundness prediction of one open-loop run over time, dashed line at first contact."""
+    t = run.trial.t
+    for i in range(3):
+        ax.plot(t, run.word_outputs[:, i], color=WORD_COLOURS[i], lw=1.8, label=WORD_LABELS[i])
+    ax.plot(t, run.outputs[:, 4], color="k", ls=":", lw=1.6, label="roundness prediction")
+    k = run.trial.first_contact
+    if k is not None:
+        ax.axvline(t[k], color="grey", ls="--", lw=1)
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_title(f"{title}: label {run.label}", fontsize=9)
+    ax.set_xlabel("time (s)")
+    return ax
+
+
+def figure7(with_roundness: Mapping, without_roundness: Mapping, path=None, controller: int | None = None):
+    """Figure 7: word outputs over 15 s for each object, with (left) and without (right) roundness."""
+    names = list(with_roundness)
+    fig, axes = plt.subplots(len(names), 2, figsize=(10, 2.6 * len(names)), sharex=True, squeeze=False)
+    for row, name in enumerate(names):
+        plot_word_outputs(with_roundness[name], axes[row, 0], f"{name}, roundness in input")
+        plot_word_outputs(without_roundness[name], axes[row, 1], f"{name}, no roundness")
+    axes[0, 0].legend(fontsize=7, loc="center right")
+    who = f" (controller {controller})" if controller is not None else ""
+    fig.suptitle(
+        f"No word input: word outputs and roundness prediction{who}; dashed: first contact", fontsize=10
+    )
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def figure8(runs: Mapping, path=None, controller: int | None = None) -> plt.Figure:
+    """Figure 8: the three probes (no word input), word outputs over time and the final label."""
+    names = list(runs)
+    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.2), sharey=True, squeeze=False)
+    for ax, name in zip(axes[0], names, strict=True):
+        plot_word_outputs(runs[name], ax, name)
+    axes[0, 0].legend(fontsize=7, loc="center right")
+    who = f" (controller {controller})" if controller is not None else ""
+    fig.suptitle(f"Probes, no word input{who}; dashed: first contact", fontsize=10)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def meaning_map_figure(result: Mapping, path=None) -> plt.Figure:
+    """The label a controller gives as the cylinder's axis angle and mass are swept."""
+    from matplotlib.colors import ListedColormap  # noqa: PLC0415
+
+    labels = np.asarray(result["labels"])
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    ax.imshow(labels, cmap=ListedColormap(WORD_COLOURS), vmin=1, vmax=3, origin="lower", aspect="auto")
+    for (i, j), v in np.ndenumerate(labels):
+        ax.text(j, i, str(v), ha="center", va="center", color="w", fontsize=9)
+    ax.set_xticks(range(len(result["angles_deg"])), [f"{a:g}" for a in result["angles_deg"]])
+    ax.set_yticks(range(len(result["masses_kg"])), [f"{m:g}" for m in result["masses_kg"]])
+    ax.set_xlabel("axis angle of the lying cylinder (deg): 0 along the arm (rolls), 90 along the path")
+    ax.set_ylabel("mass (kg)")
+    ax.set_title("Meaning map: label 1 red, 2 blue, 3 green", fontsize=10)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def hidden_figure(result: Mapping, path=None) -> plt.Figure:
+    """Hidden-unit trajectories on the first two principal components, and the category separation."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8))
+    for name, traj, colour, k in zip(
+        result["objects"], result["projected"], WORD_COLOURS, result["first_contact"], strict=True
+    ):
+        a.plot(traj[:, 0], traj[:, 1], "-o", ms=2.5, color=colour, label=name)
+        a.plot(*traj[0], "s", color=colour, ms=7)
+        if k is not None:
+            a.plot(*traj[k], "*", color="k", ms=10)
+    ev = result["explained_variance"]
+    a.set_xlabel(f"PC1 ({100 * ev[0]:.0f} % var.)")
+    a.set_ylabel(f"PC2 ({100 * ev[1]:.0f} % var.)")
+    a.set_title("hidden states (square: t = 0, star: first contact)", fontsize=9)
+    a.legend(fontsize=8)
+    b.plot(result["t"], result["separation"], color="k")
+    for k in result["first_contact"]:
+        if k is not None:
+            b.axvline(result["t"][k], color="grey", ls="--", lw=1)
+    b.set_xlabel("time (s)")
+    b.set_ylabel("smallest distance between objects")
+    b.set_title("when do the categories separate? (dashed: contacts)", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def probe_table_text(stats: Mapping) -> str:
+    """The all-controller probe statistics as a plain-text table."""
+    lines = [f"{'probe':18s} {'label 1':>8s} {'label 2':>8s} {'label 3':>8s}  majority"]
+    for name, s in stats.items():
+        r = s["rates"]
+        lines.append(f"{name:18s} {r[0]:8.0%} {r[1]:8.0%} {r[2]:8.0%}  label {s['majority_label']}")
+    return "\n".join(lines)

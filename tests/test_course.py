@@ -1,0 +1,165 @@
+"""Tests of the course helpers (icubwords_lib.course) and the worked solutions (icubwords_lib.solutions)."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from icubwords_lib import course, solutions
+from icubwords_lib.objects import TRAINING_OBJECTS
+
+
+@pytest.fixture(scope="module")
+def training(trials):
+    return [trials[name] for name in TRAINING_OBJECTS]
+
+
+@pytest.fixture(scope="module")
+def short_frames_trial():
+    """A short trial with pictures (through the explorer's cached function)."""
+    return course.explore_trial("box", 0.0, 0.0, 1.0, cycles=8)
+
+
+def test_training_trials_short():
+    trials = course.training_trials(cycles=3)
+    assert [t.object_name for t in trials] == list(TRAINING_OBJECTS)
+    assert all(t.sensors.shape == (3, 5) and not t.frames for t in trials)
+
+
+def test_displacement_and_touch(training):
+    sphere, box, cylinder = training
+    for t in training:
+        d = course.displacement(t)
+        assert d.shape == t.t.shape and d[0] == 0.0
+    assert course.displacement(sphere)[-1] > course.displacement(box)[-1] > 0.1
+    assert course.displacement(cylinder)[-1] < 0.01
+    assert course.touch_cycles(box) == int(box.sensors[:, 3].sum())
+
+
+def test_summarise_and_table(training):
+    s = course.summarise(training[0])
+    assert set(s) == {"object", "first_contact_s", "touch_readings", "moved_m", "final_shoulder"}
+    assert s["object"] == "sphere" and s["first_contact_s"] == pytest.approx(3.0)
+    table = course.summary_table(training)
+    assert len(table.splitlines()) == 4 and "cylinder" in table
+
+
+def test_summarise_never_touched(trials):
+    t = course.training_trials(cycles=2)[0]  # the hand is still far from the sphere
+    assert course.summarise(t)["first_contact_s"] is None
+    assert "never" in course.summary_table([t])
+
+
+def test_plots_return_figures(training):
+    for fig in (
+        course.plot_displacement(training),
+        course.plot_reach(10),
+        course.plot_fixation({"x": (np.arange(3.0), np.zeros((3, 2)))}),
+    ):
+        assert isinstance(fig, plt.Figure)
+        plt.close(fig)
+
+
+def test_eye_at_start_and_plot():
+    frame = course.eye_at_start("sphere")
+    assert frame.rgb.shape == (48, 64, 3) and frame.mask.shape == (48, 64)
+    assert frame.roundness == pytest.approx(0.869, abs=0.01)
+    fig = course.plot_eye(frame, "sphere")
+    assert isinstance(fig, plt.Figure)
+    plt.close(fig)
+
+
+def test_fixation_trace_centres_the_object():
+    t, off = course.fixation_trace("box", cycles=6)
+    assert t.shape == (6,) and off.shape == (6, 2)
+    assert np.all(np.isfinite(off)) and np.all(np.abs(off[1:]) < 1.0)
+
+
+def test_roundness_report(training):
+    text = course.roundness_report(training)
+    assert "0.87" in text and "0.71" in text and "0.43" in text
+
+
+def test_explore_trial_is_cached_and_has_frames(short_frames_trial):
+    assert len(short_frames_trial.frames) == 8
+    viewer, eye = short_frames_trial.frames[0]
+    assert viewer.shape == (course.FRAME_SIZE[1], course.FRAME_SIZE[0], 3) and eye.shape == (48, 64, 3)
+    assert course.explore_trial("box", 0.0, 0.0, 1.0, cycles=8) is short_frames_trial
+
+
+def test_show_cycle_clamps_and_needs_frames(short_frames_trial, training):
+    for k in (0, 3, 99, -5):
+        fig = course.show_cycle(short_frames_trial, k)
+        assert isinstance(fig, plt.Figure)
+        plt.close(fig)
+    with pytest.raises(ValueError, match="no frames"):
+        course.show_cycle(training[0], 0)
+
+
+def test_explorer_view_and_callback(monkeypatch, short_frames_trial):
+    monkeypatch.setattr(course, "explore_trial", lambda *a, **k: short_frames_trial)
+    fig = course.explorer_view("box", 0.0, 0.0, 1.0, 2)
+    assert isinstance(fig, plt.Figure)
+    plt.close(fig)
+    shown = []
+    monkeypatch.setattr("IPython.display.display", shown.append)
+    course._explorer_callback("box", 0.0, 0.0, 1.0, 3)
+    assert len(shown) == 1 and isinstance(shown[0], plt.Figure)
+
+
+def test_make_explorer_builds_widgets(monkeypatch, short_frames_trial):
+    monkeypatch.setattr(course, "explore_trial", lambda *a, **k: short_frames_trial)
+    panel = course.make_explorer()
+    play, inter = panel.children
+    descriptions = [c.description for c in inter.children[:-1]]
+    assert descriptions == ["object", "dx (m)", "dy (m)", "scale", "cycle"]
+    assert play.max == 29
+
+
+# ---------------------------------------------------------------- checks vs solutions and blanks
+def test_check_farthest(training, capsys):
+    assert course.check_farthest(solutions.ex0_1_farthest(training), training) is True
+    assert "right" in capsys.readouterr().out
+    assert course.check_farthest(None, training) is False
+    assert course.check_farthest("cylinder", training) is False
+    assert "not yet" in capsys.readouterr().out
+    assert course.farthest_object(training) == "sphere"
+
+
+def test_check_first_contact(training, capsys):
+    box = training[1]
+    assert course.check_first_contact(solutions.ex0_2_first_contact(box), box) is True
+    assert course.check_first_contact(None, box) is False
+    assert course.check_first_contact("soon", box) is False
+    assert course.check_first_contact(0.0, box) is False
+    out = capsys.readouterr().out
+    assert out.count("not yet") == 3 and out.count("right") == 1
+    assert course.first_contact_time(box) == pytest.approx(3.0)
+    assert course.first_contact_time(course.training_trials(cycles=2)[0]) is None
+
+
+def test_check_touch_counter(training, capsys):
+    assert course.check_touch_counter(solutions.ex1_1_touch_counter, training) is True
+    assert course.check_touch_counter(None, training) is False
+    assert course.check_touch_counter(lambda t: None, training) is False
+    assert course.check_touch_counter(lambda t: 1 / 0, training) is False
+    assert course.check_touch_counter(lambda t: len(t.t), training) is False
+    out = capsys.readouterr().out
+    assert out.count("not yet") == 4 and "ZeroDivisionError" in out
+
+
+def test_check_disc_mask(capsys):
+    mask = solutions.ex1_2_disc_mask()
+    assert mask.shape == (48, 64) and mask.dtype == bool
+    assert course.check_disc_mask(mask) is True
+    assert course.check_disc_mask(None) is False
+    assert course.check_disc_mask(np.zeros((10, 10), bool)) is False
+    assert course.check_disc_mask(np.ones((48, 64), bool)) is False
+    square = np.zeros((48, 64), bool)
+    square[10:38, 18:46] = True  # area 784 ~ pi 15^2 = 707 (+11 %): wrong area
+    assert course.check_disc_mask(square) is False
+    thin = np.zeros((48, 64), bool)
+    thin[:, 20:35] = True  # 720 px but a long strip: roundness too low
+    assert course.check_disc_mask(thin) is False
+    assert capsys.readouterr().out.count("not yet") == 5

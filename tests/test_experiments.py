@@ -1,0 +1,125 @@
+"""Open-loop control, the success test, the trial variation, and worker-count independence."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from icubwords_lib import experiments as E
+from icubwords_lib.errors import InputError
+from icubwords_lib.network import init_params
+from icubwords_lib.world import path_direction
+
+
+def constant_controller(shoulder: float, words=(0.9, 0.05, 0.05)) -> dict:
+    """A controller whose outputs are constants: shoulder target ``shoulder``, the given word outputs."""
+    params = init_params(np.random.default_rng(0))
+    params["w_yh"][:] = 0.0
+    outputs = np.array([shoulder, 0.5, 0.5, 0.0, 0.5, *words])
+    outputs = np.clip(outputs, 1e-6, 1 - 1e-6)
+    params["k_y"][:] = -np.log(outputs / (1 - outputs))  # y = sigmoid(-k) = outputs
+    return params
+
+
+def test_policy_word_input_ling_then_self_generated():
+    params = init_params(np.random.default_rng(1), scale=1.0)
+    tr = E.open_loop_trial(params, "box", word=1, cycles=4)
+    assert tr.inputs.shape == (4, 8) and tr.outputs.shape == (4, 8) and tr.hidden.shape == (4, 10)
+    assert np.array_equal(tr.inputs[0, 5:], [0, 1, 0])  # the word at t = 0
+    assert np.allclose(tr.inputs[1:, 5:], tr.outputs[:-1, 5:])  # then its own word output
+    assert np.allclose(tr.inputs[:, :5], tr.trial.sensors)  # the real sensors
+
+
+def test_policy_noling_and_no_roundness():
+    params = init_params(np.random.default_rng(2), scale=1.0)
+    tr = E.open_loop_trial(params, "sphere", word=None, roundness_input=False, cycles=3)
+    assert np.all(tr.inputs[:, 5:] == 0) and np.all(tr.inputs[:, 4] == 0)
+    assert np.all(tr.trial.sensors[:, 4] > 0.5)  # the eye still sees the sphere
+
+
+def test_network_shoulder_output_drives_the_arm():
+    tr = E.open_loop_trial(constant_controller(0.35), "cylinder", cycles=12)
+    assert np.allclose(tr.trial.targets, 0.35, atol=1e-9)
+    assert tr.trial.sensors[-1, 0] == pytest.approx(0.35, abs=0.01)  # the PID reached the target
+    tr2 = E.open_loop_trial(constant_controller(0.0), "cylinder", cycles=16)
+    assert tr2.trial.sensors[-1, 0] > 0.2  # the fixed cylinder stops the arm short of 0
+
+
+def make_trial(final_words) -> E.OpenLoopTrial:
+    outputs = np.zeros((3, 8))
+    outputs[-1, 5:] = final_words
+    return E.OpenLoopTrial(
+        trial=None,
+        word=None,
+        roundness_input=True,
+        inputs=np.zeros((3, 8)),
+        outputs=outputs,
+        hidden=np.zeros((3, 10)),
+    )
+
+
+@pytest.mark.parametrize(
+    "words, word, ok",
+    [
+        ((0.95, 0.05, 0.0), 0, True),
+        ((0.91, 0.09, 0.09), 0, True),
+        ((0.89, 0.0, 0.0), 0, False),  # a word unit 0.11 from its target
+        ((0.95, 0.11, 0.0), 0, False),
+        ((0.05, 0.95, 0.0), 0, False),
+        ((0.0, 0.0, 1.0), 2, True),
+    ],
+)
+def test_success_test(words, word, ok):
+    tr = make_trial(words)
+    assert tr.success(word, 0.1) is ok
+    assert tr.label == int(np.argmax(words)) + 1
+
+
+def test_trial_conditions_are_seeded_and_in_range():
+    test = E.BatterySettings()
+    heading = path_direction()
+    along = np.array([math.cos(heading), math.sin(heading)])
+    for cond in E.CONDITIONS:
+        seen = []
+        for i in range(30):
+            name, off, scale = E.trial_conditions(cond, 3, i, test)
+            assert name == ("sphere", "box", "cylinder")[i % 3]
+            assert (name, off, scale) == E.trial_conditions(cond, 3, i, test)  # same seed, same trial
+            off = np.array(off)
+            if cond == "position":
+                across = off - (off @ along) * along
+                assert abs(off @ along) <= 0.10 + 0.005 * 2 and np.all(np.abs(across) <= 0.0075)
+            else:
+                assert np.all(np.abs(off) <= 0.005)
+            assert (0.8 <= scale <= 1.2) if cond == "size" else scale == 1.0
+            seen.append(tuple(off))
+        assert len(set(seen)) == 30  # trials differ
+    assert E.trial_conditions("ling", 0, 0, test) != E.trial_conditions("ling", 1, 0, test)
+
+
+def test_battery_identical_for_one_and_two_workers():
+    ctrls = [constant_controller(0.3), init_params(np.random.default_rng(5), scale=1.0)]
+    test = E.BatterySettings(trials=2)
+    one = E.run_battery(ctrls, test, conditions=("ling", "position"), workers=1)
+    two = E.run_battery(ctrls, test, conditions=("ling", "position"), workers=2)
+    assert [o.__dict__ for o in one.outcomes] == [o.__dict__ for o in two.outcomes]
+    assert one.success("ling").shape == (2, 2)
+    s = E.battery_summary(one)
+    assert set(s["conditions"]) == {"ling", "position"}
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: E.BatterySettings(trials=0).validate(),
+        lambda: E.BatterySettings(jitter=float("nan")).validate(),
+        lambda: E.trial_conditions("sideways", 0, 0, E.BatterySettings()),
+        lambda: E.check_workers(0),
+        lambda: E.run_battery([], E.BatterySettings(trials=1), conditions=("nope",)),
+    ],
+)
+def test_bad_arguments(call):
+    with pytest.raises(InputError):
+        call()
