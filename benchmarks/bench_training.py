@@ -4,9 +4,11 @@ Prints, for the (6, 30, 8) training set (the real one if given with --data, else
 synthetic stand-in of the same shape):
 
 * the vectorised trainer (:func:`icubwords_lib.training.train_replications`), 10
-  replications together;
+  replications together, for the default recipe and for the printed one (the printed
+  one also back-propagates through the fed-back output, 2 more NumPy calls per step);
 * the straightforward reference: one replication at a time, a plain loop over epochs
-  calling the readable :func:`icubwords_lib.bptt.loss_and_gradients` and Eq. 4;
+  calling the readable :func:`icubwords_lib.bptt.loss_and_gradients` and Eq. 4, with
+  the default recipe;
 * their ratio.
 
 Each figure is the best of ``--repeats`` timed blocks (the machine is a shared VM whose
@@ -28,6 +30,7 @@ import numpy as np  # noqa: E402
 
 from icubwords_lib import bptt  # noqa: E402
 from icubwords_lib.training import (  # noqa: E402
+    TrainingSettings,
     initial_params,
     load_training_set,
     synthetic_training_set,
@@ -35,15 +38,21 @@ from icubwords_lib.training import (  # noqa: E402
 )
 
 
-def reference(s_star: np.ndarray, n_rep: int, n_epochs: int) -> None:
-    """One replication at a time, plain NumPy loop (readable BPTT + Eq. 4)."""
+def reference(s_star: np.ndarray, n_rep: int, n_epochs: int, settings: TrainingSettings) -> None:
+    """One replication at a time, plain NumPy loop (readable BPTT, clipping, Eq. 4)."""
+    lr, mom, clip = settings.learning_rate, settings.momentum, settings.clip_norm
     for r in range(n_rep):
         p = {k: v[r] for k, v in initial_params(n_rep, 0).items()}
         dw = {k: np.zeros_like(v) for k, v in p.items()}
         for _ in range(n_epochs):
-            _, g = bptt.loss_and_gradients(p, s_star)
+            _, g = bptt.loss_and_gradients(
+                p, s_star, feedback_gradient=settings.feedback_gradient, loss=settings.loss
+            )
+            if clip > 0:
+                norm = np.sqrt(sum(np.sum(v**2) for v in g.values()))
+                g = {k: v * min(1.0, clip / norm) for k, v in g.items()}
             for k in p:
-                dw[k] = -0.2 * g[k] + 0.3 * dw[k]
+                dw[k] = -lr * g[k] + mom * dw[k]
                 p[k] = p[k] + dw[k]
 
 
@@ -70,27 +79,40 @@ def main() -> None:
     source = f"file {args.data}" if args.data else "synthetic stand-in"
     print(f"training set {s_star.shape} ({source}), one core")
 
-    def vec() -> None:  # threshold below reach: nobody stops early, every epoch counts R replications
-        train_replications(s_star, n_rep, 0, max_epochs=args.epochs - 1, threshold=1e-300, record_every=10)
+    recipes = {"default": TrainingSettings(), "printed": TrainingSettings.printed()}
+    results = {}
+    for name, settings in recipes.items():
 
-    vec()  # warm-up
-    best, med = timed(vec, args.repeats)
-    work = n_rep * args.epochs
-    v_best, v_med = work / best, work / med
-    print(f"vectorised, {n_rep} replications together: {v_best:8.0f} rep-epochs/s (median {v_med:.0f})")
+        def vec(settings=settings) -> None:  # nobody stops early: every epoch counts R replications
+            train_replications(
+                s_star, n_rep, 0, settings, max_epochs=args.epochs - 1, stop="E", threshold=1e-300
+            )
+
+        vec()  # warm-up
+        best, med = timed(vec, args.repeats)
+        work = n_rep * args.epochs
+        results[name] = (work / best, work / med)
+        print(
+            f"vectorised, {n_rep} replications together, {name} recipe: "
+            f"{work / best:8.0f} rep-epochs/s (median {work / med:.0f})"
+        )
+    v_best, v_med = results["default"]
 
     ref_work = n_rep * args.ref_epochs
-    r_best, r_med = timed(lambda: reference(s_star, n_rep, args.ref_epochs), max(1, args.repeats // 2))
+    r_best, r_med = timed(
+        lambda: reference(s_star, n_rep, args.ref_epochs, recipes["default"]), max(1, args.repeats // 2)
+    )
     print(
-        f"reference, one replication at a time:   {ref_work / r_best:8.0f} rep-epochs/s "
+        f"reference, one replication at a time, default recipe: {ref_work / r_best:8.0f} rep-epochs/s "
         f"(median {ref_work / r_med:.0f})"
     )
     ratio_best, ratio_med = v_best / (ref_work / r_best), v_med / (ref_work / r_med)
-    print(f"ratio vectorised / reference: {ratio_best:.1f}x (medians {ratio_med:.1f}x)")
-    print(
-        f"target >= 8000 rep-epochs/s: {'met' if v_best >= 8000 else 'NOT met'} (best), "
-        f"{'met' if v_med >= 8000 else 'NOT met'} (median)"
-    )
+    print(f"ratio vectorised / reference (default recipe): {ratio_best:.1f}x (medians {ratio_med:.1f}x)")
+    for name, (best, med) in results.items():
+        print(
+            f"target >= 8000 rep-epochs/s, {name} recipe: {'met' if best >= 8000 else 'NOT met'} (best), "
+            f"{'met' if med >= 8000 else 'NOT met'} (median)"
+        )
 
 
 if __name__ == "__main__":

@@ -42,6 +42,13 @@ the plain sum of squared errors, its mean, and the largest |y* - y| are always
 computed beside E. Which normalisation reproduces the paper is measured in
 ``docs/training_decisions.md``.
 
+Alternative loss (``loss="cross_entropy"``): L = -c sum [y* ln y + (1 - y*) ln(1 - y)],
+whose output delta is y* - y, without the factor y (1 - y) of Eq. 3's delta. The
+squared loss has a flat spot where an output saturates at the wrong value (y (1 - y)
+-> 0, so no error signal returns); measured on the real training set, this is what
+keeps the sphere's two-step touch pulse from being learnt (``docs/training_decisions.md``).
+E (Eq. 3, with the logistic delta) is computed the same way for both losses.
+
 Gradients through the closed loop (decision, ``feedback_gradient=True``): x(t+1)
 depends on y(t), so dL/dy(t) receives 0.9 dL/dx(t+1) as well as the direct error.
 This is the exact gradient of L (verified by :func:`gradient_check`).
@@ -70,6 +77,8 @@ from .network import H_INIT, N_HIDDEN, N_INPUT, N_OUTPUT, PARAM_SHAPES, WORD_UNI
 MIX_RECORDED: float = 0.1
 
 NORMALISATIONS: tuple[str, ...] = ("sum", "sequence", "mean")
+#: The minimised loss: ``"squared"`` (the paper's delta, Eq. 3) or ``"cross_entropy"``.
+LOSSES: tuple[str, ...] = ("squared", "cross_entropy")
 WORD_MODES: tuple[str, ...] = ("recorded", "zero")
 
 
@@ -82,6 +91,22 @@ def normalisation_factor(normalisation: str, n_seq: int, n_steps: int) -> float:
     if normalisation == "mean":
         return 1.0 / (n_seq * (n_steps - 1) * N_OUTPUT)
     raise ValueError(f"normalisation must be one of {NORMALISATIONS}, not {normalisation!r}")
+
+
+def check_loss(loss: str) -> None:
+    """Raise ValueError unless ``loss`` is one of :data:`LOSSES`."""
+    if loss not in LOSSES:
+        raise ValueError(f"loss must be one of {LOSSES}, not {loss!r}")
+
+
+def loss_value(y: np.ndarray, target: np.ndarray, c: float, loss: str = "squared") -> float:
+    """The minimised loss: ``c/2 sum (y* - y)^2`` or ``-c sum [y* ln y + (1 - y*) ln(1 - y)]``."""
+    if loss == "squared":
+        return float(c * 0.5 * np.sum((target - y) ** 2))
+    check_loss(loss)
+    with np.errstate(divide="ignore", invalid="ignore"):  # y = 0 or 1: log 0 = -inf, 0 * -inf = nan
+        terms = target * np.log(y) + (1 - target) * np.log1p(-y)
+    return float(-c * np.sum(np.nan_to_num(terms, nan=0.0, neginf=-745.0)))
 
 
 def recorded_part(s_star: np.ndarray, word_after_start: str = "recorded") -> np.ndarray:
@@ -99,13 +124,29 @@ def recorded_part(s_star: np.ndarray, word_after_start: str = "recorded") -> np.
     raise ValueError(f"word_after_start must be one of {WORD_MODES}, not {word_after_start!r}")
 
 
+def first_input(s_star: np.ndarray, mix_start_word: bool = False) -> np.ndarray:
+    """x(0), shape (S, 8): s*(0) in full (default), or with the word mixed, 0.1 m*(0).
+
+    ``mix_start_word=True`` treats the word at t = 0 like every later step,
+    0.1 m*(0) + 0.9 x 0 (nothing self-generated yet); the sensors stay s*(0) in full.
+    """
+    x0 = np.array(s_star[:, 0], dtype=float)
+    if mix_start_word:
+        x0[:, WORD_UNITS] *= MIX_RECORDED
+    return x0
+
+
 # ----------------------------------------------------------------------------------
 # One replication: the readable reference
 # ----------------------------------------------------------------------------------
 
 
 def forward_closed_loop(
-    params: dict[str, np.ndarray], s_star: np.ndarray, *, word_after_start: str = "recorded"
+    params: dict[str, np.ndarray],
+    s_star: np.ndarray,
+    *,
+    word_after_start: str = "recorded",
+    mix_start_word: bool = False,
 ) -> dict[str, np.ndarray]:
     """Run one controller in closed loop over every sequence of the training set at once.
 
@@ -113,6 +154,7 @@ def forward_closed_loop(
         params: one controller (see :data:`icubwords_lib.network.PARAM_SHAPES`).
         s_star: training set, shape (S, T, 8), values in [0, 1].
         word_after_start: how m* is given after t = 0 (see :func:`recorded_part`).
+        mix_start_word: x(0) word = 0.1 m*(0) instead of m*(0) (see :func:`first_input`).
 
     Returns:
         dict with ``x`` (S, T-1, 8) the inputs actually fed, ``h`` (S, T-1, 10) the
@@ -127,7 +169,7 @@ def forward_closed_loop(
     h = np.empty((n_seq, n_t - 1, N_HIDDEN))
     y = np.empty((n_seq, n_t - 1, N_OUTPUT))
     h_prev = np.full((n_seq, N_HIDDEN), H_INIT)
-    x[:, 0] = s_star[:, 0]  # x(0) = s*(0): the first input is the recorded pattern in full
+    x[:, 0] = first_input(s_star, mix_start_word)  # x(0) = s*(0): the recorded pattern in full
     for t in range(n_t - 1):
         u_h = x[:, t] @ w_hx.T + h_prev @ w_hh.T - k_h  # Eq. 1 (hidden units)
         h[:, t] = sigmoid(u_h)  # Eq. 2
@@ -167,6 +209,8 @@ def loss_and_gradients(
     normalisation: str = "sum",
     feedback_gradient: bool = True,
     word_after_start: str = "recorded",
+    loss: str = "squared",
+    mix_start_word: bool = False,
 ) -> tuple[float, dict[str, np.ndarray]]:
     """The minimised loss L and its gradient dL/dparam for one controller, by BPTT.
 
@@ -176,28 +220,39 @@ def loss_and_gradients(
         normalisation: the factor c of L (see module docstring).
         feedback_gradient: propagate the error back through the fed-back 0.9 y(t).
         word_after_start: how m* is given after t = 0.
+        mix_start_word: x(0) word = 0.1 m*(0) (see :func:`first_input`).
+        loss: ``"squared"``: L = c/2 sum (y* - y)^2, whose output delta is the paper's
+            (y* - y) y (1 - y); ``"cross_entropy"``: L = -c sum [y* ln y + (1 - y*) ln(1 - y)],
+            whose output delta is y* - y (no y (1 - y) factor, so a saturated wrong
+            output still gets the full error signal).
 
     Returns:
-        ``L = c/2 sum (y* - y)^2`` (a float) and a dict with the same keys and shapes
-        as ``params`` holding dL/dparam. Eq. 4's update is ``-eta dL/dw``, i.e.
-        ``eta delta y`` with ``delta = -dL/du``.
+        L (a float) and a dict with the same keys and shapes as ``params`` holding
+        dL/dparam. Eq. 4's update is ``-eta dL/dw``, i.e. ``eta delta y`` with
+        ``delta = -dL/du``.
     """
+    check_loss(loss)
     s_star = np.asarray(training_set, dtype=float)
     n_seq, n_t, _ = s_star.shape
     c = normalisation_factor(normalisation, n_seq, n_t)
-    fwd = forward_closed_loop(params, s_star, word_after_start=word_after_start)
+    fwd = forward_closed_loop(
+        params, s_star, word_after_start=word_after_start, mix_start_word=mix_start_word
+    )
     x, h, y, y_star = fwd["x"], fwd["h"], fwd["y"], fwd["target"]
-    loss = c * 0.5 * float(np.sum((y_star - y) ** 2))
+    value = loss_value(y, y_star, c, loss)
 
     w_hx, w_hh, w_yh = params["w_hx"], params["w_hh"], params["w_yh"]
     grads = {name: np.zeros(shape) for name, shape in PARAM_SHAPES.items()}
     dx_next = np.zeros((n_seq, N_INPUT))  # dL/dx(t+1), nothing after the last step
     dh_next = np.zeros((n_seq, N_HIDDEN))  # dL/dh(t) through u_h(t+1)
     for t in reversed(range(n_t - 1)):
-        dy = c * (y[:, t] - y_star[:, t])  # dL/dy(t), the direct error
+        dsig = y[:, t] * (1 - y[:, t])  # sigma'(u_y) = y (1 - y)
+        if loss == "squared":
+            du_y = c * (y[:, t] - y_star[:, t]) * dsig  # = -c delta, Eq. 3's delta (y* - y) y (1 - y)
+        else:
+            du_y = c * (y[:, t] - y_star[:, t])  # cross-entropy: delta = y* - y
         if feedback_gradient:
-            dy = dy + (1 - MIX_RECORDED) * dx_next  # x(t+1) = 0.1 s*(t+1) + 0.9 y(t)
-        du_y = dy * y[:, t] * (1 - y[:, t])  # = -c delta (Eq. 3's delta) plus the fed-back part
+            du_y = du_y + (1 - MIX_RECORDED) * dx_next * dsig  # x(t+1) = 0.1 s*(t+1) + 0.9 y(t)
         grads["w_yh"] += du_y.T @ h[:, t]  # Eq. 4: Delta w_ij = -eta dL/dw_ij = eta delta_i y_j
         grads["k_y"] -= du_y.sum(axis=0)  # u = ... - k, so dL/dk = -dL/du
         dh = du_y @ w_yh + dh_next  # dL/dh(t): through the outputs and through u_h(t+1)
@@ -208,7 +263,7 @@ def loss_and_gradients(
         grads["k_h"] -= du_h.sum(axis=0)
         dh_next = du_h @ w_hh  # into h(t-1)
         dx_next = du_h @ w_hx  # into x(t), hence into y(t-1)
-    return loss, grads
+    return value, grads
 
 
 def gradient_check(
@@ -218,6 +273,8 @@ def gradient_check(
     *,
     normalisation: str = "sum",
     word_after_start: str = "recorded",
+    loss: str = "squared",
+    mix_start_word: bool = False,
 ) -> float:
     """Compare :func:`loss_and_gradients` with central finite differences; return the error.
 
@@ -234,7 +291,13 @@ def gradient_check(
     s_star = np.asarray(training_set, dtype=np.float64)
     c = normalisation_factor(normalisation, s_star.shape[0], s_star.shape[1])
     _, grads = loss_and_gradients(
-        params, s_star, normalisation=normalisation, word_after_start=word_after_start, feedback_gradient=True
+        params,
+        s_star,
+        normalisation=normalisation,
+        word_after_start=word_after_start,
+        feedback_gradient=True,
+        loss=loss,
+        mix_start_word=mix_start_word,
     )
     worst = 0.0
     for name, p in params.items():
@@ -242,14 +305,24 @@ def gradient_check(
         for idx in np.ndindex(p.shape):
             old = p[idx]
             p[idx] = old + eps
-            fwd_plus = forward_closed_loop(params, s_star, word_after_start=word_after_start)
+            fwd_plus = forward_closed_loop(
+                params, s_star, word_after_start=word_after_start, mix_start_word=mix_start_word
+            )
             p[idx] = old - eps
-            fwd_minus = forward_closed_loop(params, s_star, word_after_start=word_after_start)
+            fwd_minus = forward_closed_loop(
+                params, s_star, word_after_start=word_after_start, mix_start_word=mix_start_word
+            )
             p[idx] = old
             y_plus, y_minus, y_star = fwd_plus["y"], fwd_minus["y"], fwd_plus["target"]
             # L+ - L- = c/2 sum[(y* - y+)^2 - (y* - y-)^2] = c/2 sum (y- - y+)(2 y* - y+ - y-),
             # summed output by output so that the large L itself never cancels.
-            diff = 0.5 * c * np.sum((y_minus - y_plus) * (2 * y_star - y_plus - y_minus))
+            if loss == "squared":
+                diff = 0.5 * c * np.sum((y_minus - y_plus) * (2 * y_star - y_plus - y_minus))
+            else:  # -c sum [y* ln(y+/y-) + (1 - y*) ln((1 - y+)/(1 - y-))], as log1p of small ratios
+                diff = -c * np.sum(
+                    y_star * np.log1p((y_plus - y_minus) / y_minus)
+                    + (1 - y_star) * np.log1p((y_minus - y_plus) / (1 - y_minus))
+                )
             numeric[idx] = diff / (2 * eps)
         denom = np.linalg.norm(grads[name]) + np.linalg.norm(numeric)
         rel = float(np.linalg.norm(grads[name] - numeric) / denom) if denom > 0 else 0.0
@@ -301,38 +374,43 @@ class BatchedBPTT:
     The same equations as :func:`loss_and_gradients` (the tests check agreement to
     1e-12), arranged for speed. At 10 replications the cost is the number of NumPy
     calls, not arithmetic, so: each call handles all R replications and all S sequences
-    of one time step; per-step buffers are contiguous (R, S, n) blocks (time axis
-    first); biases, the closed-loop mixing and sums are folded into matrix products;
-    the weight gradients are one matmul over all (T-1) S rows after the backward
-    sweep. Per time step: 4 NumPy calls forward, 4 backward.
+    of one time step; activations are stored unit-major, replication by replication,
+    ``Z[r, unit, t, s]``, so that every per-step product is a stack of R small BLAS
+    products ``W @ Z[:, :, t]`` written straight into the buffer, and the weight
+    gradients are one BLAS product per replication over all (T-1) S columns (a
+    reshape of the buffers, no copy); biases, the closed-loop mixing and sums are folded
+    into the matrices. Per time step: 4 NumPy calls forward, 2 backward (4 with the
+    feedback gradient).
 
     Forward, in t-activations tau = tanh(u/2), using sigma(u) = (1 + tanh(u/2)) / 2
     (Eq. 2) and the closed-loop input x(t) = 0.1 m*(t) + 0.9 y(t-1) = 0.45 tau_y(t-1) + o(t)
     with o(t) = 0.45 + 0.1 m*(t) (o(0) = s*(0) and tau_y(-1) = 0, so x(0) = s*(0))::
 
-        row t of tz:   z~(t) = [tau_y(t-1), tau_h(t-1), 1, o(t)]            (27 columns)
-        u_h(t)/2 = z~(t) . [0.225 w_hx, 0.25 w_hh, (0.5 w_hh 1 - k_h)/2, 0.5 w_hx]   Eq. 1
-        tau_h(t) = tanh(u_h(t)/2)                                             Eq. 2
-        u_y(t)/2 = [tau_h(t), 1] . [0.25 w_yh, (0.5 w_yh 1 - k_y)/2]            Eq. 1
-        tau_y(t) = tanh(u_y(t)/2)                                             Eq. 2
+        column s of Z[:, :, t]:  z~(t) = [tau_y(t-1); tau_h(t-1); 1; o(t)]      (27 rows)
+        u_h(t)/2 = [0.225 w_hx, 0.25 w_hh, (0.5 w_hh 1 - k_h)/2, 0.5 w_hx] z~(t)   Eq. 1
+        tau_h(t) = tanh(u_h(t)/2)                              -> rows 8:18 of Z[:, :, t+1]
+        u_y(t)/2 = [0.25 w_yh, (0.5 w_yh 1 - k_y)/2] [tau_h(t); 1]                  Eq. 1
+        tau_y(t) = tanh(u_y(t)/2)                              -> rows 0:8 of Z[:, :, t+1]
 
-    Backward, with ``d`` (T, R, S, 26) holding in row t+1
-    [dL/du_y(t), dL/du_h(t+1), e(t)], e(t) = c (y(t) - y*(t)) / 0.9::
+    Backward, with ``D[:, :, t+1]`` (R, 26, S) holding [dL/du_y(t); dL/du_h(t+1); e(t)],
+    e(t) = c (y(t) - y*(t)) / 0.9 (squared loss)::
 
-        dL/dx(t+1) + e(t) = [dL/du_h(t+1), e(t)] . [w_hx; I]          (one matmul)
+        dL/dx(t+1) + e(t) = [w_hx^T, I] [dL/du_h(t+1); e(t)]          (one matmul)
         dL/du_y(t) = 0.9 y (1 - y) (dL/dx(t+1) + e(t))   = y(1-y) (c (y - y*) + 0.9 dL/dx(t+1))
-        dL/dh(t)   = [dL/du_y(t), dL/du_h(t+1)] . [w_yh; w_hh]         (one matmul)
-        dL/du_h(t) = h (1 - h) dL/dh(t)
+        dL/dh(t)   = [w_yh^T, w_hh^T] [dL/du_y(t); dL/du_h(t+1)]      (one matmul)
+        dL/du_h(t) = h (1 - h) dL/dh(t)                          -> D[:, :, t]
 
+    Without the feedback gradient dL/du_y(t) is known before the sweep (c (y - y*) y (1 - y),
+    or c (y - y*) for the cross-entropy) and only the last two lines run per step.
     Results for replication r do not depend on R (tests check bit equality).
     """
 
-    # column blocks of a row of tz
+    # row blocks of Z[:, :, t]
     _TY = slice(0, N_INPUT)
     _TH = slice(N_INPUT, N_INPUT + N_HIDDEN)
     _ONE = N_INPUT + N_HIDDEN
     _O = slice(N_INPUT + N_HIDDEN + 1, 2 * N_INPUT + N_HIDDEN + 1)
-    # column blocks of a row of d
+    # row blocks of D[:, :, t]
     _DY = slice(0, N_OUTPUT)
     _DH = slice(N_OUTPUT, N_OUTPUT + N_HIDDEN)
     _E = slice(N_OUTPUT + N_HIDDEN, 2 * N_OUTPUT + N_HIDDEN)
@@ -345,149 +423,164 @@ class BatchedBPTT:
         normalisation: str = "sum",
         feedback_gradient: bool = True,
         word_after_start: str = "recorded",
+        loss: str = "squared",
+        mix_start_word: bool = False,
     ) -> None:
+        check_loss(loss)
+        self.loss = loss
         s_star = np.asarray(training_set, dtype=float)
         if s_star.ndim != 3 or s_star.shape[2] != N_INPUT or s_star.shape[1] < 2 or s_star.shape[0] < 1:
             raise ValueError(f"training set must have shape (S>=1, T>=2, {N_INPUT}), not {s_star.shape}")
         n_seq, n_t, _ = s_star.shape
+        n_in, n_h, n_out = N_INPUT, N_HIDDEN, N_OUTPUT
         self.n_rep, self.n_seq, self.n_t = n_rep, n_seq, n_t
         self.c = normalisation_factor(normalisation, n_seq, n_t)
         self.feedback_gradient = feedback_gradient
-        self.target = np.ascontiguousarray(s_star[:, 1:].transpose(1, 0, 2))[:, None]  # y*(t) = s*(t+1)
-        m_star = recorded_part(s_star, word_after_start).transpose(1, 0, 2)  # (T, S, 8)
+        self.target = np.ascontiguousarray(s_star[:, 1:].transpose(2, 1, 0))[None]  # y*(t), (1, 8, T-1, S)
+        m_star = recorded_part(s_star, word_after_start).transpose(2, 1, 0)  # (8, T, S)
         o = 0.5 * (1.0 - MIX_RECORDED) + MIX_RECORDED * m_star  # x(t) = 0.45 tau_y(t-1) + o(t)
-        o[0] = s_star[:, 0]  # x(0) = s*(0): the recorded pattern in full
+        o[:, 0] = first_input(s_star, mix_start_word).T  # x(0) = s*(0): the recorded pattern in full
 
-        self.tz = np.zeros((n_t, n_rep, n_seq, 2 * N_INPUT + N_HIDDEN + 1))
-        self.tz[:, :, :, self._ONE] = 1.0
-        self.tz[:, :, :, self._O] = o[:, None]
-        self.tz[0, :, :, self._TY] = 0.0  # tau_y(-1) = 0
-        self.tz[0, :, :, self._TH] = 2.0 * H_INIT - 1.0  # tau_h(-1), h(-1) = (1 + tau_h(-1)) / 2
-        self.d = np.zeros((n_t, n_rep, n_seq, 2 * N_OUTPUT + N_HIDDEN))  # d[T-1, :, :, _DH] stays 0
-        rows = (n_t - 1) * n_seq
-        self._a_h = np.empty((n_rep, n_seq, N_HIDDEN))
-        self._dx = np.empty((n_rep, n_seq, N_INPUT))
-        self._dh = np.empty((n_rep, n_seq, N_HIDDEN))
+        self.z = np.zeros((n_rep, 2 * n_in + n_h + 1, n_t, n_seq))
+        self.z[:, self._ONE] = 1.0
+        self.z[:, self._O] = o[None]
+        self.z[:, self._TY, 0] = 0.0  # tau_y(-1) = 0
+        self.z[:, self._TH, 0] = 2.0 * H_INIT - 1.0  # tau_h(-1), h(-1) = (1 + tau_h(-1)) / 2
+        self.d = np.zeros((n_rep, 2 * n_out + n_h, n_t, n_seq))  # d[:, _DH, T-1] stays 0
+        self._u_h = np.empty((n_rep, n_h, n_seq))
+        self._u_y = np.empty((n_rep, n_out, n_seq))
+        self._dx = np.empty((n_rep, n_out, n_seq))
+        self._dh = np.empty((n_rep, n_h, n_seq))
         # epoch-sized work arrays, allocated once (fresh ~100 kB arrays each epoch cost page faults)
-        self._y = np.empty((n_t - 1, n_rep, n_seq, N_OUTPUT))
+        self._y = np.empty((n_rep, n_out, n_t - 1, n_seq))
         self._err = np.empty_like(self._y)
         self._dsig_y = np.empty_like(self._y)
         self._delta = np.empty_like(self._y)
-        self._h = np.empty((n_t - 1, n_rep, n_seq, N_HIDDEN))
+        self._h = np.empty((n_rep, n_h, n_t - 1, n_seq))
         self._dsig_h = np.empty_like(self._h)
-        self._sq_r = np.empty((n_rep, 2, n_t - 1, n_seq, N_OUTPUT))
-        self._tz_r = np.empty((n_rep, n_t, n_seq, self.tz.shape[-1]))
-        self._d_r = np.empty((n_rep, n_t, n_seq, self.d.shape[-1]))
-        self._eye = np.broadcast_to(np.eye(N_OUTPUT), (n_rep, N_OUTPUT, N_OUTPUT))
-        self.rows = rows
+        self._eye = np.broadcast_to(np.eye(n_out), (n_rep, n_out, n_out))
+        self.cols = (n_t - 1) * n_seq
         # Views of the buffers for every time step, made once: indexing inside the loops
         # would cost as much as the arithmetic.
-        ty, th, th1 = self._TY, self._TH, slice(self._TH.start, self._ONE + 1)
-        tz, d = self.tz, self.d
+        z, d = self.z, self.d
+        th1 = slice(self._TH.start, self._ONE + 1)
         self._fwd_views = [
-            (tz[t], tz[t + 1, :, :, th], tz[t + 1, :, :, th1], tz[t + 1, :, :, ty]) for t in range(n_t - 1)
+            (z[:, :, t], z[:, self._TH, t + 1], z[:, th1, t + 1], z[:, self._TY, t + 1])
+            for t in range(n_t - 1)
         ]
-        dh_sl, dy_sl = self._DH, self._DY
         self._bwd_views = [
             (
-                d[t + 1, :, :, dh_sl.start :],
-                d[t + 1, :, :, dy_sl],
-                d[t + 1, :, :, : dh_sl.stop],
-                d[t, :, :, dh_sl],
+                d[:, self._DH.start :, t + 1],
+                d[:, self._DY, t + 1],
+                d[:, : self._DH.stop, t + 1],
+                d[:, self._DH, t],
+                self._dsig_y[:, :, t],
+                self._dsig_h[:, :, t],
             )
             for t in reversed(range(n_t - 1))
         ]
 
     def forward(self, w_h: np.ndarray, w_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Closed-loop forward pass; returns y (T-1, R, S, 8) and h (T-1, R, S, 10)."""
-        tz, a_h = self.tz, self._a_h
+        """Closed-loop forward pass; returns y (R, 8, T-1, S) and h (R, 10, T-1, S)."""
+        u_h, u_y = self._u_h, self._u_y
         w_hx, w_hh, k_h = w_h[:, :, :N_INPUT], w_h[:, :, N_INPUT:-1], w_h[:, :, -1]
         w_yh, k_y = w_y[:, :, :N_HIDDEN], w_y[:, :, -1]
         c_x = 0.25 * (1.0 - MIX_RECORDED)  # (u/2) of 0.45 tau_y
         bias_h = 0.25 * w_hh.sum(axis=2) - 0.5 * k_h  # (u/2) of w_hh (0.5 + ...) - k_h
-        a_w = np.concatenate([c_x * w_hx, 0.25 * w_hh, bias_h[..., None], 0.5 * w_hx], axis=2)  # (R, 10, 27)
-        a_t = np.ascontiguousarray(a_w.transpose(0, 2, 1))
+        a = np.concatenate([c_x * w_hx, 0.25 * w_hh, bias_h[..., None], 0.5 * w_hx], axis=2)  # (R, 10, 27)
         bias_y = 0.25 * w_yh.sum(axis=2) - 0.5 * k_y
-        b_t = np.ascontiguousarray(
-            np.concatenate([0.25 * w_yh, bias_y[..., None]], axis=2).transpose(0, 2, 1)
-        )
+        b = np.concatenate([0.25 * w_yh, bias_y[..., None]], axis=2)  # (R, 8, 11)
         matmul, tanh = np.matmul, np.tanh
-        # z_t = z~(t); tau_h = tau_h(t); th_one = [tau_h(t), 1]; tau_y = tau_y(t), all views into tz
+        # z_t = z~(t); tau_h = tau_h(t); th_one = [tau_h(t); 1]; tau_y = tau_y(t): views into Z
         for z_t, tau_h, th_one, tau_y in self._fwd_views:
-            matmul(z_t, a_t, out=a_h)  # Eq. 1: u_h(t)/2 = (w_hx x(t) + w_hh h(t-1) - k_h) / 2
-            tanh(a_h, out=tau_h)  # Eq. 2: h(t) = (1 + tanh(u_h(t)/2)) / 2
-            matmul(th_one, b_t, out=tau_y)  # Eq. 1: u_y(t)/2 = (w_yh h(t) - k_y) / 2
-            tanh(tau_y, out=tau_y)  # Eq. 2: y(t) = (1 + tau_y(t)) / 2; x(t+1) = 0.45 tau_y(t) + o(t+1)
-        y = np.multiply(tz[1:, :, :, self._TY], 0.5, out=self._y)
+            matmul(a, z_t, u_h)  # Eq. 1: u_h(t)/2 = (w_hx x(t) + w_hh h(t-1) - k_h) / 2
+            tanh(u_h, tau_h)  # Eq. 2: h(t) = (1 + tanh(u_h(t)/2)) / 2
+            matmul(b, th_one, u_y)  # Eq. 1: u_y(t)/2 = (w_yh h(t) - k_y) / 2
+            tanh(u_y, tau_y)  # Eq. 2: y(t) = (1 + tau_y(t)) / 2; x(t+1) = 0.45 tau_y(t) + o(t+1)
+        y = np.multiply(self.z[:, self._TY, 1:], 0.5, out=self._y)
         y += 0.5
-        h = np.multiply(tz[1:, :, :, self._TH], 0.5, out=self._h)
+        h = np.multiply(self.z[:, self._TH, 1:], 0.5, out=self._h)
         h += 0.5
         return y, h
 
-    def run(self, w_h: np.ndarray, w_y: np.ndarray) -> tuple[BatchMetrics, np.ndarray, np.ndarray]:
-        """Forward and backward pass. Returns (metrics, dL/dW_h (R,10,19), dL/dW_y (R,8,11))."""
+    def run(
+        self, w_h: np.ndarray, w_y: np.ndarray, *, with_loss: bool = True
+    ) -> tuple[BatchMetrics, np.ndarray, np.ndarray]:
+        """Forward and backward pass. Returns (metrics, dL/dW_h (R,10,19), dL/dW_y (R,8,11)).
+
+        ``with_loss=False`` skips the cross-entropy value (``metrics.loss`` is then NaN;
+        training needs only the gradient, E, SSE and max |err|).
+        """
         y, h = self.forward(w_h, w_y)
         d, c, n_rep = self.d, self.c, self.n_rep
-        dy_sl, dh_sl, e_sl = self._DY, self._DH, self._E
+        ty, th, one, o_sl = self._TY, self._TH, self._ONE, self._O
 
-        err = np.subtract(y, self.target, out=self._err)  # y - y*, (T-1, R, S, 8)
+        err = np.subtract(y, self.target, out=self._err)  # y - y*, (R, 8, T-1, S)
         dsig_y = np.subtract(1.0, y, out=self._dsig_y)
         dsig_y *= y  # sigma'(u_y) = y (1 - y)
         dsig_h = np.subtract(1.0, h, out=self._dsig_h)
         dsig_h *= h  # sigma'(u_h) = h (1 - h)
         delta = np.multiply(err, dsig_y, out=self._delta)  # minus the delta of Eq. 3
-        # per-replication sums over contiguous rows, so that they do not depend on R
-        sq_r = self._sq_r
-        np.copyto(sq_r[:, 0], err.transpose(1, 0, 2, 3))
-        np.copyto(sq_r[:, 1], delta.transpose(1, 0, 2, 3))
-        max_abs = np.abs(sq_r[:, 0].reshape(n_rep, -1)).max(axis=1)
-        sq_r *= sq_r
-        sums = sq_r.reshape(n_rep, 2, -1).sum(axis=2)
+        # per-replication sums over each replication's contiguous block: independent of R
+        err_r, delta_r = err.reshape(n_rep, -1), delta.reshape(n_rep, -1)
+        sse = np.einsum("ij,ij->i", err_r, err_r)
+        max_abs = np.maximum(err_r.max(axis=1), -err_r.min(axis=1))
+        if self.loss == "squared":
+            loss_r = 0.5 * c * sse
+        elif not with_loss:
+            loss_r = np.full(n_rep, np.nan)
+        else:
+            target = self.target[0]
+            loss_r = np.array([loss_value(y[r], target, c, self.loss) for r in range(n_rep)])
         metrics = BatchMetrics(
-            loss=0.5 * c * sums[:, 0],
-            E=c * sums[:, 1],  # Eq. 3: E = c sum delta^2
-            sse=sums[:, 0],
-            max_abs=max_abs,
+            loss=loss_r, E=c * np.einsum("ij,ij->i", delta_r, delta_r), sse=sse, max_abs=max_abs
         )
-        w_cat = np.ascontiguousarray(np.concatenate([w_y[:, :, :N_HIDDEN], w_h[:, :, N_INPUT:-1]], axis=1))
+
+        # [w_yh^T, w_hh^T] (R, 10, 18) acting on [dL/du_y(t); dL/du_h(t+1)]
+        w_cat = np.concatenate([w_y[:, :, :N_HIDDEN], w_h[:, :, N_INPUT:-1]], axis=1).transpose(0, 2, 1)
+        w_cat = np.ascontiguousarray(w_cat)
         dh, matmul, multiply = self._dh, np.matmul, np.multiply
         if self.feedback_gradient:
-            np.multiply(err, c / (1.0 - MIX_RECORDED), out=d[1:, :, :, e_sl])  # e(t) = c (y - y*) / 0.9
-            fb = dsig_y
-            fb *= 1.0 - MIX_RECORDED  # dx(t+1)/du_y(t) = 0.9 y (1 - y)
+            ce = self.loss == "cross_entropy"
+            if ce:  # the direct error is added after the multiplication by y (1 - y)
+                d[:, self._E, 1:] = 0.0
+                ce_err = np.multiply(err, c)
+            else:
+                np.multiply(err, c / (1.0 - MIX_RECORDED), out=d[:, self._E, 1:])  # e(t) = c (y - y*) / 0.9
+            dsig_y *= 1.0 - MIX_RECORDED  # dx(t+1)/du_y(t) = 0.9 y (1 - y), in place
             w_x_eye = np.ascontiguousarray(
-                np.concatenate([w_h[:, :, :N_INPUT], self._eye], axis=1)
-            )  # (R, 18, 8)
+                np.concatenate([w_h[:, :, :N_INPUT], self._eye], axis=1).transpose(0, 2, 1)
+            )  # [w_hx^T, I], (R, 8, 18)
             dx = self._dx
-            # duh_e = [dL/du_h(t+1), e(t)]; du_y = dL/du_y(t); duy_duh = [dL/du_y(t), dL/du_h(t+1)];
-            # du_h = dL/du_h(t); all views into d, t = T-2 .. 0
-            for (duh_e, du_y, duy_duh, du_h), fb_t, dsig_h_t in zip(
-                self._bwd_views, fb[::-1], dsig_h[::-1], strict=True
-            ):
-                matmul(duh_e, w_x_eye, out=dx)  # dL/dx(t+1) + e(t)
-                multiply(dx, fb_t, out=du_y)  # dL/du_y(t) = y (1 - y) (c (y - y*) + 0.9 dL/dx(t+1))
-                matmul(duy_duh, w_cat, out=dh)  # dL/dh(t) = dL/du_y(t) w_yh + dL/du_h(t+1) w_hh
-                multiply(dh, dsig_h_t, out=du_h)  # dL/du_h(t) = h (1 - h) dL/dh(t)
+            # duh_e = [dL/du_h(t+1); e(t)]; du_y = dL/du_y(t); duy_duh = [dL/du_y(t); dL/du_h(t+1)];
+            # du_h = dL/du_h(t); fb_t = 0.9 y(t) (1 - y(t)); dsig_h_t = h(t) (1 - h(t)); t = T-2 .. 0
+            for i, (duh_e, du_y, duy_duh, du_h, fb_t, dsig_h_t) in enumerate(self._bwd_views):
+                matmul(w_x_eye, duh_e, dx)  # dL/dx(t+1) + e(t)
+                multiply(dx, fb_t, du_y)  # dL/du_y(t) = y (1 - y) (c (y - y*) + 0.9 dL/dx(t+1))
+                if ce:  # cross-entropy: dL/du_y(t) = c (y - y*) + 0.9 y (1 - y) dL/dx(t+1)
+                    du_y += ce_err[:, :, self.n_t - 2 - i]
+                matmul(w_cat, duy_duh, dh)  # dL/dh(t) = w_yh^T dL/du_y(t) + w_hh^T dL/du_h(t+1)
+                multiply(dh, dsig_h_t, du_h)  # dL/du_h(t) = h (1 - h) dL/dh(t)
         else:  # the fed-back 0.9 y(t) is treated as a constant input: no error flows through it
-            np.multiply(delta, c, out=d[1:, :, :, dy_sl])  # dL/du_y(t) = c (y - y*) y (1 - y)
-            for (_, _, duy_duh, du_h), dsig_h_t in zip(self._bwd_views, dsig_h[::-1], strict=True):
-                matmul(duy_duh, w_cat, out=dh)  # dL/dh(t)
-                multiply(dh, dsig_h_t, out=du_h)  # dL/du_h(t)
+            # dL/du_y(t) = c (y - y*) y (1 - y), or c (y - y*) for the cross-entropy
+            np.multiply(delta if self.loss == "squared" else err, c, out=d[:, self._DY, 1:])
+            for _, _, duy_duh, du_h, _, dsig_h_t in self._bwd_views:
+                matmul(w_cat, duy_duh, dh)  # dL/dh(t)
+                multiply(dh, dsig_h_t, du_h)  # dL/du_h(t)
 
         # Weight gradients, summed over steps and sequences in one matmul each
         # (Eq. 4: Delta w_ij = -eta dL/dw_ij = eta sum_{s,t} delta_i y_j), first against the
-        # columns of tz, then mapped back: x = 0.45 tau_y + o, h = 0.5 tau_h + 0.5, bias -1.
-        tz_r, d_r, rows = self._tz_r, self._d_r, self.rows
-        np.copyto(tz_r, self.tz.transpose(1, 0, 2, 3))
-        np.copyto(d_r, d.transpose(1, 0, 2, 3))
-        du_h = d_r[:, :-1, :, dh_sl].reshape(n_rep, rows, N_HIDDEN).transpose(0, 2, 1)  # (R, 10, rows)
-        du_y = d_r[:, 1:, :, dy_sl].reshape(n_rep, rows, N_OUTPUT).transpose(0, 2, 1)  # (R, 8, rows)
-        gz = du_h @ tz_r[:, :-1].reshape(n_rep, rows, -1)  # (R, 10, 27)
-        gy = du_y @ tz_r[:, 1:, :, self._TH.start : self._ONE + 1].reshape(n_rep, rows, -1)  # (R, 8, 11)
+        # rows of Z, then mapped back: x = 0.45 tau_y + o, h = 0.5 tau_h + 0.5, bias -1.
+        cols = self.cols
+        z = self.z
+        du_h_all = d[:, self._DH, :-1].reshape(n_rep, N_HIDDEN, cols)  # dL/du_h(t), t = 0 .. T-2
+        du_y_all = d[:, self._DY, 1:].reshape(n_rep, N_OUTPUT, cols)  # dL/du_y(t)
+        gz = du_h_all @ z[:, :, :-1].reshape(n_rep, -1, cols).transpose(0, 2, 1)  # against z~(t), (R, 10, 27)
+        gy = du_y_all @ z[:, th.start : one + 1, 1:].reshape(n_rep, -1, cols).transpose(0, 2, 1)  # (R, 8, 11)
         g_h = np.empty((n_rep, N_HIDDEN, N_INPUT + N_HIDDEN + 1))
-        g_h[:, :, :N_INPUT] = 0.5 * (1.0 - MIX_RECORDED) * gz[:, :, self._TY] + gz[:, :, self._O]  # w_hx
-        g_h[:, :, N_INPUT:-1] = 0.5 * (gz[:, :, self._TH] + gz[:, :, self._ONE, None])  # w_hh
-        g_h[:, :, -1] = -gz[:, :, self._ONE]  # k_h
+        g_h[:, :, :N_INPUT] = 0.5 * (1.0 - MIX_RECORDED) * gz[:, :, ty] + gz[:, :, o_sl]  # w_hx
+        g_h[:, :, N_INPUT:-1] = 0.5 * (gz[:, :, th] + gz[:, :, one, None])  # w_hh
+        g_h[:, :, -1] = -gz[:, :, one]  # k_h
         g_y = np.empty((n_rep, N_OUTPUT, N_HIDDEN + 1))
         g_y[:, :, :-1] = 0.5 * (gy[:, :, :-1] + gy[:, :, -1:])  # w_yh
         g_y[:, :, -1] = -gy[:, :, -1]  # k_y
@@ -501,6 +594,8 @@ def batched_loss_and_gradients(
     normalisation: str = "sum",
     feedback_gradient: bool = True,
     word_after_start: str = "recorded",
+    loss: str = "squared",
+    mix_start_word: bool = False,
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """:func:`loss_and_gradients` for R controllers at once.
 
@@ -515,6 +610,8 @@ def batched_loss_and_gradients(
         normalisation=normalisation,
         feedback_gradient=feedback_gradient,
         word_after_start=word_after_start,
+        loss=loss,
+        mix_start_word=mix_start_word,
     )
     metrics, g_h, g_y = engine.run(w_h, w_y)
     return metrics.loss, split_params(g_h, g_y)

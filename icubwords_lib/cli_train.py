@@ -1,6 +1,6 @@
 """The ``train`` command: train R controllers on a recorded training set.
 
-``python -m icubwords_lib train --data FILE [--replications N] [--seed S] --out DIR``
+``python -m icubwords_lib train --data FILE [--replications N] [--seed S] [--recipe printed] --out DIR``
 writes ``DIR/controllers.npz`` (see :func:`icubwords_lib.training.save_controllers`)
 and ``DIR/fig5_training.png`` (the paper's Figure 5 for this run), shows a tqdm
 progress bar on stderr and prints one summary line per replication on stdout.
@@ -56,7 +56,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "train",
         help="train controllers (BPTT, closed loop) on a training set",
         description="Train R controllers together on a training set (.npz with key 'training_set', "
-        "shape (6, 30, 8), values in [0, 1]); each stops at its own E < threshold.",
+        "shape (6, 30, 8), values in [0, 1]); each stops on its own, by default when every output is "
+        "within 0.1 of its target (--recipe printed: when E < threshold, as printed in the paper).",
     )
     p.add_argument("--data", required=True, metavar="FILE", help="training-set .npz")
     p.add_argument(
@@ -67,10 +68,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=_nonneg_int, default=0, metavar="S", help="seed (default 0)")
     p.add_argument(
-        "--max-epochs", type=_nonneg_int, default=100_000, metavar="N", help="cap (default 100000)"
+        "--recipe",
+        choices=("default", "printed"),
+        default="default",
+        help="'printed': the paper's recipe as printed (lr 0.2, squared error, stop at E < 0.001); "
+        "'default': the measured change that fits (docs/training_decisions.md)",
     )
     p.add_argument(
-        "--threshold", type=_positive_float, default=0.001, metavar="E", help="stop at E < E (default 0.001)"
+        "--max-epochs", type=_nonneg_int, default=None, metavar="N", help="cap (default: the recipe's)"
+    )
+    p.add_argument(
+        "--threshold", type=_positive_float, default=None, metavar="E", help="E threshold (default 0.001)"
     )
     p.add_argument(
         "--normalisation",
@@ -78,7 +86,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="normalisation of E and the gradient (default: the documented decision)",
     )
-    p.add_argument("--learning-rate", type=_positive_float, default=None, metavar="ETA", help="default 0.2")
+    p.add_argument(
+        "--learning-rate", type=_positive_float, default=None, metavar="ETA", help="default: the recipe's"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -90,12 +100,17 @@ def run(args: argparse.Namespace) -> int:
 
     s_star = load_training_set(args.data)
     out = ensure_writable_dir(args.out)
-    overrides: dict[str, object] = {"max_epochs": args.max_epochs, "threshold": args.threshold}
+    overrides: dict[str, object] = {}
+    if args.max_epochs is not None:
+        overrides["max_epochs"] = args.max_epochs
+    if args.threshold is not None:
+        overrides["threshold"] = args.threshold
     if args.normalisation is not None:
         overrides["normalisation"] = args.normalisation
     if args.learning_rate is not None:
         overrides["learning_rate"] = args.learning_rate
-    settings = TrainingSettings(**{**TrainingSettings().__dict__, **overrides})
+    base = TrainingSettings.printed() if args.recipe == "printed" else TrainingSettings()
+    settings = TrainingSettings(**{**base.__dict__, **overrides})
     settings.validate()
 
     bar = None

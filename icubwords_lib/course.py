@@ -11,8 +11,12 @@ blank answer still runs from top to bottom.
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 from collections.abc import Callable, Sequence
 from functools import lru_cache
+from pathlib import Path
 
 import matplotlib
 
@@ -315,3 +319,652 @@ def check_disc_mask(mask: object, radius: float = 15.0) -> bool:
         f"roundness of your disc: {r:.3f} (a perfect circle would give 1)",
         f"roundness {r:.3f} is too low for a disc",
     )
+
+
+# ================================================================ notebooks 02-05: the trained controllers
+# The expensive results (controllers, battery, probes) come from pipeline.reproduce, which reuses
+# every finished stage of a results folder; the notebooks only compute what is cheap.
+
+#: Environment variable naming the results folder (default: the repository's ``figures/``).
+RESULTS_ENV = "ICUBWORDS_RESULTS"
+#: Environment variable that makes :func:`load_results` use the quick settings (development only).
+QUICK_ENV = "ICUBWORDS_COURSE_QUICK"
+
+
+def results_dir() -> Path:
+    """The results folder: ``$ICUBWORDS_RESULTS`` if set, else the repository's ``figures/``."""
+    env = os.environ.get(RESULTS_ENV)
+    if env:
+        return Path(env)
+    import icubwords_lib
+
+    return Path(icubwords_lib.__file__).resolve().parents[1] / "figures"
+
+
+def _quick_from_env() -> bool:
+    return os.environ.get(QUICK_ENV, "").strip().lower() in ("1", "true", "yes", "on")
+
+
+def load_results(quick: bool | None = None) -> dict:
+    """Run or reuse the reproduction in :func:`results_dir` and return its results.
+
+    ``quick``: None reads ``$ICUBWORDS_COURSE_QUICK`` (default: the full settings); True uses
+    :meth:`ReproduceSettings.quick_settings`. Every finished stage is reused, so this only
+    computes what is missing. Returns the parsed ``results.json`` plus ``"controllers"`` (one
+    parameter dict per replication), ``"training_result"`` (the loaded
+    :class:`~icubwords_lib.training.TrainingResult`) and ``"dir"`` (the folder, a Path).
+    """
+    from . import pipeline
+    from .cli_experiments import load_controller_list
+
+    if quick is None:
+        quick = _quick_from_env()
+    out = results_dir()
+    settings = pipeline.ReproduceSettings.quick_settings() if quick else pipeline.ReproduceSettings()
+    pipeline.reproduce(out, settings, workers=None, show_progress=False, log=lambda _msg: None)
+    results = json.loads((out / "results.json").read_text())
+    controllers, training = load_controller_list(out / "controllers.npz")
+    return {**results, "controllers": controllers, "training_result": training, "dir": out}
+
+
+def results_banner(results: dict) -> str:
+    """One line saying which run the results come from (QUICK RUN: not the reproduction)."""
+    n = len(results["training"]["replications"])
+    trials = results["generalization"]["test_settings"]["trials"]
+    head = f"{n} controllers, {trials} open-loop trials per condition and controller"
+    return f"{head}. {results['note']}" if results.get("quick") else f"{head} (full run)."
+
+
+def load_course_training_set(results: dict) -> np.ndarray:
+    """The (6, 30, 8) training set the results' controllers were trained on."""
+    from .training import load_training_set
+
+    return load_training_set(Path(results["dir"]) / "training_set.npz")
+
+
+def show_result_image(results: dict, name: str, width: int = 800):
+    """An IPython Image of a figure file of the results folder (e.g. ``"fig5_training.png"``)."""
+    from IPython.display import Image
+
+    return Image(filename=str(Path(results["dir"]) / name), width=width)
+
+
+# ---------------------------------------------------------------- 02: network and BPTT
+def count_parameters(params: dict[str, np.ndarray]) -> int:
+    """Number of weights and biases of one controller."""
+    return int(sum(np.asarray(v).size for v in params.values()))
+
+
+def parameter_table(params: dict[str, np.ndarray]) -> str:
+    """Name, shape and size of each parameter array of one controller, and the total."""
+    lines = [f"{'parameter':<10}{'shape':>10}{'size':>6}"]
+    for name, v in params.items():
+        lines.append(f"{name:<10}{str(tuple(np.shape(v))):>10}{np.size(v):>6d}")
+    lines.append(f"{'total':<10}{'':>10}{count_parameters(params):>6d}")
+    return "\n".join(lines)
+
+
+def training_log(result, every: int = 2000, replication: int = 0) -> str:
+    """E, SSE and max |y* - y| of one replication every ``every`` epochs, from the recorded curves."""
+    ep = np.asarray(result.curve_epochs)
+    keep = (ep % every == 0) | (ep == ep[-1])
+    lines = [f"{'epoch':>7}{'E':>12}{'SSE':>10}{'max err':>9}"]
+    for k in np.flatnonzero(keep):
+        lines.append(
+            f"{int(ep[k]):>7d}{result.curve_E[k, replication]:>12.3e}"
+            f"{result.curve_sse[k, replication]:>10.3f}{result.curve_max_abs[k, replication]:>9.3f}"
+        )
+    return "\n".join(lines)
+
+
+def _fit_rows(rows: Sequence[dict]) -> str:
+    lines = [f"{'rep':>3}{'epochs':>8}{'converged':>11}{'E':>12}{'SSE':>10}{'max err':>9}{'fits':>6}"]
+    for r in rows:
+        fits = "yes" if r["max_abs"] <= 0.1 else "no"
+        lines.append(
+            f"{r['replication']:>3d}{r['epochs']:>8d}{'yes' if r['converged'] else 'no':>11}"
+            f"{r['E']:>12.3e}{r['sse']:>10.3f}{r['max_abs']:>9.3f}{fits:>6}"
+        )
+    return "\n".join(lines)
+
+
+def fit_table(result) -> str:
+    """Per-replication epochs, converged, E, SSE, max error and whether every output is within 0.1."""
+    return _fit_rows(result.summary_rows())
+
+
+def replication_summary(results: dict) -> str:
+    """:func:`fit_table` for the replications of the results folder (from ``results.json``)."""
+    rows = [
+        {
+            "replication": r["index"],
+            "epochs": r["epochs"],
+            "converged": r["converged"],
+            "E": r["E"],
+            "sse": r["sse"],
+            "max_abs": r["max_abs_error"],
+        }
+        for r in results["training"]["replications"]
+    ]
+    return _fit_rows(rows)
+
+
+def saturation_report(params: dict[str, np.ndarray], training_set: np.ndarray) -> str:
+    """How many closed-loop outputs are saturated (y < 0.01 or y > 0.99) and how many of those are wrong."""
+    from .bptt import forward_closed_loop
+
+    fwd = forward_closed_loop(params, training_set)
+    y, target = fwd["y"], fwd["target"]
+    sat = (y < 0.01) | (y > 0.99)
+    wrong = sat & (np.abs(target - y) > 0.5)
+    delta = (target - y) * y * (1 - y)
+    return (
+        f"outputs: {y.size}, saturated: {int(sat.sum())}, saturated at the wrong value: {int(wrong.sum())}; "
+        f"largest |delta| among those: {float(np.abs(delta[wrong]).max()) if wrong.any() else 0.0:.1e}"
+    )
+
+
+def check_parameter_count(answer: object) -> bool:
+    """Exercise 2.1: how many weights and biases does one controller have?"""
+    from .network import PARAM_SHAPES
+
+    truth = int(sum(np.prod(s) for s in PARAM_SHAPES.values()))
+    if isinstance(answer, bool) or not isinstance(answer, int | np.integer):
+        return _verdict(False, "", "set `answer` to a whole number")
+    return _verdict(
+        int(answer) == truth,
+        f"{truth} = 10 x 8 + 10 x 10 + 10 + 8 x 10 + 8",
+        "count w_hx (10 x 8), w_hh (10 x 10), k_h (10), w_yh (8 x 10) and k_y (8)",
+    )
+
+
+def _call(fn: Callable, *args: object) -> tuple[bool, object]:
+    """Call a student's function; (True, value) or (False, error message). Never raises."""
+    try:
+        return True, fn(*args)
+    except Exception as exc:  # a student's function may fail in any way: report, never raise
+        return False, f"your function raised {type(exc).__name__}: {exc}"
+
+
+def check_closed_loop_input(fn: object) -> bool:
+    """Exercise 2.2: ``fn(s_star_next, y)`` must return the closed-loop input 0.1 s* + 0.9 y."""
+    if not callable(fn):
+        return _verdict(False, "", "define a function next_input(s_star_next, y) returning an array")
+    rng = np.random.default_rng(2)
+    s, y = rng.uniform(size=(6, 8)), rng.uniform(size=(6, 8))
+    ok, got = _call(fn, s, y)
+    if not ok:
+        return _verdict(False, "", str(got))
+    try:
+        good = np.allclose(np.asarray(got, dtype=float), 0.1 * s + 0.9 * y)
+    except (TypeError, ValueError):
+        good = False
+    return _verdict(
+        good,
+        "x(t+1) = 0.1 s*(t+1) + 0.9 y(t): the network mostly hears its own prediction",
+        "the recorded pattern gets weight 0.1 and the network's own output 0.9",
+    )
+
+
+def check_output_delta(fn: object) -> bool:
+    """Exercise 2.3: ``fn(y_star, y)`` must return the output delta of Eq. 3, (y* - y) y (1 - y)."""
+    if not callable(fn):
+        return _verdict(False, "", "define a function output_delta(y_star, y) returning an array")
+    y_star = np.array([1.0, 0.0, 1.0, 0.5])
+    y = np.array([0.9, 0.2, 1e-6, 0.5])
+    ok, got = _call(fn, y_star, y)
+    if not ok:
+        return _verdict(False, "", str(got))
+    want = (y_star - y) * y * (1 - y)
+    try:
+        good = np.allclose(np.asarray(got, dtype=float), want, rtol=1e-9, atol=1e-15)
+    except (TypeError, ValueError):
+        good = False
+    return _verdict(
+        good,
+        f"delta for y* = 1 and a saturated y = 1e-6: {want[2]:.1e}, almost 0 although the output is wrong",
+        "delta = (y* - y) y (1 - y), elementwise",
+    )
+
+
+# ---------------------------------------------------------------- 03: open-loop tests
+_RUN_CACHE: dict[tuple, object] = {}
+
+
+def _params_key(params: dict[str, np.ndarray]) -> str:
+    h = hashlib.sha1()
+    for k in sorted(params):
+        h.update(np.ascontiguousarray(params[k], dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+def open_loop_run(
+    params: dict[str, np.ndarray], obj="sphere", word_on: bool = True, roundness_on: bool = True
+):
+    """One open-loop trial (cached): ``word_on`` gives the object's own word at t = 0 (Ling).
+
+    ``obj`` is a preset name or an :class:`~icubwords_lib.objects.ObjectSpec`; a probe has no word,
+    so it always runs without word input.
+    """
+    from .experiments import open_loop_trial
+    from .objects import get_object
+
+    spec = get_object(obj)
+    word = spec.word if word_on else None
+    key = (_params_key(params), spec, word, bool(roundness_on))
+    if key not in _RUN_CACHE:
+        if len(_RUN_CACHE) > 64:
+            _RUN_CACHE.clear()
+        _RUN_CACHE[key] = open_loop_trial(params, spec, word=word, roundness_input=bool(roundness_on))
+    return _RUN_CACHE[key]
+
+
+def plot_open_loop(run, title: str = "") -> plt.Figure:
+    """Left: word outputs and roundness prediction (``plot_word_outputs``). Right: shoulder and touch."""
+    from .plots_experiments import plot_word_outputs
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.2))
+    plot_word_outputs(run, a, title or run.trial.object_name)
+    a.legend(fontsize=7, loc="center right")
+    t = run.trial.t
+    b.plot(t, run.inputs[:, 0], color="k", lw=1.8, label="shoulder read")
+    b.plot(t, run.outputs[:, 0], color="tab:orange", ls="--", lw=1.5, label="shoulder output (next target)")
+    b.step(t, run.inputs[:, 3], where="mid", color="tab:purple", lw=1.2, label="touch read")
+    b.set_ylim(-0.05, 1.05)
+    b.set_xlabel("time (s)")
+    b.set_title("the network drives the arm", fontsize=9)
+    b.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def success_report(run, correct_word: int, tolerance: float = 0.1) -> str:
+    """The success test on one run: word outputs at the last cycle next to the desired one-hot word."""
+    final = run.word_outputs[-1]
+    desired = np.eye(3)[correct_word]
+    lines = [f"{'unit':<8}{'output':>8}{'desired':>9}{'|diff|':>8}"]
+    for i in range(3):
+        lines.append(f"word{i + 1:<4}{final[i]:>8.3f}{desired[i]:>9.0f}{abs(final[i] - desired[i]):>8.3f}")
+    ok = run.success(correct_word, tolerance)
+    lines.append(f"label {run.label}; success (every |diff| <= {tolerance:g}): {ok}")
+    return "\n".join(lines)
+
+
+def conditions_table(condition: str, controller: int = 0, n: int = 6, test=None) -> str:
+    """Object, offset (mm) and scale of the first ``n`` trials of a battery condition for one controller."""
+    from .experiments import BatterySettings, trial_conditions
+
+    test = test or BatterySettings()
+    lines = [f"{'trial':>5}  {'object':<9}{'dx (mm)':>9}{'dy (mm)':>9}{'scale':>7}"]
+    for i in range(n):
+        name, (dx, dy), scale = trial_conditions(condition, controller, i, test)
+        lines.append(f"{i:>5}  {name:<9}{1000 * dx:>9.1f}{1000 * dy:>9.1f}{scale:>7.3f}")
+    return "\n".join(lines)
+
+
+def replication_table(results: dict) -> str:
+    """Success (%) per replication and condition, with the epochs of training."""
+    from .experiments import CONDITIONS
+
+    g = results["generalization"]
+    reps = results["training"]["replications"]
+    lines = [f"{'rep':>3}{'epochs':>8}" + "".join(f"{c:>10}" for c in CONDITIONS)]
+    for r, rep in enumerate(reps):
+        lines.append(f"{r:>3}{rep['epochs']:>8d}" + "".join(f"{100 * g[c][r]:>9.0f}%" for c in CONDITIONS))
+    lines.append(f"{'mean':>11}" + "".join(f"{100 * np.mean(g[c]):>9.1f}%" for c in CONDITIONS))
+    lines.append(f"{'sd':>11}" + "".join(f"{100 * np.std(g[c]):>9.1f}%" for c in CONDITIONS))
+    return "\n".join(lines)
+
+
+def _ranks(x: np.ndarray) -> np.ndarray:
+    order = np.argsort(x, kind="stable")
+    r = np.empty(len(x))
+    r[order] = np.arange(len(x))
+    for v in np.unique(x):  # average ranks of ties
+        r[x == v] = r[x == v].mean()
+    return r
+
+
+def speed_vs_success(results: dict, condition: str = "position") -> str:
+    """Are the worst and best replications in ``condition`` the slowest and fastest to train?"""
+    epochs = np.array([r["epochs"] for r in results["training"]["replications"]], dtype=float)
+    rates = np.array(results["generalization"][condition], dtype=float)
+    worst = np.flatnonzero(rates == rates.min()).tolist()
+    best = np.flatnonzero(rates == rates.max()).tolist()
+    slow = np.flatnonzero(epochs == epochs.max()).tolist()
+    fast = np.flatnonzero(epochs == epochs.min()).tolist()
+    ra, rb = _ranks(epochs), _ranks(rates)
+    rho = float("nan") if ra.std() == 0 or rb.std() == 0 else float(np.corrcoef(ra, rb)[0, 1])
+    return "\n".join(
+        [
+            f"slowest to train: {slow} ({int(epochs.max())} epochs); "
+            f"fastest: {fast} ({int(epochs.min())} epochs)",
+            f"worst in the {condition} test: {worst} ({100 * rates.min():.0f} %); "
+            f"best: {best} ({100 * rates.max():.0f} %)",
+            f"a worst one is a slowest one: {bool(set(slow) & set(worst))}; "
+            f"a best one is a fastest one: {bool(set(fast) & set(best))}",
+            f"Spearman rank correlation (epochs, {condition} success): {rho:.2f}",
+        ]
+    )
+
+
+def open_loop_view(
+    controllers: Sequence[dict],
+    controller: int = 0,
+    obj: str = "sphere",
+    word_on: bool = True,
+    roundness_on: bool = True,
+) -> plt.Figure:
+    """The open-loop widget's picture: :func:`plot_open_loop` of the (cached) run for these settings."""
+    run = open_loop_run(controllers[int(controller)], obj, word_on, roundness_on)
+    word = "Ling" if run.word is not None else "NoLing"
+    rnd = "roundness on" if roundness_on else "roundness off"
+    return plot_open_loop(run, f"controller {controller}, {run.trial.object_name}, {word}, {rnd}")
+
+
+def make_open_loop_widget(controllers: Sequence[dict]):
+    """An ipywidgets panel: controller, object, word on/off, roundness on/off -> one open-loop trial."""
+    import ipywidgets as w
+
+    from .objects import OBJECT_NAMES
+
+    def callback(controller: int, obj: str, word_on: bool, roundness_on: bool) -> None:
+        _show_and_close(open_loop_view(controllers, controller, obj, word_on, roundness_on))
+
+    return w.interactive(
+        callback,
+        controller=w.Dropdown(options=list(range(len(controllers))), value=0, description="controller"),
+        obj=w.Dropdown(options=list(OBJECT_NAMES), value="sphere", description="object"),
+        word_on=w.Checkbox(value=True, description="word at t = 0"),
+        roundness_on=w.Checkbox(value=True, description="roundness input"),
+    )
+
+
+def _show_and_close(fig: plt.Figure) -> None:
+    from IPython.display import display
+
+    display(fig)
+    plt.close(fig)
+
+
+def paper_success(final_words: Sequence[float], correct_word: int, tolerance: float = 0.1) -> bool:
+    """The paper's success test on the three word outputs of the last cycle."""
+    desired = np.eye(3)[int(correct_word)]
+    return bool(np.all(np.abs(np.asarray(final_words, dtype=float) - desired) <= tolerance))
+
+
+def check_success_fn(fn: object) -> bool:
+    """Exercise 3.1: ``fn(final_words, correct_word)`` must apply the paper's success test."""
+    if not callable(fn):
+        return _verdict(False, "", "define a function is_success(final_words, correct_word) returning a bool")
+    cases = [
+        ((0.95, 0.05, 0.0), 0),
+        ((0.95, 0.05, 0.0), 1),
+        ((0.85, 0.05, 0.05), 0),
+        ((0.1, 0.9, 0.1), 1),
+        ((0.0, 0.12, 0.95), 2),
+        ((0.0, 0.0, 1.0), 2),
+        ((0.6, 0.4, 0.0), 0),
+    ]
+    for words, correct in cases:
+        ok, got = _call(fn, np.array(words), correct)
+        if not ok:
+            return _verdict(False, "", str(got))
+        if not isinstance(got, bool | np.bool_) or bool(got) != paper_success(words, correct):
+            return _verdict(
+                False,
+                "",
+                f"for outputs {words} and word {correct + 1} it returned {got!r}; "
+                "every output must be within 0.1 of the one-hot word",
+            )
+    return _verdict(True, "a label alone is not enough: all three outputs must be within 0.1", "")
+
+
+def lowest_condition(results: dict) -> list[str]:
+    """The condition(s) with the lowest mean success over the controllers."""
+    from .experiments import CONDITIONS
+
+    means = {c: float(np.mean(results["generalization"][c])) for c in CONDITIONS}
+    low = min(means.values())
+    return [c for c, v in means.items() if v == low]
+
+
+def check_lowest_condition(answer: object, results: dict) -> bool:
+    """Exercise 3.2: which condition has the lowest mean success rate over the controllers?"""
+    from .experiments import CONDITIONS
+
+    truth = lowest_condition(results)
+    if not isinstance(answer, str) or answer.strip().lower() not in CONDITIONS:
+        return _verdict(False, "", f"set `answer` to one of {', '.join(map(repr, CONDITIONS))}")
+    mean = 100 * float(np.mean(results["generalization"][truth[0]]))
+    return _verdict(
+        answer.strip().lower() in truth,
+        f"{' and '.join(truth)}: {mean:.1f} % on average",
+        "average results['generalization'][condition] over the controllers, for each condition",
+    )
+
+
+# ---------------------------------------------------------------- 04: what the words mean
+def analysis_params(results: dict) -> dict[str, np.ndarray]:
+    """The analysis controller's parameters (the best in the position and size tests)."""
+    return results["controllers"][int(results["analysis_controller"])]
+
+
+def label_track(run) -> list[int]:
+    """The label (1-3, the largest word output) at every cycle of an open-loop run."""
+    return [int(v) + 1 for v in np.argmax(run.word_outputs, axis=1)]
+
+
+def label_tracks_text(runs: dict) -> str:
+    """Per run: first contact (s), the label at every cycle as a string of digits, the final label."""
+    lines = []
+    for name, run in runs.items():
+        k = run.trial.first_contact
+        fc = "never" if k is None else f"{run.trial.t[k]:.1f} s"
+        track = "".join(map(str, label_track(run)))
+        lines.append(f"{name:<17} contact {fc:>6}  labels {track}  final {run.label}")
+    return "\n".join(lines)
+
+
+def hidden_report(results: dict) -> str:
+    """The hidden-state numbers of the results: explained variance and separation before/after contact."""
+    h = results["hidden_states"]
+    ev = h["explained_variance"]
+    return "\n".join(
+        [
+            f"variance explained by PC1, PC2: {100 * ev[0]:.0f} %, {100 * ev[1]:.0f} %",
+            f"first contact (cycle) sphere, box, cylinder: {h['first_contact']}",
+            f"largest smallest-distance between objects before first contact: "
+            f"{h['separation_before_contact']:.3f}",
+            f"largest smallest-distance between objects from first contact on:  "
+            f"{h['separation_after_contact']:.3f}",
+        ]
+    )
+
+
+def meaning_map_text(result: dict) -> str:
+    """The meaning map's labels as a text grid (rows: mass, heaviest first; columns: axis angle)."""
+    head = f"{'mass (kg)':>10} | " + " ".join(f"{a:>4g}" for a in result["angles_deg"]) + "  <- angle (deg)"
+    lines = [head]
+    for m, row in reversed(list(zip(result["masses_kg"], result["labels"], strict=True))):
+        lines.append(f"{m:>10g} | " + " ".join(f"{v:>4d}" for v in row))
+    return "\n".join(lines)
+
+
+def map_run(params: dict[str, np.ndarray], angle_deg: float = 0.0, mass: float = 0.2):
+    """The lying cylinder at ``angle_deg`` and ``mass`` kg, no word input (cached open-loop run)."""
+    from .analysis import map_object
+
+    return open_loop_run(params, map_object(float(angle_deg), float(mass)), word_on=False)
+
+
+def map_view(params: dict[str, np.ndarray], angle_deg: float = 0.0, mass: float = 0.2) -> plt.Figure:
+    """The meaning-map widget's picture: word outputs over time, title with label and distance moved."""
+    from .analysis import label_name
+
+    run = map_run(params, angle_deg, mass)
+    moved = float(np.linalg.norm(run.trial.object_xyz[-1, :2] - run.trial.object_xyz[0, :2]))
+    title = f"lying cylinder, axis {angle_deg:g} deg, {mass:g} kg, moved {moved:.2f} m"
+    fig = plot_open_loop(run, title)
+    fig.suptitle(label_name(run.label), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def make_map_widget(params: dict[str, np.ndarray]):
+    """An ipywidgets panel sweeping the lying cylinder's axis angle and mass; shows the label."""
+    import ipywidgets as w
+
+    def callback(angle_deg: float, mass: float) -> None:
+        _show_and_close(map_view(params, angle_deg, mass))
+
+    return w.interactive(
+        callback,
+        angle_deg=w.FloatSlider(
+            0.0, min=0.0, max=90.0, step=15.0, description="angle (deg)", continuous_update=False
+        ),
+        mass=w.SelectionSlider(
+            options=[0.05, 0.2, 0.8, 3.0, 10.0, 40.0],
+            value=0.2,
+            description="mass (kg)",
+            continuous_update=False,
+        ),
+    )
+
+
+def check_probe_label(answer: object, results: dict, probe: str = "fixed-box") -> bool:
+    """Exercise 4.1: which label (1, 2 or 3) does the analysis controller give ``probe``?"""
+    truth = int(results["probes"][probe]["label"])
+    if isinstance(answer, bool) or not isinstance(answer, int | np.integer) or answer not in (1, 2, 3):
+        return _verdict(False, "", "set `answer` to 1, 2 or 3")
+    from .analysis import label_name
+
+    return _verdict(
+        int(answer) == truth,
+        f"the {probe} gets {label_name(truth)} from controller {results['analysis_controller']}",
+        f"read results['probes'][{probe!r}] or the title of its panel in Figure 8",
+    )
+
+
+def check_label_track(fn: object, runs: dict) -> bool:
+    """Exercise 4.2: ``fn(run)`` must return the label (1-3) at every cycle, as a list of ints."""
+    if not callable(fn):
+        return _verdict(False, "", "define a function labels_over_time(run) returning a list of ints")
+    for name, run in runs.items():
+        ok, got = _call(fn, run)
+        if not ok:
+            return _verdict(False, "", str(got))
+        try:
+            good = [int(v) for v in got] == label_track(run)
+        except (TypeError, ValueError):
+            good = False
+        if not good:
+            return _verdict(
+                False, "", f"for the {name} it returned {got!r}; use argmax of run.word_outputs + 1"
+            )
+    first = next(iter(runs))
+    return _verdict(True, f"{first}: {''.join(map(str, label_track(runs[first])))}", "")
+
+
+# ---------------------------------------------------------------- 05: open questions
+def zero_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
+    """A copy of the training set with one input unit (by name, e.g. ``"touch"``) set to 0 everywhere."""
+    from .network import UNIT_NAMES
+
+    out = np.array(training_set, dtype=float)
+    out[..., UNIT_NAMES.index(unit)] = 0.0
+    return out
+
+
+def relabel(training_set: np.ndarray, words: Sequence[int]) -> np.ndarray:
+    """A copy of the training set in which training object i (and its no-roundness copy i + 3) has
+    word ``words[i]`` (0, 1 or 2): e.g. ``(0, 0, 2)`` gives the sphere and the box the same word."""
+    out = np.array(training_set, dtype=float)
+    n_obj = out.shape[0] // 2
+    for i in range(out.shape[0]):
+        out[i, :, 5:8] = 0.0
+        out[i, :, 5 + int(words[i % n_obj])] = 1.0
+    return out
+
+
+def train_variant(training_set: np.ndarray, replications: int = 2, max_epochs: int = 10_000, settings=None):
+    """Train a few replications on a (changed) training set with the default recipe and an epoch cap."""
+    from .training import TrainingSettings, train_replications
+
+    settings = settings or TrainingSettings()
+    return train_replications(training_set, replications, 0, settings, max_epochs=max_epochs)
+
+
+def unit_errors(result, training_set: np.ndarray) -> str:
+    """Largest |y* - y| of each output unit in closed loop, per replication (which units fit?)."""
+    from .bptt import forward_closed_loop
+    from .network import UNIT_NAMES, unstack_params
+
+    lines = ["rep " + "".join(f"{n[:9]:>10}" for n in UNIT_NAMES)]
+    for r in range(result.n_replications):
+        fwd = forward_closed_loop(unstack_params(result.params, r), training_set)
+        err = np.abs(fwd["target"] - fwd["y"]).max(axis=(0, 1))
+        lines.append(f"{r:>3} " + "".join(f"{e:>10.3f}" for e in err))
+    return "\n".join(lines)
+
+
+def try_object(params: dict[str, np.ndarray], spec, word_on: bool = False) -> str:
+    """Run a (new) object open loop and say what happened and which label the controller gives."""
+    from .analysis import label_name
+
+    run = open_loop_run(params, spec, word_on=word_on)
+    s = summarise(run.trial)
+    fc = "never" if s["first_contact_s"] is None else f"{s['first_contact_s']:.1f} s"
+    return (
+        f"{spec.name}: first contact {fc}, touch readings {s['touch_readings']}, moved {s['moved_m']:.3f} m, "
+        f"roundness at t = 0 {run.inputs[0, 4]:.2f} -> {label_name(run.label)}"
+    )
+
+
+def check_zero_unit(fn: object, training_set: np.ndarray) -> bool:
+    """Exercise 5.1: ``fn(training_set, "touch")``: a copy with the touch unit 0, the rest unchanged."""
+    if not callable(fn):
+        return _verdict(False, "", "define a function without_unit(training_set, unit) returning a new array")
+    original = np.array(training_set, copy=True)
+    ok, got = _call(fn, training_set, "touch")
+    if not ok:
+        return _verdict(False, "", str(got))
+    if not np.array_equal(training_set, original):
+        training_set[...] = original
+        return _verdict(
+            False, "", "your function changed the training set itself; work on a copy (np.array(...))"
+        )
+    try:
+        good = np.array_equal(np.asarray(got, dtype=float), zero_unit(training_set, "touch"))
+    except (TypeError, ValueError):
+        good = False
+    return _verdict(
+        good,
+        "column 3 (touch) is 0 everywhere, the other seven columns are untouched",
+        "set column UNIT_NAMES.index(unit) of the last axis to 0, nothing else",
+    )
+
+
+def check_relabel(fn: object, training_set: np.ndarray) -> bool:
+    """Exercise 5.2: ``fn(training_set, words)``: object i (and its copy i + 3) gets one-hot word words[i]."""
+    if not callable(fn):
+        return _verdict(False, "", "define a function with_words(training_set, words) returning a new array")
+    original = np.array(training_set, copy=True)
+    for words in ((0, 0, 2), (2, 1, 0)):
+        ok, got = _call(fn, training_set, words)
+        if not ok:
+            return _verdict(False, "", str(got))
+        if not np.array_equal(training_set, original):
+            training_set[...] = original
+            return _verdict(False, "", "your function changed the training set itself; work on a copy")
+        try:
+            good = np.array_equal(np.asarray(got, dtype=float), relabel(training_set, words))
+        except (TypeError, ValueError):
+            good = False
+        if not good:
+            return _verdict(
+                False,
+                "",
+                f"with words {words}: sequence i and i + 3 must hold one-hot word words[i] in columns 5-7",
+            )
+    return _verdict(True, "the sensors are unchanged; only the word columns 5-7 are rewritten", "")

@@ -255,7 +255,13 @@ def reproduce(
         pictured = [run_trial(n, frames=True, frame_size=size) for n in ("sphere", "box")]
         plots_world.figure3(pictured, path=out / "fig3_reach_strip.png")
 
-    stages.run("record", tag, ["training_set.npz", "fig4_sensors.png", "fig3_reach_strip.png"], do_record)
+    from .recording import REACH_END, REACH_SPEED  # noqa: PLC0415
+    from .world import DEFAULT_SETTINGS  # noqa: PLC0415
+
+    # The key holds the world's settings; a change of the simulation's code bumps __version__.
+    record_key = {**tag, "world": asdict(DEFAULT_SETTINGS), "reach": [REACH_SPEED, REACH_END]}
+    record_files = ["training_set.npz", "fig4_sensors.png", "fig3_reach_strip.png"]
+    stages.run("record", record_key, record_files, do_record)
     ts_digest = _file_digest(out / "training_set.npz")
 
     # 2. train -----------------------------------------------------------------------------
@@ -399,15 +405,19 @@ def compare_with_paper(results: dict) -> list[dict]:
     conv = np.array([r["converged"] for r in reps])
     fit = np.array([r["max_abs_error"] <= 0.1 for r in reps])
     lo, hi = PAPER["epochs_fastest"], PAPER["epochs_slowest"]
+    rule = results["training"].get("settings", {}).get("stop", "E")
+    stop_text = "every output within 0.1 (the documented stop rule)" if rule == "fit" else "E < 0.001"
     in_range = conv.all() and epochs[conv].min() >= lo / 2 and epochs[conv].max() <= hi * 2
     rows.append(
         {
             "finding": "epochs to E < 0.001: fastest 22,695, slowest 42,254 (10 of 10 converge)",
-            "ours": f"{int(conv.sum())} of {len(conv)} reach the threshold; "
-            f"epochs {epochs.min()}-{epochs.max()}; "
+            "ours": f"{int(conv.sum())} of {len(conv)} stop at {stop_text} within the cap; "
+            f"epochs {epochs.min()}-{epochs.max()} (median {int(np.median(epochs))}); "
             f"{int(fit.sum())} of {len(fit)} fit every output within 0.1",
             "verdict": _verdict(bool(in_range and fit.all()), bool(conv.all())),
-            "reason": "training recipe and its measured departures: docs/training_decisions.md",
+            "reason": "the printed recipe stops on outputs saturated at the wrong value; the documented "
+            "change (cross-entropy delta, lr 0.004, gradient clipped at 10, stop on fit) is measured in "
+            "docs/training_decisions.md",
         }
     )
     g = results["generalization"]
@@ -485,6 +495,22 @@ def compare_with_paper(results: dict) -> list[dict]:
             "reason": "",
         }
     )
+    # Is the label given before any contact? Then it cannot come from the dynamics of the push.
+    no_r = results["figure7"].get("without_roundness", {})
+    from_start = [
+        n
+        for n, e in no_r.items()
+        if e.get("label_track")
+        and len(set(e["label_track"])) == 1
+        and e["final_label"] == TRAINING_OBJECTS.index(n) + 1
+    ]
+    probe_reason = ""
+    if len(from_start) == len(TRAINING_OBJECTS):
+        probe_reason = (
+            "without word or roundness the analysis controller gives each training object its label from "
+            "t = 0, before any contact: the initial neck tilt (the object's height: 12, 7, 25 cm) already "
+            "tells them apart, so the probes are labelled by how tall they look, not by how they move"
+        )
     for name, paper_label in PAPER["probe_labels"].items():
         got = results["probes"][name]["label"]
         stat = results["probe_statistics"][name]
@@ -496,7 +522,7 @@ def compare_with_paper(results: dict) -> list[dict]:
                 f"all controllers: label {paper_label} in {100 * rate:.0f} % "
                 f"of {sum(stat['counts'])} trials",
                 "verdict": _verdict(got == paper_label and rate > 0.5, got == paper_label or rate > 0.5),
-                "reason": "",
+                "reason": "" if got == paper_label and rate > 0.5 else probe_reason,
             }
         )
     return rows

@@ -38,8 +38,16 @@ def plot_figure5(result: TrainingResult, path: str | os.PathLike[str], title: st
         label="plain mean squared error",
     )
     ax_l.axhline(
-        result.settings.threshold, color="tab:red", lw=1, label=f"threshold {result.settings.threshold:g}"
+        result.settings.threshold, color="tab:red", lw=1, label=f"E threshold {result.settings.threshold:g}"
     )
+    if result.settings.stop == "fit":
+        ax_l.semilogy(
+            result.curve_epochs,
+            result.curve_max_abs.mean(axis=1),
+            color="tab:green",
+            ls=":",
+            label=f"max |err| (stop when < {result.settings.fit_tolerance:g})",
+        )
     ax_l.set_xlabel("epoch")
     ax_l.set_ylabel("error")
     ax_l.set_title("average error over epochs")
@@ -59,7 +67,10 @@ def plot_figure5(result: TrainingResult, path: str | os.PathLike[str], title: st
         ax_r.axhline(value, color="tab:red", ls=ls, lw=1, label=label)
     ax_r.set_xticks(reps)
     ax_r.set_xlabel("replication")
-    ax_r.set_ylabel("epochs to E < threshold")
+    stop = (
+        "E < threshold" if result.settings.stop == "E" else f"max |err| < {result.settings.fit_tolerance:g}"
+    )
+    ax_r.set_ylabel(f"epochs to {stop}")
     ax_r.set_title("epochs to threshold per replication")
     ax_r.legend(fontsize=8, loc="upper right")
     if title:

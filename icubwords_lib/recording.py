@@ -140,7 +140,7 @@ def run_trial(
         for k in range(cycles):
             rows.append(reading)
             if frames:
-                pictures.append((world.viewer_image(*frame_size), world.eye_frame().rgb))
+                pictures.append((world.viewer_image(*frame_size), world.eye_picture()))
             if policy is None:
                 lo, hi = world.shoulder_limits
                 targets[k] = (script[k] - lo) / (hi - lo)

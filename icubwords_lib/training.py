@@ -12,11 +12,12 @@ held at -1, Eq. 1)::
     w(n+1)       = w(n) + Delta w(n+1)
 
 with Delta w(0) = 0. "Epochs to threshold" is the number n of updates after which
-the weights give E < threshold (E is evaluated on the weights before each update; a
-replication whose initial weights already fit would have 0 epochs).
+the weights meet the stop rule: E < threshold (the paper's) or every output within
+``fit_tolerance`` of its target (the default), evaluated on the weights before each
+update; a replication whose initial weights already met it would have 0 epochs.
 
 The R replications are trained together: one :class:`~icubwords_lib.bptt.BatchedBPTT`
-pass computes all of them per epoch. A replication that reaches the threshold is
+pass computes all of them per epoch. A replication that meets the stop rule is
 frozen (its weights, epochs and errors recorded) and removed from the batch; the
 others go on, up to ``max_epochs``. Replication i's initial weights come from
 ``numpy.random.default_rng([seed, i])``, so they do not depend on how many
@@ -26,7 +27,15 @@ it is trained alone or with nine others.
 The decisions where the paper is silent or garbled (E's normalisation, gradients
 through the feedback, the word after t = 0, h(-1)) are listed and measured in
 ``docs/training_decisions.md``; the defaults of :class:`TrainingSettings` are the
-decisions taken there.
+decisions taken there. The recipe as printed does not fit the real training set (it
+stops on outputs saturated at the wrong value); :meth:`TrainingSettings.printed` keeps
+it available, and the defaults are the smallest measured change that makes all 10
+replications fit: cross-entropy output delta y* - y, learning rate 0.004, gradient
+norm clipped at 10, no gradient through the fed-back output, stop when every output is
+within 0.1 of its target. Optionally (``clip_norm > 0``) each replication's gradient is
+rescaled before Eq. 4 to norm at most ``clip_norm``::
+
+    g <- g min(1, clip_norm / ||g||)        (||g|| over all 278 weights and biases)
 """
 
 from __future__ import annotations
@@ -39,7 +48,7 @@ from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
-from .bptt import NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
+from .bptt import LOSSES, NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
 from .errors import InputError
 from .fileio import save_npz
 from .network import N_INPUT, PARAM_SHAPES, init_params, stack_params
@@ -52,20 +61,56 @@ PAPER_EPOCHS_FASTEST = 22_695
 PAPER_EPOCHS_SLOWEST = 42_254
 PAPER_EPOCHS_MOST = 28_000
 
+#: Stop rules: the paper's E < threshold, or every output within fit_tolerance of its target.
+STOP_RULES: tuple[str, ...] = ("E", "fit")
+
 
 @dataclass(frozen=True)
 class TrainingSettings:
-    """The training recipe. Defaults: the paper's numbers and the decisions of the docs."""
+    """The training recipe. Defaults: the measured change of the printed recipe (see below).
 
-    learning_rate: float = 0.2  #: eta of Eq. 4 (paper: 0.2)
+    The paper prints: squared error (Eq. 3's delta (y* - y) y (1 - y)), learning rate 0.2,
+    momentum 0.3, weights in [-0.01, 0.01], batch, stop at E < 0.001;
+    :meth:`printed` gives exactly that. Run as printed it stops on outputs saturated at
+    the wrong value (``docs/training_decisions.md``). The defaults change, and only
+    change: the output delta to y* - y (``loss="cross_entropy"``, no y (1 - y) factor, so
+    a saturated wrong output is not a flat spot), the learning rate 0.2 -> 0.004, the
+    gradient clipped to norm 10, no gradient through the fed-back 0.9 y(t), and the stop
+    rule to "every output within 0.1 of its target" (E, SSE, MSE and max |err| are all
+    still reported). Momentum 0.3, the initial weights and batch mode are the paper's.
+    """
+
+    learning_rate: float = 0.004  #: eta of Eq. 4 (paper: 0.2; see the class docstring)
     momentum: float = 0.3  #: alpha of Eq. 4 (paper: 0.3)
-    threshold: float = 0.001  #: stop when E < threshold (paper: 0.001)
-    max_epochs: int = 100_000  #: cap; a replication not below threshold by then is "not converged"
+    threshold: float = 0.001  #: E threshold of the paper's stop rule (paper: 0.001)
+    max_epochs: int = 100_000  #: cap; a replication not stopped by then is "not converged"
     init_scale: float = 0.01  #: initial weights uniform in [-init_scale, init_scale] (paper: 0.01)
     normalisation: str = "sum"  #: factor c of L and E: "sum", "sequence" or "mean" (see bptt)
-    feedback_gradient: bool = True  #: BPTT through the fed-back 0.9 y(t)
-    word_after_start: str = "recorded"  #: m* after t = 0: "recorded" (the word) or "zero"
+    feedback_gradient: bool = False  #: BPTT through the fed-back 0.9 y(t) (printed recipe: True)
+    #: m* after t = 0: "zero" (the word is given only at the start; see docs) or "recorded"
+    word_after_start: str = "zero"
+    #: x(0) word = 0.1 m*(0), the paper's m = 0.1 m* + 0.9 m+ at t = 0 with nothing self-generated yet
+    mix_start_word: bool = True
     record_every: int = 10  #: record the error curves every this many epochs
+    loss: str = "cross_entropy"  #: minimised loss: "squared" (the paper's delta) or "cross_entropy"
+    stop: str = "fit"  #: stop when "E" < threshold (paper) or when max |err| < fit_tolerance ("fit")
+    fit_tolerance: float = 0.1  #: "fit": every output within this of its target (paper's test: 0.1)
+    clip_norm: float = 10.0  #: rescale a replication's gradient to at most this norm (0: no clipping)
+
+    @classmethod
+    def printed(cls, **overrides: object) -> TrainingSettings:
+        """The recipe exactly as printed: squared error, lr 0.2, momentum 0.3, full BPTT, stop on E."""
+        base = {
+            "learning_rate": 0.2,
+            "momentum": 0.3,
+            "threshold": 0.001,
+            "normalisation": "sum",
+            "feedback_gradient": True,
+            "loss": "squared",
+            "stop": "E",
+            "clip_norm": 0.0,
+        }
+        return cls(**{**base, **overrides})
 
     def validate(self) -> None:
         """Raise :class:`InputError` with one line if a setting is out of range."""
@@ -87,6 +132,14 @@ class TrainingSettings:
             raise InputError(
                 f"word_after_start must be one of {', '.join(WORD_MODES)}, not {self.word_after_start!r}"
             )
+        if self.loss not in LOSSES:
+            raise InputError(f"loss must be one of {', '.join(LOSSES)}, not {self.loss!r}")
+        if self.stop not in STOP_RULES:
+            raise InputError(f"stop must be one of {', '.join(STOP_RULES)}, not {self.stop!r}")
+        if not (np.isfinite(self.fit_tolerance) and 0 < self.fit_tolerance <= 1):
+            raise InputError(f"fit tolerance must be in (0, 1], not {self.fit_tolerance}")
+        if not (np.isfinite(self.clip_norm) and self.clip_norm >= 0):
+            raise InputError(f"clip norm must be a number >= 0 (0: no clipping), not {self.clip_norm}")
         if int(self.record_every) != self.record_every or self.record_every < 1:
             raise InputError(f"record_every must be a whole number >= 1, not {self.record_every}")
 
@@ -101,8 +154,8 @@ class TrainingResult:
     """
 
     params: dict[str, np.ndarray]  #: stacked parameters, ``w_hx`` of shape (R, 10, 8), ...
-    epochs: np.ndarray  #: updates until E < threshold (or max_epochs if not converged), int
-    converged: np.ndarray  #: E < threshold reached within max_epochs, bool
+    epochs: np.ndarray  #: updates until the stop rule was met (or max_epochs if not converged), int
+    converged: np.ndarray  #: the stop rule (E < threshold, or max |err| < fit_tolerance) met, bool
     E: np.ndarray  #: final E (Eq. 3 as interpreted, normalised as in settings)
     sse: np.ndarray  #: final plain sum of squared errors over S (T-1) 8 outputs
     mse: np.ndarray  #: final mean squared error (sse / (S (T-1) 8))
@@ -157,7 +210,7 @@ def train_replications(
     progress_every: int = 500,
     **overrides: object,
 ) -> TrainingResult:
-    """Train R controllers together, each until its own E < threshold (or max_epochs).
+    """Train R controllers together, each until it meets the stop rule (or max_epochs).
 
     Args:
         training_set: s*, shape (S, T, 8), values in [0, 1] (the paper: (6, 30, 8)).
@@ -183,6 +236,7 @@ def train_replications(
         raise InputError(f"seed must be a whole number >= 0, not {seed}")
     n_rep, max_epochs, every = int(n_replications), int(settings.max_epochs), int(settings.record_every)
     lr, mom, thr = settings.learning_rate, settings.momentum, settings.threshold
+    clip = float(settings.clip_norm)
     n_out = s_star.shape[0] * (s_star.shape[1] - 1) * N_INPUT
 
     w_h_all, w_y_all = fuse_params(initial_params(n_rep, seed, settings.init_scale))
@@ -201,6 +255,8 @@ def train_replications(
             normalisation=settings.normalisation,
             feedback_gradient=settings.feedback_gradient,
             word_after_start=settings.word_after_start,
+            loss=settings.loss,
+            mix_start_word=settings.mix_start_word,
         )
 
     active = np.arange(n_rep)  # replications still training, in order
@@ -209,7 +265,7 @@ def train_replications(
     engine = make_engine(n_rep)
     k = 0
     for epoch in range(max_epochs + 1):
-        m, g_h, g_y = engine.run(w_h, w_y)
+        m, g_h, g_y = engine.run(w_h, w_y, with_loss=False)
         last_E[active] = m.E
         record = epoch % every == 0 or epoch == max_epochs
         if record:
@@ -218,14 +274,15 @@ def train_replications(
             curves["sse"][k, active] = m.sse
             curves["max_abs"][k, active] = m.max_abs
             k += 1
-        done = m.E < thr
+        reached = m.E < thr if settings.stop == "E" else m.max_abs < settings.fit_tolerance
+        done = reached.copy()
         if epoch == max_epochs:
             done[:] = True
-        if done.any():  # freeze: keep the weights that gave E < threshold, drop them from the batch
+        if done.any():  # freeze: keep the weights that met the stop rule, drop them from the batch
             idx = active[done]
             w_h_all[idx], w_y_all[idx] = w_h[done], w_y[done]
             epochs[idx] = epoch
-            converged[idx] = m.E[done] < thr
+            converged[idx] = reached[done]
             final["E"][idx], final["sse"][idx], final["max_abs"][idx] = (
                 m.E[done],
                 m.sse[done],
@@ -249,6 +306,11 @@ def train_replications(
             engine = make_engine(active.size)
         if progress is not None and epoch % progress_every == 0:
             progress(epoch, last_E.copy(), ~np.isin(np.arange(n_rep), active))
+        if clip > 0:  # gradient norm clipping (Pascanu et al. 2013): g <- g min(1, clip / ||g||)
+            norm = np.sqrt(np.einsum("rij,rij->r", g_h, g_h) + np.einsum("rij,rij->r", g_y, g_y))
+            scale = np.minimum(1.0, clip / np.maximum(norm, 1e-300))[:, None, None]
+            g_h *= scale
+            g_y *= scale
         # Eq. 4: Delta w(n+1) = -eta dL/dw + alpha Delta w(n); batch mode, one update per epoch
         v_h *= mom
         v_h -= lr * g_h

@@ -39,6 +39,8 @@ from .quiet import import_pybullet, silenced_fds
 
 p = import_pybullet()
 
+DESK_RGBA = (0.72, 0.6, 0.45, 1.0)
+
 #: Names of the five sensory values, in order.
 SENSOR_NAMES: tuple[str, ...] = ("shoulder", "neck_pan", "neck_tilt", "touch", "roundness")
 
@@ -209,6 +211,10 @@ class World:
         )
         self._robot_visual_shapes = p.getVisualShapeData(self.robot, physicsClientId=c)
         self._set_robot_visible(False)
+        # The eye's measuring frame draws the object alone: the silhouette is all it needs, a frame
+        # costs about a third less, and the object's bottom edge never z-fights with the desk top.
+        # Pictures (viewer_image, eye_picture) show the desk.
+        self._set_desk_visible(False)
         self._setpoint = s.shoulder_start
         self._target = s.shoulder_start
         self._integral = 0.0
@@ -274,6 +280,22 @@ class World:
             physicsClientId=c,
         )
         self.object_start = np.array(pos)
+
+    def _set_desk_visible(self, visible: bool) -> None:
+        rgba = list(DESK_RGBA) if visible else [0, 0, 0, 0]
+        p.changeVisualShape(self.desk, -1, rgbaColor=rgba, physicsClientId=self.client)
+
+    def eye_picture(self, width: int = vision.IMAGE_WIDTH, height: int = vision.IMAGE_HEIGHT) -> np.ndarray:
+        """RGB picture (height, width, 3) uint8 of what the left eye sees, desk included.
+
+        The same camera as :meth:`eye_frame`; for showing only (the measured silhouette
+        comes from :meth:`eye_frame`, which draws the object alone).
+        """
+        self._set_desk_visible(True)
+        try:
+            return self.eye_frame(width, height).rgb
+        finally:
+            self._set_desk_visible(False)
 
     def _set_robot_visible(self, visible: bool) -> None:
         """Show or hide the robot's body in rendered images (it never changes the physics)."""
@@ -461,12 +483,14 @@ class World:
         view = p.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2)
         proj = p.computeProjectionMatrixFOV(45.0, width / height, 0.05, 5.0)
         self._set_robot_visible(True)
+        self._set_desk_visible(True)
         try:
             img = p.getCameraImage(
                 width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=self.client
             )[2]
         finally:
             self._set_robot_visible(False)
+            self._set_desk_visible(False)
         return np.reshape(np.asarray(img, dtype=np.uint8), (height, width, 4))[..., :3]
 
     def close(self) -> None:

@@ -108,3 +108,35 @@ def test_no_autograd_library_imported():
     src = open(mod.__file__).read()
     for lib in ("torch", "jax", "autograd", "tensorflow"):
         assert f"import {lib}" not in src
+
+
+def test_gradient_check_cross_entropy(s_star):
+    assert bptt.gradient_check(_random_params(7, 1.0), s_star[:, :12], loss="cross_entropy") < 1e-6
+
+
+@pytest.mark.parametrize("feedback", [True, False])
+def test_batched_equals_single_cross_entropy(s_star, feedback):
+    ps = [_random_params(30 + r, 2.0 if r % 2 else 0.01) for r in range(3)]
+    kw = {"feedback_gradient": feedback, "loss": "cross_entropy"}
+    losses, grads = bptt.batched_loss_and_gradients(net.stack_params(ps), s_star, **kw)
+    for r, p in enumerate(ps):
+        loss, g = bptt.loss_and_gradients(p, s_star, **kw)
+        assert losses[r] == pytest.approx(loss, rel=1e-12)
+        for k in p:
+            np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-12, atol=1e-12 * np.abs(g[k]).max())
+
+
+def test_cross_entropy_output_delta_has_no_sigmoid_factor(s_star):
+    """A saturated wrong output still gets the full error signal with the cross-entropy."""
+    p = _random_params(8, 0.01)
+    p["k_y"] = np.full(8, 30.0)  # every output saturated near 0
+    _, g_sq = bptt.loss_and_gradients(p, s_star, feedback_gradient=False)
+    _, g_ce = bptt.loss_and_gradients(p, s_star, feedback_gradient=False, loss="cross_entropy")
+    # dL/dk_y = -sum (y - y*) (times y (1 - y) ~ 1e-13 for the squared loss)
+    assert np.abs(g_sq["k_y"]).max() < 1e-9
+    np.testing.assert_allclose(g_ce["k_y"], np.sum(s_star[:, 1:], axis=(0, 1)), rtol=1e-6)
+
+
+def test_bad_loss_raises(s_star):
+    with pytest.raises(ValueError, match="loss"):
+        bptt.loss_and_gradients(_random_params(0, 1.0), s_star, loss="hinge")

@@ -109,3 +109,15 @@ def test_subprocess_bad_data_has_no_traceback(tmp_path):
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_train_printed_recipe(tmp_path, data_file, capsys):
+    out = tmp_path / "printed"
+    argv = ["train", "--data", str(data_file), "--out", str(out), "--recipe", "printed"]
+    assert cli.main([*argv, "--replications", "1", "--max-epochs", "3", "--no-progress"]) == 0
+    res = load_controllers(out / "controllers.npz")
+    assert res.settings.learning_rate == 0.2 and res.settings.loss == "squared" and res.settings.stop == "E"
+    with pytest.raises(SystemExit) as exc:
+        cli.main([*argv[:-1], "typo"])
+    assert exc.value.code == 2
+    assert "recipe" in capsys.readouterr().err

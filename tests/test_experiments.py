@@ -27,15 +27,17 @@ def test_policy_word_input_ling_then_self_generated():
     params = init_params(np.random.default_rng(1), scale=1.0)
     tr = E.open_loop_trial(params, "box", word=1, cycles=4)
     assert tr.inputs.shape == (4, 8) and tr.outputs.shape == (4, 8) and tr.hidden.shape == (4, 10)
-    assert np.array_equal(tr.inputs[0, 5:], [0, 1, 0])  # the word at t = 0
+    assert np.array_equal(tr.inputs[0, 5:], [0, 0.1, 0])  # the word at t = 0, as in training (0.1 m*)
     assert np.allclose(tr.inputs[1:, 5:], tr.outputs[:-1, 5:])  # then its own word output
     assert np.allclose(tr.inputs[:, :5], tr.trial.sensors)  # the real sensors
 
 
 def test_policy_noling_and_no_roundness():
     params = init_params(np.random.default_rng(2), scale=1.0)
-    tr = E.open_loop_trial(params, "sphere", word=None, roundness_input=False, cycles=3)
+    tr = E.open_loop_trial(params, "sphere", word=None, roundness_input=False, cycles=3, word_feedback=False)
     assert np.all(tr.inputs[:, 5:] == 0) and np.all(tr.inputs[:, 4] == 0)
+    fed = E.open_loop_trial(params, "sphere", word=None, cycles=3)  # default: own word output fed back
+    assert np.all(fed.inputs[0, 5:] == 0) and np.allclose(fed.inputs[1:, 5:], fed.outputs[:-1, 5:])
     assert np.all(tr.trial.sensors[:, 4] > 0.5)  # the eye still sees the sphere
 
 
@@ -123,3 +125,25 @@ def test_battery_identical_for_one_and_two_workers():
 def test_bad_arguments(call):
     with pytest.raises(InputError):
         call()
+
+
+def test_policy_noling_word_feedback_option():
+    """word_feedback: no word at t = 0, then the network's own word output; on by default."""
+    assert E.BatterySettings().noling_word_feedback is True
+    params = init_params(np.random.default_rng(2), scale=1.0)
+    tr = E.open_loop_trial(params, "sphere", word=None, word_feedback=True, cycles=4)
+    assert np.all(tr.inputs[0, 5:] == 0)
+    assert np.allclose(tr.inputs[1:, 5:], tr.outputs[:-1, 5:]) and np.any(tr.inputs[1:, 5:] != 0)
+    assert np.allclose(tr.inputs[:, :5], tr.trial.sensors)
+
+
+def test_policy_ling_start_word_option():
+    """start_word scales the word given at t = 0; the default is 0.1, as in training; bad values raise."""
+    assert E.BatterySettings().ling_start_word == 0.1
+    params = init_params(np.random.default_rng(1), scale=1.0)
+    tr = E.open_loop_trial(params, "box", word=1, start_word=0.1, cycles=3)
+    assert np.allclose(tr.inputs[0, 5:], [0, 0.1, 0])
+    assert np.allclose(tr.inputs[1:, 5:], tr.outputs[:-1, 5:])
+    for bad in (0.0, 1.5, math.nan):
+        with pytest.raises(InputError):
+            E.BatterySettings(ling_start_word=bad).validate()

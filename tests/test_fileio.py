@@ -41,3 +41,13 @@ def test_unwritable_folder(tmp_path):
     blocker.write_text("x")
     with pytest.raises(InputError, match="cannot be created|not a folder"):
         ensure_writable_dir(blocker / "sub")
+
+
+def test_written_files_get_normal_permissions(tmp_path):
+    import os
+    import stat
+
+    path = save_json(tmp_path / "p.json", {})
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask

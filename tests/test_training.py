@@ -41,10 +41,20 @@ def test_one_vs_ten_replications_identical(s_star):
 
 def test_replication_freezes_at_its_threshold_epoch(s_star):
     # with a threshold between the replications' errors at some epoch, each stops on its own
-    probe = tr.train_replications(s_star, 4, seed=2, max_epochs=150, normalisation="mean", threshold=1e-12)
+    printed = tr.TrainingSettings.printed()
+    probe = tr.train_replications(
+        s_star, 4, seed=2, settings=printed, max_epochs=150, normalisation="mean", threshold=1e-12
+    )
     thr = float(np.median(probe.curve_E[-1]))
     res = tr.train_replications(
-        s_star, 4, seed=2, max_epochs=150, normalisation="mean", threshold=thr, record_every=1
+        s_star,
+        4,
+        seed=2,
+        settings=printed,
+        max_epochs=150,
+        normalisation="mean",
+        threshold=thr,
+        record_every=1,
     )
     assert res.converged.any() and not res.converged.all()
     for r in range(4):
@@ -56,7 +66,13 @@ def test_replication_freezes_at_its_threshold_epoch(s_star):
             assert np.all(res.curve_E[res.curve_epochs >= n, r] == res.E[r])
             # the saved weights are the ones of that epoch: retraining with max_epochs=n gives them
             alone = tr.train_replications(
-                s_star, r + 1, seed=2, max_epochs=int(n), normalisation="mean", threshold=1e-12
+                s_star,
+                r + 1,
+                seed=2,
+                settings=printed,
+                max_epochs=int(n),
+                normalisation="mean",
+                threshold=1e-12,
             )
             assert np.array_equal(alone.params["w_yh"][r], res.params["w_yh"][r])
         else:
@@ -66,11 +82,13 @@ def test_replication_freezes_at_its_threshold_epoch(s_star):
 def test_momentum_update_matches_eq4(s_star):
     from icubwords_lib import bptt
 
-    res = tr.train_replications(s_star, 1, seed=3, max_epochs=2, threshold=1e-12)
+    printed = tr.TrainingSettings.printed()
+    res = tr.train_replications(s_star, 1, seed=3, settings=printed, max_epochs=2)
+    word = {"word_after_start": printed.word_after_start, "mix_start_word": printed.mix_start_word}
     p0 = tr.initial_params(1, 3)
-    _, g0 = bptt.batched_loss_and_gradients(p0, s_star)
+    _, g0 = bptt.batched_loss_and_gradients(p0, s_star, **word)
     p1 = {k: p0[k] - 0.2 * g0[k] for k in p0}
-    _, g1 = bptt.batched_loss_and_gradients(p1, s_star)
+    _, g1 = bptt.batched_loss_and_gradients(p1, s_star, **word)
     p2 = {k: p1[k] + (-0.2 * g1[k] + 0.3 * (-0.2 * g0[k])) for k in p0}
     for k in p0:
         np.testing.assert_allclose(res.params[k], p2[k], rtol=1e-12, atol=1e-15)
@@ -163,3 +181,68 @@ def test_progress_callback_is_called(s_star):
     )
     assert calls[0][0] == 0 and calls[0][1] == (2,)
     assert calls[-1][2].all()
+
+
+def test_printed_preset_and_default_differ():
+    printed = tr.TrainingSettings.printed()
+    assert (printed.learning_rate, printed.momentum, printed.threshold) == (0.2, 0.3, 0.001)
+    assert printed.loss == "squared" and printed.feedback_gradient and printed.stop == "E"
+    assert tr.TrainingSettings.printed(max_epochs=5).max_epochs == 5
+    assert tr.TrainingSettings() != printed
+
+
+def test_stop_on_fit(s_star):
+    """stop='fit' stops a replication at the first epoch with every output within tolerance."""
+    probe = tr.train_replications(s_star, 2, seed=4, max_epochs=100, threshold=1e-12, record_every=1)
+    tol = float(probe.curve_max_abs[-1].max()) + 1e-9  # reached by both at or before epoch 100
+    res = tr.train_replications(
+        s_star, 2, seed=4, max_epochs=100, threshold=1e-12, record_every=1, stop="fit", fit_tolerance=tol
+    )
+    assert res.converged.all()
+    for r in range(2):
+        first = int(np.argmax(probe.curve_max_abs[:, r] < tol))
+        assert res.epochs[r] == probe.curve_epochs[first]
+        assert res.max_abs[r] < tol
+
+
+def test_bad_loss_and_stop_raise(s_star):
+    for kw in ({"loss": "hinge"}, {"stop": "never"}, {"fit_tolerance": 0.0}):
+        with pytest.raises(InputError):
+            tr.train_replications(s_star, 1, max_epochs=1, **kw)
+
+
+def test_gradient_clipping_bounds_the_step(s_star):
+    """One epoch from rest: the step is -lr g min(1, clip / ||g||), so its norm is lr * clip."""
+    p0 = tr.initial_params(1, 5)
+    res = tr.train_replications(s_star, 1, seed=5, max_epochs=1, stop="E", threshold=1e-12, clip_norm=1e-3)
+    step = np.sqrt(sum(np.sum((res.params[k] - p0[k]) ** 2) for k in p0))
+    assert step == pytest.approx(tr.TrainingSettings().learning_rate * 1e-3, rel=1e-9)
+    free = tr.train_replications(s_star, 1, seed=5, max_epochs=1, stop="E", threshold=1e-12, clip_norm=0.0)
+    assert np.sqrt(sum(np.sum((free.params[k] - p0[k]) ** 2) for k in p0)) > 10 * step
+
+
+def test_mix_start_word_option(s_star):
+    """mix_start_word: x(0) word = 0.1 m*(0), sensors in full; gradients still exact; the default."""
+    from icubwords_lib import bptt
+    from icubwords_lib.network import init_params, stack_params
+
+    assert tr.TrainingSettings().mix_start_word is True  # the decision (docs/training_decisions.md)
+    p = init_params(np.random.default_rng(3), scale=1.0)
+    short = s_star[:, :10]
+    fwd = bptt.forward_closed_loop(p, short, mix_start_word=True)
+    np.testing.assert_array_equal(fwd["x"][:, 0, :5], short[:, 0, :5])
+    np.testing.assert_allclose(fwd["x"][:, 0, 5:], 0.1 * short[:, 0, 5:])
+    np.testing.assert_array_equal(bptt.forward_closed_loop(p, short)["x"][:, 0], short[:, 0])
+    assert bptt.gradient_check(p, short, mix_start_word=True) < 1e-6
+    ps = [p, init_params(np.random.default_rng(4), scale=0.01)]
+    kw = {"feedback_gradient": True, "mix_start_word": True}
+    losses, grads = bptt.batched_loss_and_gradients(stack_params(ps), short, **kw)
+    for r, pr in enumerate(ps):
+        loss, g = bptt.loss_and_gradients(pr, short, **kw)
+        assert losses[r] == pytest.approx(loss, rel=1e-12)
+        for k in pr:
+            np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-10, atol=1e-13 * np.abs(g[k]).max())
+    kw = {"max_epochs": 20, "stop": "E", "threshold": 1e-12}
+    mixed = tr.train_replications(s_star, 1, seed=2, mix_start_word=True, **kw)
+    plain = tr.train_replications(s_star, 1, seed=2, mix_start_word=False, **kw)
+    assert mixed.settings.mix_start_word and not np.allclose(mixed.params["w_hx"], plain.params["w_hx"])

@@ -1,0 +1,344 @@
+"""Tests of the course helpers of notebooks 02-05 (icubwords_lib.course) and their worked solutions."""
+
+from __future__ import annotations
+
+import json
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from icubwords_lib import course, pipeline, solutions
+from icubwords_lib.network import init_params
+from icubwords_lib.objects import get_object
+from icubwords_lib.training import save_controllers, synthetic_training_set, train_replications
+
+
+@pytest.fixture(scope="module")
+def small_training():
+    """Three replications trained for a few epochs on the synthetic stand-in."""
+    return train_replications(synthetic_training_set(), 3, seed=0, max_epochs=30)
+
+
+@pytest.fixture(scope="module")
+def controllers():
+    return [init_params(np.random.default_rng(i), scale=1.0) for i in range(2)]
+
+
+def _fake_results(training, tmp_path, quick=True) -> dict:
+    """A results dict shaped like results.json (3 controllers), with its folder."""
+    reps = [
+        {
+            "index": i,
+            "epochs": int(e),
+            "converged": bool(c),
+            "E": 0.5,
+            "sse": 2.0,
+            "mse": 0.01,
+            "max_abs_error": 0.3 if i else 0.05,
+        }
+        for i, (e, c) in enumerate(zip((900, 400, 700), (True, True, False), strict=True))
+    ]
+    gen = {
+        "ling": [1.0, 1.0, 0.9],
+        "noling": [0.9, 1.0, 0.8],
+        "position": [0.6, 0.9, 0.7],
+        "size": [0.8, 1, 0.7],
+    }
+    np.savez(tmp_path / "training_set.npz", training_set=synthetic_training_set())
+    return {
+        "quick": quick,
+        "note": "QUICK RUN: not the reproduction" if quick else "",
+        "training": {"replications": reps},
+        "generalization": {**gen, "test_settings": {"trials": 3}},
+        "analysis_controller": 1,
+        "probes": {"fixed-box": {"label": 3}, "rolling-cylinder": {"label": 1}},
+        "hidden_states": {
+            "explained_variance": [0.7, 0.2],
+            "first_contact": [6, 8, None],
+            "separation_before_contact": 0.1,
+            "separation_after_contact": 1.2,
+        },
+        "meaning_map": {"angles_deg": [0.0, 90.0], "masses_kg": [0.2, 40.0], "labels": [[1, 2], [3, 3]]},
+        "controllers": [init_params(np.random.default_rng(i)) for i in range(3)],
+        "dir": tmp_path,
+    }
+
+
+@pytest.fixture
+def results(small_training, tmp_path):
+    return _fake_results(small_training, tmp_path)
+
+
+# ---------------------------------------------------------------- results folder
+def test_results_dir_default_and_env(monkeypatch, tmp_path):
+    monkeypatch.delenv(course.RESULTS_ENV, raising=False)
+    d = course.results_dir()
+    assert d.name == "figures" and (d.parent / "icubwords_lib").is_dir()
+    monkeypatch.setenv(course.RESULTS_ENV, str(tmp_path))
+    assert course.results_dir() == tmp_path
+
+
+@pytest.mark.parametrize(("env", "quick"), [("", False), ("1", True), ("0", False)])
+def test_load_results_reuses_pipeline(monkeypatch, tmp_path, small_training, env, quick):
+    monkeypatch.setenv(course.RESULTS_ENV, str(tmp_path))
+    monkeypatch.setenv(course.QUICK_ENV, env)
+    calls = []
+
+    def fake_reproduce(out, settings, workers, show_progress, log):
+        calls.append((out, settings, workers, show_progress))
+        log("silent")
+        save_controllers(out / "controllers.npz", small_training)
+        (out / "results.json").write_text(json.dumps({"quick": settings.quick, "note": ""}))
+        return {}
+
+    monkeypatch.setattr(pipeline, "reproduce", fake_reproduce)
+    r = course.load_results()
+    (out, settings, workers, show_progress) = calls[0]
+    assert out == tmp_path and workers is None and show_progress is False
+    assert settings == (
+        pipeline.ReproduceSettings.quick_settings() if quick else pipeline.ReproduceSettings()
+    )
+    assert r["quick"] is quick and r["dir"] == tmp_path
+    assert len(r["controllers"]) == 3 and r["controllers"][0]["w_hx"].shape == (10, 8)
+    assert r["training_result"].n_replications == 3
+    course.load_results(quick=True)
+    assert calls[1][1].quick is True
+
+
+def test_banner_training_set_and_image(results, tmp_path):
+    assert "QUICK RUN" in course.results_banner(results)
+    assert "full run" in course.results_banner({**results, "quick": False})
+    assert course.load_course_training_set(results).shape == (6, 30, 8)
+    fig, _ = plt.subplots()
+    fig.savefig(tmp_path / "fig.png")
+    plt.close(fig)
+    img = course.show_result_image(results, "fig.png")
+    assert img.data[:4] == b"\x89PNG"
+
+
+# ---------------------------------------------------------------- 02
+def test_parameter_table_and_count(controllers):
+    assert course.count_parameters(controllers[0]) == 278
+    table = course.parameter_table(controllers[0])
+    assert "(10, 8)" in table and table.splitlines()[-1].endswith("278")
+
+
+def test_training_log_and_fit_tables(small_training, results):
+    log = course.training_log(small_training, every=10)
+    rows = log.splitlines()
+    assert rows[0].split() == ["epoch", "E", "SSE", "max", "err"]
+    assert [int(r.split()[0]) for r in rows[1:]] == [0, 10, 20, 30]
+    fit = course.fit_table(small_training)
+    assert len(fit.splitlines()) == 4
+    summary = course.replication_summary(results).splitlines()
+    assert len(summary) == 4 and summary[1].split()[-1] == "yes" and summary[2].split()[-1] == "no"
+
+
+def test_saturation_report(controllers):
+    text = course.saturation_report(controllers[0], synthetic_training_set())
+    assert text.startswith("outputs: 1392, saturated: ")
+
+
+def test_check_parameter_count(capsys):
+    assert course.check_parameter_count(solutions.ex2_1_parameter_count()) is True
+    assert course.check_parameter_count(None) is False
+    assert course.check_parameter_count(True) is False
+    assert course.check_parameter_count(100) is False
+    out = capsys.readouterr().out
+    assert out.count("not yet") == 3 and out.count("right") == 1
+
+
+def test_check_closed_loop_input(capsys):
+    assert course.check_closed_loop_input(solutions.ex2_2_closed_loop_input) is True
+    assert course.check_closed_loop_input(None) is False
+    assert course.check_closed_loop_input(lambda s, y: 0.9 * s + 0.1 * y) is False
+    assert course.check_closed_loop_input(lambda s, y: None) is False
+    assert course.check_closed_loop_input(lambda s, y: 1 / 0) is False
+    out = capsys.readouterr().out
+    assert out.count("not yet") == 4 and "ZeroDivisionError" in out
+
+
+def test_check_output_delta(capsys):
+    assert course.check_output_delta(solutions.ex2_3_output_delta) is True
+    assert course.check_output_delta(None) is False
+    assert course.check_output_delta(lambda a, b: a - b) is False
+    assert course.check_output_delta(lambda a, b: "x") is False
+    assert capsys.readouterr().out.count("not yet") == 3
+
+
+# ---------------------------------------------------------------- 03
+def test_open_loop_run_is_cached_and_word_rules(controllers):
+    run = course.open_loop_run(controllers[0], "box", word_on=True)
+    assert course.open_loop_run(controllers[0], "box", word_on=True) is run
+    assert run.word == get_object("box").word and run.inputs[0, 6] == 0.1  # as in training
+    noling = course.open_loop_run(controllers[0], "box", word_on=False)
+    assert noling.word is None and np.all(noling.inputs[0, 5:] == 0)  # no word given...
+    assert np.allclose(noling.inputs[1:, 5:], noling.outputs[:-1, 5:])  # ...its own word fed back
+    probe = course.open_loop_run(controllers[0], "fixed-box", word_on=True)
+    assert probe.word is None
+    no_round = course.open_loop_run(controllers[0], "box", word_on=False, roundness_on=False)
+    assert np.all(no_round.inputs[:, 4] == 0)
+
+
+def test_plot_and_success_report(controllers):
+    run = course.open_loop_run(controllers[0], "sphere")
+    fig = course.plot_open_loop(run)
+    assert isinstance(fig, plt.Figure)
+    plt.close(fig)
+    text = course.success_report(run, 0)
+    assert text.splitlines()[-1].endswith(str(run.success(0)))
+    assert course.paper_success(run.word_outputs[-1], 0) == run.success(0)
+
+
+def test_conditions_table():
+    text = course.conditions_table("size", controller=0, n=4)
+    lines = text.splitlines()
+    assert len(lines) == 5 and lines[1].split()[1] == "sphere" and lines[2].split()[1] == "box"
+    scales = [float(x.split()[-1]) for x in lines[1:]]
+    assert all(0.8 <= s <= 1.2 for s in scales) and len(set(scales)) == 4
+    assert all(x.split()[-1] == "1.000" for x in course.conditions_table("ling", 0, 3).splitlines()[1:])
+
+
+def test_replication_table_and_speed(results):
+    table = course.replication_table(results).splitlines()
+    assert table[0].split() == ["rep", "epochs", "ling", "noling", "position", "size"]
+    assert table[2].split()[:3] == ["1", "400", "100%"]
+    text = course.speed_vs_success(results)
+    assert "slowest to train: [0] (900 epochs); fastest: [1] (400 epochs)" in text
+    assert "worst in the position test: [0] (60 %); best: [1] (90 %)" in text
+    assert "a worst one is a slowest one: True; a best one is a fastest one: True" in text
+    assert "Spearman rank correlation (epochs, position success): -1.00" in text
+
+
+def test_open_loop_widget(monkeypatch, controllers):
+    fig = course.open_loop_view(controllers, 1, "cylinder", False, True)
+    assert "NoLing" in fig.axes[0].get_title() or isinstance(fig, plt.Figure)
+    plt.close(fig)
+    shown = []
+    monkeypatch.setattr("IPython.display.display", shown.append)
+    panel = course.make_open_loop_widget(controllers)
+    assert [c.description for c in panel.children[:-1]] == [
+        "controller",
+        "object",
+        "word at t = 0",
+        "roundness input",
+    ]
+    panel.children[0].value = 1
+    assert len(shown) >= 1 and all(isinstance(f, plt.Figure) for f in shown)
+
+
+def test_check_success_fn(capsys):
+    assert course.check_success_fn(solutions.ex3_1_is_success) is True
+    assert course.check_success_fn(None) is False
+    assert course.check_success_fn(lambda w, c: int(np.argmax(w)) == c) is False  # the label is not enough
+    assert course.check_success_fn(lambda w, c: w[5]) is False
+    out = capsys.readouterr().out
+    assert out.count("not yet") == 3 and "IndexError" in out
+
+
+def test_check_lowest_condition(results, capsys):
+    assert course.lowest_condition(results) == ["position"]
+    assert course.check_lowest_condition(solutions.ex3_2_lowest_condition(results), results) is True
+    assert course.check_lowest_condition(None, results) is False
+    assert course.check_lowest_condition("ling", results) is False
+    assert course.check_lowest_condition("everything", results) is False
+    assert capsys.readouterr().out.count("not yet") == 3
+
+
+# ---------------------------------------------------------------- 04
+def test_analysis_params_tracks_and_reports(results, controllers):
+    assert course.analysis_params(results) is results["controllers"][1]
+    runs = {"sphere": course.open_loop_run(controllers[0], "sphere", word_on=False)}
+    assert course.label_track(runs["sphere"]) == solutions.ex4_2_labels_over_time(runs["sphere"])
+    assert len(course.label_track(runs["sphere"])) == 30
+    assert course.label_tracks_text(runs).startswith("sphere ")
+    text = course.hidden_report(results)
+    assert "72 %" not in text and "70 %" in text and "1.200" in text
+    grid = course.meaning_map_text(results["meaning_map"]).splitlines()
+    assert grid[1].split() == ["40", "|", "3", "3"] and grid[2].split() == ["0.2", "|", "1", "2"]
+
+
+def test_map_run_and_widget(monkeypatch, controllers):
+    run = course.map_run(controllers[0], 90.0, 0.2)
+    assert run.trial.object_name == "cylinder-90deg-0.2kg" and run.word is None
+    fig = course.map_view(controllers[0], 90.0, 0.2)
+    assert fig._suptitle.get_text().startswith("label ")
+    plt.close(fig)
+    shown = []
+    monkeypatch.setattr("IPython.display.display", shown.append)
+    panel = course.make_map_widget(controllers[0])
+    assert [c.description for c in panel.children[:-1]] == ["angle (deg)", "mass (kg)"]
+    panel.children[0].value = 90.0
+    assert len(shown) >= 1
+
+
+def test_check_probe_label(results, capsys):
+    assert course.check_probe_label(solutions.ex4_1_probe_label(results), results) is True
+    assert course.check_probe_label(None, results) is False
+    assert course.check_probe_label(1, results) is False
+    assert course.check_probe_label(7, results) is False
+    assert course.check_probe_label(1, results, "rolling-cylinder") is True
+    out = capsys.readouterr().out
+    assert out.count("not yet") == 3 and out.count("right") == 2
+
+
+def test_check_label_track(controllers, capsys):
+    runs = {n: course.open_loop_run(controllers[1], n, word_on=False) for n in ("sphere", "box")}
+    assert course.check_label_track(solutions.ex4_2_labels_over_time, runs) is True
+    assert course.check_label_track(None, runs) is False
+    assert course.check_label_track(lambda r: [1] * 3, runs) is False
+    assert course.check_label_track(lambda r: 5, runs) is False
+    assert course.check_label_track(lambda r: r.nothing, runs) is False
+    assert capsys.readouterr().out.count("not yet") == 4
+
+
+# ---------------------------------------------------------------- 05
+def test_zero_unit_and_relabel():
+    ts = synthetic_training_set()
+    z = course.zero_unit(ts, "touch")
+    assert np.all(z[..., 3] == 0) and np.array_equal(z[..., :3], ts[..., :3]) and ts[..., 3].max() == 1
+    r = course.relabel(ts, (0, 0, 2))
+    assert np.array_equal(r[:, 0, 5:], np.eye(3)[[0, 0, 2, 0, 0, 2]])
+    assert np.array_equal(r[..., :5], ts[..., :5])
+    assert np.array_equal(course.relabel(ts, (0, 1, 2)), ts)
+
+
+def test_train_variant_and_unit_errors():
+    ts = synthetic_training_set()
+    result = course.train_variant(ts, replications=2, max_epochs=20)
+    assert result.n_replications == 2 and result.epochs.max() <= 20
+    lines = course.unit_errors(result, ts).splitlines()
+    assert len(lines) == 3 and lines[0].split()[1:3] == ["shoulder", "neck_pan"]
+
+
+def test_try_object(controllers):
+    import dataclasses
+
+    spec = dataclasses.replace(get_object("box"), name="turned-box", size=(0.07, 0.12, 0.07))
+    text = course.try_object(controllers[0], spec)
+    assert text.startswith("turned-box: first contact") and "-> label" in text
+
+
+def test_check_zero_unit(capsys):
+    ts = synthetic_training_set()
+    assert course.check_zero_unit(solutions.ex5_1_without_unit, ts) is True
+    assert course.check_zero_unit(None, ts) is False
+
+    def in_place(a, unit):
+        a[..., 3] = 0
+        return a
+
+    assert course.check_zero_unit(in_place, ts) is False
+    assert ts[..., 3].max() == 1  # restored
+    assert course.check_zero_unit(lambda a, u: a, ts) is False
+    assert capsys.readouterr().out.count("not yet") == 3
+
+
+def test_check_relabel(capsys):
+    ts = synthetic_training_set()
+    assert course.check_relabel(solutions.ex5_2_with_words, ts) is True
+    assert course.check_relabel(None, ts) is False
+    assert course.check_relabel(lambda a, w: a, ts) is False
+    assert course.check_relabel(lambda a, w: 1 / 0, ts) is False
+    assert capsys.readouterr().out.count("not yet") == 3
