@@ -475,26 +475,6 @@ def compare_with_paper(results: dict) -> list[dict]:
         sph.get("roundness_prediction_min_after_contact"),
     )
     dipped = before is not None and dip is not None and before - dip > 0.05
-    rows.append(
-        {
-            "finding": "Figure 7, sphere: label 1, switches to label 2 around contact, "
-            "back to 1 as it rolls away",
-            "ours": f"labels over time {''.join(map(str, sph.get('label_track', [])))}; contact at "
-            f"{sph.get('first_contact_s')} s",
-            "verdict": _verdict(switched and back and sph.get("start_label") == 1, back),
-            "reason": "",
-        }
-    )
-    rows.append(
-        {
-            "finding": "Figure 7, sphere: roundness prediction dips from ~0.87 towards ~0.71 after contact",
-            "ours": "no contact"
-            if before is None
-            else f"before contact {before:.2f}, lowest after contact {dip:.2f}",
-            "verdict": _verdict(bool(dipped)),
-            "reason": "",
-        }
-    )
     # Is the label given before any contact? Then it cannot come from the dynamics of the push.
     no_r = results["figure7"].get("without_roundness", {})
     from_start = [
@@ -511,6 +491,32 @@ def compare_with_paper(results: dict) -> list[dict]:
             "t = 0, before any contact: the initial neck tilt (the object's height: 12, 7, 25 cm) already "
             "tells them apart, so the probes are labelled by how tall they look, not by how they move"
         )
+    rows.append(
+        {
+            "finding": "Figure 7, sphere: label 1, switches to label 2 around contact, "
+            "back to 1 as it rolls away",
+            "ours": f"labels over time {''.join(map(str, sph.get('label_track', [])))}; contact at "
+            f"{sph.get('first_contact_s')} s",
+            "verdict": _verdict(switched and back and sph.get("start_label") == 1, back),
+            "reason": ("the label is right from t = 0 and never switches: " + probe_reason)
+            if probe_reason and not switched
+            else ("" if sph.get("first_contact_s") is not None else "the arm does not touch the sphere"),
+        }
+    )
+    rows.append(
+        {
+            "finding": "Figure 7, sphere: roundness prediction dips from ~0.87 towards ~0.71 after contact",
+            "ours": "no contact"
+            if before is None
+            else f"before contact {before:.2f}, lowest after contact {dip:.2f}",
+            "verdict": _verdict(bool(dipped)),
+            "reason": "in this run the analysis controller's arm does not reach the sphere "
+            "(no touch reading), "
+            "so there is no contact to react to"
+            if before is None
+            else "",
+        }
+    )
     for name, paper_label in PAPER["probe_labels"].items():
         got = results["probes"][name]["label"]
         stat = results["probe_statistics"][name]
