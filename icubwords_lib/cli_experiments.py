@@ -7,20 +7,10 @@ import json
 import sys
 from pathlib import Path
 
-from .cli_world import _positive_int
+from .cli_args import nonneg_int, positive_int
 from .errors import InputError
 from .fileio import ensure_writable_dir, save_json
 from .progress import progress_bar
-
-
-def _nonneg_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; give an integer >= 0") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} is not allowed; give an integer >= 0")
-    return value
 
 
 def load_controller_list(path: Path) -> tuple[list[dict], object]:
@@ -105,10 +95,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--controllers", required=True, type=Path, help="controllers.npz from 'train'")
     t.add_argument("--out", required=True, type=Path, help="folder for battery.json and Figure 6")
     t.add_argument(
-        "--trials", type=_positive_int, default=100, help="trials per condition and controller (100)"
+        "--trials", type=positive_int, default=100, help="trials per condition and controller (100)"
     )
-    t.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: CPUs)")
-    t.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the trial-to-trial variation (0)")
+    t.add_argument("--workers", type=positive_int, default=None, help="worker processes (default: CPUs)")
+    t.add_argument("--seed", type=nonneg_int, default=0, help="seed of the trial-to-trial variation (0)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.set_defaults(func=cmd_test)
 
@@ -121,13 +111,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, type=Path, help="folder for probes.json and the figures")
     which = p.add_mutually_exclusive_group()
     which.add_argument(
-        "--controller", type=_nonneg_int, default=None, help="index of the controller to analyse"
+        "--controller", type=nonneg_int, default=None, help="index of the controller to analyse"
     )
     which.add_argument(
         "--battery", type=Path, default=None, help="battery.json from 'test': analyse the best"
     )
-    p.add_argument("--trials", type=_positive_int, default=10, help="trials per probe and controller (10)")
-    p.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: CPUs)")
-    p.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the position jitter (0)")
+    p.add_argument("--trials", type=positive_int, default=10, help="trials per probe and controller (10)")
+    p.add_argument("--workers", type=positive_int, default=None, help="worker processes (default: CPUs)")
+    p.add_argument("--seed", type=nonneg_int, default=0, help="seed of the position jitter (0)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_probe)

@@ -6,7 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
-from .cli_world import _positive_int
+from .cli_args import positive_int
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -36,7 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "reproduce", help="run the whole reproduction (restartable)", description=cmd_reproduce.__doc__
     )
     r.add_argument("--out", type=Path, default=Path("figures"), help="output folder (default: figures)")
-    r.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: CPUs)")
+    r.add_argument("--workers", type=positive_int, default=None, help="worker processes (default: CPUs)")
     r.add_argument(
         "--quick", action="store_true", help="reduced run (under a minute), marked QUICK in every output"
     )

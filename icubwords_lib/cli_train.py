@@ -14,38 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .cli_args import nonneg_int, positive_float, positive_int
 from .errors import InputError
 from .fileio import ensure_writable_dir
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is not >= 1")
-    return value
-
-
-def _nonneg_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} is not >= 0")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not np.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text} is not a positive number")
-    return value
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -64,9 +35,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out", required=True, metavar="DIR", help="folder for controllers.npz and fig5_training.png"
     )
     p.add_argument(
-        "--replications", type=_positive_int, default=10, metavar="N", help="replications (default 10)"
+        "--replications", type=positive_int, default=10, metavar="N", help="replications (default 10)"
     )
-    p.add_argument("--seed", type=_nonneg_int, default=0, metavar="S", help="seed (default 0)")
+    p.add_argument("--seed", type=nonneg_int, default=0, metavar="S", help="seed (default 0)")
     p.add_argument(
         "--recipe",
         choices=("default", "printed"),
@@ -75,10 +46,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "'default': the measured change that fits (docs/training_decisions.md)",
     )
     p.add_argument(
-        "--max-epochs", type=_nonneg_int, default=None, metavar="N", help="cap (default: the recipe's)"
+        "--max-epochs", type=nonneg_int, default=None, metavar="N", help="cap (default: the recipe's)"
     )
     p.add_argument(
-        "--threshold", type=_positive_float, default=None, metavar="E", help="E threshold (default 0.001)"
+        "--threshold", type=positive_float, default=None, metavar="E", help="E threshold (default 0.001)"
     )
     p.add_argument(
         "--normalisation",
@@ -87,7 +58,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="normalisation of E and the gradient (default: the documented decision)",
     )
     p.add_argument(
-        "--learning-rate", type=_positive_float, default=None, metavar="ETA", help="default: the recipe's"
+        "--learning-rate", type=positive_float, default=None, metavar="ETA", help="default: the recipe's"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

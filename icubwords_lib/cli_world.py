@@ -4,35 +4,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
+from .cli_args import finite_float, positive_int
 from .errors import InputError
 from .fileio import ensure_writable_dir
 from .objects import OBJECT_NAMES, TRAINING_OBJECTS, check_scale, get_object
 from .recording import N_CYCLES, check_cycles, record_training_set, run_trial, save_training_set
 from .world import check_offset
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; give a positive integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is not allowed; give a positive integer")
-    return value
-
-
-def _finite_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
-    return value
 
 
 def cmd_record(args: argparse.Namespace) -> int:
@@ -83,9 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "record", help="record the training set and draw Figures 3 and 4", description=cmd_record.__doc__
     )
     rec.add_argument("--out", required=True, type=Path, help="folder for training_set.npz and the figures")
-    rec.add_argument(
-        "--cycles", type=_positive_int, default=N_CYCLES, help="cycles per sequence (default 30)"
-    )
+    rec.add_argument("--cycles", type=positive_int, default=N_CYCLES, help="cycles per sequence (default 30)")
     rec.add_argument("--no-figures", action="store_true", help="write only the training set")
     rec.set_defaults(func=cmd_record)
 
@@ -94,16 +72,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim.add_argument(
         "--offset",
         nargs=2,
-        type=_finite_float,
+        type=finite_float,
         default=(0.0, 0.0),
         metavar=("DX", "DY"),
         help="displacement of the object on the desk, metres (each within +-0.15)",
     )
+    sim.add_argument("--scale", type=finite_float, default=1.0, help="size factor of the object (0.5 to 1.5)")
     sim.add_argument(
-        "--scale", type=_finite_float, default=1.0, help="size factor of the object (0.5 to 1.5)"
-    )
-    sim.add_argument(
-        "--cycles", type=_positive_int, default=N_CYCLES, help="number of 500 ms cycles (default 30)"
+        "--cycles", type=positive_int, default=N_CYCLES, help="number of 500 ms cycles (default 30)"
     )
     sim.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     sim.add_argument("--gui", action="store_true", help="show pybullet's GUI window (needs a display)")
