@@ -15,8 +15,13 @@ copy of the official URDF in which
   roll (the one actuated joint), neck pitch (tilt), neck yaw (pan) and the right
   wrist yaw, which is held still and only keeps the hand a link of its own so
   that the touch sensor can tell the hand from the forearm;
-* only the right forearm, wrist and hand keep their collision meshes (nothing
-  else can reach the desk or the object), which makes loading fast (about 10 ms);
+* only the right wrist and hand keep their collision meshes, which makes loading
+  fast (about 10 ms). The forearm and elbow meshes were dropped after a measurement:
+  with the arm at shoulder height their hull hangs about 5 cm below the hand
+  (closest-point queries against the desk), so with the hand 2 cm above the desk
+  top the elbow met the desk's near edge, jammed, and the contact solver blew the
+  arm and the object apart (contact forces above 1e5 N). The objects stand where
+  only the hand reaches them;
 * mesh paths are absolute, so the copy can live in a cache folder.
 
 The posture: the right arm is lifted forward to shoulder height (shoulder pitch
