@@ -75,9 +75,9 @@ class BatterySettings:
     tolerance: float = 0.1
     cycles: int = N_CYCLES
     seed: int = 0
-    #: no-word trials: 0 at t = 0, then the network's own word output (default: 0 at every cycle)
+    #: no-word trials: 0 at t = 0, then the network's own word output (False: 0 at every cycle)
     noling_word_feedback: bool = True
-    #: ling trials: the word unit's input at t = 0 (default 1; 0.1 matches ``mix_start_word`` training)
+    #: ling trials: the word unit's input at t = 0 (0.1, as in ``mix_start_word`` training; 1 = in full)
     ling_start_word: float = 0.1
 
     def validate(self) -> None:
@@ -197,8 +197,8 @@ def open_loop_trial(
 
     ``word`` is the index 0, 1, 2 given at t = 0 (``ling``), or None (no word input).
     ``word_feedback`` (only with ``word=None``): word input 0 at t = 0, then the
-    network's own word output of the previous cycle (default: 0 at every cycle).
-    ``start_word``: the value of the word unit at t = 0 when ``word`` is given (default 1).
+    network's own word output of the previous cycle (the default; False: 0 at every cycle).
+    ``start_word``: the value of the word unit at t = 0 when ``word`` is given (default 0.1, as in training).
     """
     policy = NetworkPolicy(params, word, roundness_input, word_feedback=word_feedback, start_word=start_word)
     trial = run_trial(
