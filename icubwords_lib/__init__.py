@@ -8,4 +8,4 @@ world (``robot``, ``objects``, ``vision``, ``world``) -> recording (``recording`
 -> analysis -> plots.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

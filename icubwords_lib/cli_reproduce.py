@@ -7,14 +7,18 @@ import time
 from pathlib import Path
 
 from .cli_args import positive_int
+from .vision import FIXATION_MODES
+from .world import DEFAULT_SETTINGS
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Record, train 10 replications, run the 4 x 100-trial battery, the meaning analysis and the
     probes; write every figure, results.json and REPRODUCTION.md. Finished stages are reused."""
     from .pipeline import ReproduceSettings, reproduce  # noqa: PLC0415
+    from .world import WorldSettings  # noqa: PLC0415
 
-    settings = ReproduceSettings.quick_settings() if args.quick else ReproduceSettings()
+    world = WorldSettings(fixation=args.fixation)
+    settings = ReproduceSettings.quick_settings(world) if args.quick else ReproduceSettings(world=world)
     t0 = time.perf_counter()
     results = reproduce(
         args.out, settings, workers=args.workers, force=args.force, show_progress=not args.no_progress
@@ -41,5 +45,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--quick", action="store_true", help="reduced run (under a minute), marked QUICK in every output"
     )
     r.add_argument("--force", action="store_true", help="recompute every stage")
+    r.add_argument(
+        "--fixation",
+        choices=FIXATION_MODES,
+        default=DEFAULT_SETTINGS.fixation,
+        help=f"the point the eye fixates (default: {DEFAULT_SETTINGS.fixation}; see docs/fixation.md)",
+    )
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
     r.set_defaults(func=cmd_reproduce)

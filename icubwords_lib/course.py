@@ -782,6 +782,102 @@ def hidden_report(results: dict) -> str:
     )
 
 
+def static_cues_text(results: dict) -> str:
+    """What tells the training objects apart at t = 0, before the arm moves: neck tilt and roundness."""
+    cues = results.get("static_cues") or {}
+    if not cues:
+        return "these results hold no static cues (made before version 0.2.0): rerun the reproduction"
+    fixation = results.get("settings", {}).get("world", {}).get("fixation", "centroid")
+    lines = [f"{'object':<9} {'neck tilt':>9} {'roundness':>9}   (t = 0, {fixation} fixation)"]
+    for name in TRAINING_OBJECTS:
+        lines.append(f"{name:<9} {cues['neck_tilt'][name]:9.3f} {cues['roundness'][name]:9.3f}")
+    lines.append(f"spread of the tilt (max - min): {cues['tilt_spread']:.3f}")
+    return "\n".join(lines)
+
+
+def touch_table(results: dict) -> str:
+    """How often the hand touched the object in the open-loop battery (%), per condition and object.
+
+    The mean over the controllers, and the analysis controller's own rate (``*``).
+    """
+    g = results["generalization"]
+    if "touched" not in g:
+        return "these results hold no touch counts (made before version 0.2.0): rerun the reproduction"
+    a = int(results["analysis_controller"])
+    lines = [
+        f"{'condition':<9} {'all':>5} " + " ".join(f"{n:>9}" for n in TRAINING_OBJECTS) + f"   controller {a}"
+    ]
+    for c, rates in g["touched"].items():
+        by = g["touched_by_object"][c]
+        row = f"{c:<9} {100 * np.mean(rates):4.0f}% " + " ".join(
+            f"{100 * np.mean(by[n]):8.0f}%" for n in TRAINING_OBJECTS
+        )
+        row += "   " + " ".join(f"{n} {100 * by[n][a]:.0f}%" for n in TRAINING_OBJECTS)
+        lines.append(row)
+    return "\n".join(lines)
+
+
+#: Sub-folder of the results folder holding the run with the object's base fixated (docs/meaning.md).
+VARIANT_DIR = "base-fixation"
+
+
+def load_variant(results: dict, name: str = VARIANT_DIR) -> dict | None:
+    """The ``results.json`` of a variant run stored in ``<results folder>/<name>``, or None if absent."""
+    path = Path(results["dir"]) / name / "results.json"
+    if not path.is_file():
+        return None
+    return json.loads(path.read_text())
+
+
+def fixation_comparison_text(results: dict, variant: dict | None) -> str:
+    """The default run next to a variant run (e.g. base fixation): training, battery, reach, labels."""
+    if variant is None:
+        return (
+            f"no variant run found in {Path(results['dir']) / VARIANT_DIR}; make it with\n"
+            f"  python -m icubwords_lib reproduce --fixation base --out {Path(results['dir']) / VARIANT_DIR}"
+        )
+
+    def column(r: dict) -> list[str]:
+        eps = np.array([rep["epochs"] for rep in r["training"]["replications"]])
+        conv = sum(rep["converged"] for rep in r["training"]["replications"])
+        g = r["generalization"]
+        cues = r.get("static_cues") or {}
+        no_r = r["figure7"]["without_roundness"]
+        probes = r["probes"]
+        stats = r["probe_statistics"]
+        return [
+            r.get("settings", {}).get("world", {}).get("fixation", "centroid"),
+            f"{cues['tilt_spread']:.3f}" if cues else "-",
+            f"{conv}/{len(eps)}, {eps.min()}-{eps.max()}",
+            *(f"{100 * np.mean(g[c]):.1f} %" for c in ("ling", "noling", "position", "size")),
+            f"{100 * np.mean(g['touched']['noling']):.0f} %" if "touched" in g else "-",
+            str(r["analysis_controller"]),
+            *("".join(map(str, no_r[n]["label_track"])) for n in TRAINING_OBJECTS),
+            *(
+                f"{probes[n]['label']} (all: {100 * max(stats[n]['rates']):.0f} % label "
+                f"{int(np.argmax(stats[n]['rates'])) + 1})"
+                for n in ("rolling-cylinder", "sliding-cylinder", "fixed-box")
+            ),
+        ]
+
+    names = [
+        "fixation",
+        "tilt spread at t = 0",
+        "training: fit, epochs",
+        "Ling",
+        "NoLing",
+        "position",
+        "size",
+        "NoLing: hand touched",
+        "analysis controller",
+        *(f"Fig. 7, no roundness, {n}" for n in TRAINING_OBJECTS),
+        *(f"Fig. 8, {n} (paper {v})" for n, v in (("rolling", 1), ("sliding", 2), ("fixed box", 3))),
+    ]
+    a, b = column(results), column(variant)
+    w = max(len(x) for x in a) + 2
+    return "\n".join(f"{n:<30} {x:<{w}} {y}" for n, x, y in zip(names, a, b, strict=True))
+
+
 def meaning_map_text(result: dict) -> str:
     """The meaning map's labels as a text grid (rows: mass, heaviest first; columns: axis angle)."""
     head = f"{'mass (kg)':>10} | " + " ".join(f"{a:>4g}" for a in result["angles_deg"]) + "  <- angle (deg)"

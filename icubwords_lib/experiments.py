@@ -354,6 +354,24 @@ class BatteryResult:
         """Success rate (0 to 1) per controller, shape (R,)."""
         return self.success(condition).mean(axis=1)
 
+    def touched(self, condition: str) -> np.ndarray:
+        """(R, trials) bool array: did the hand touch the object at any cycle of the trial?"""
+        out = np.zeros((self.n_controllers, self.test.trials), dtype=bool)
+        for o in self.outcomes:
+            if o.condition == condition:
+                out[o.controller, o.index] = o.first_contact is not None
+        return out
+
+    def touch_by_object(self, condition: str) -> dict[str, np.ndarray]:
+        """Fraction of trials (0 to 1) in which the hand touched the object, per controller, per object."""
+        s = self.touched(condition)
+        idx = np.arange(self.test.trials)
+        return {
+            name: s[:, idx % 3 == i].mean(axis=1)
+            for i, name in enumerate(TRAINING_OBJECTS)
+            if np.any(idx % 3 == i)
+        }
+
     def rates_by_object(self, condition: str) -> dict[str, np.ndarray]:
         """Success rate per controller for each training object."""
         s = self.success(condition)
@@ -392,7 +410,8 @@ def run_battery(
 
 
 def battery_summary(battery: BatteryResult) -> dict:
-    """Plain-JSON summary: success rates per condition and controller, and by object."""
+    """Plain-JSON summary per condition: success rates per controller and by object, and the
+    fraction of trials in which the hand touched the object (``touched``, ``touched_by_object``)."""
     return {
         "settings": asdict(battery.test),
         "conditions": {
@@ -401,6 +420,10 @@ def battery_summary(battery: BatteryResult) -> dict:
                 "mean": float(battery.rates(c).mean()),
                 "std": float(battery.rates(c).std()),
                 "by_object": {k: [float(x) for x in v] for k, v in battery.rates_by_object(c).items()},
+                "touched": [float(v) for v in battery.touched(c).mean(axis=1)],
+                "touched_by_object": {
+                    k: [float(x) for x in v] for k, v in battery.touch_by_object(c).items()
+                },
             }
             for c in battery.conditions
         },

@@ -34,6 +34,8 @@ from .errors import InputError
 from .fileio import ensure_writable_dir, save_json, save_text
 from .objects import PROBE_OBJECTS, TRAINING_OBJECTS
 from .progress import progress_bar
+from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
+from .world import WorldSettings
 
 PAPER = {
     "epochs_fastest": 22695,
@@ -54,11 +56,13 @@ class ReproduceSettings:
     probe_trials: int = 10
     max_epochs: int | None = None  # None: the training recipe's own cap
     quick: bool = False
+    #: The simulated world of every stage (the default: the library's default world).
+    world: WorldSettings = DEFAULT_WORLD
 
     @staticmethod
-    def quick_settings() -> ReproduceSettings:
+    def quick_settings(world: WorldSettings = DEFAULT_WORLD) -> ReproduceSettings:
         """The reduced run of ``--quick``: 3 trials per condition, 2,000 epochs at most, 1 probe trial."""
-        return ReproduceSettings(trials=3, probe_trials=1, max_epochs=2000, quick=True)
+        return ReproduceSettings(trials=3, probe_trials=1, max_epochs=2000, quick=True, world=world)
 
 
 def _key(obj: object) -> str:
@@ -107,9 +111,13 @@ def draw_figure6(summary: dict, path: Path, quick: bool = False) -> None:
     from .plots_experiments import figure6  # noqa: PLC0415
 
     rates = {c: v["rates"] for c, v in summary["conditions"].items()}
+    touched = {c: v["touched"] for c, v in summary["conditions"].items() if "touched" in v}
     n = summary["settings"]["trials"]
     figure6(
-        rates, path, note=f"\n{n} trials per condition and controller" + (" (QUICK RUN)" if quick else "")
+        rates,
+        path,
+        note=f"\n{n} trials per condition and controller" + (" (QUICK RUN)" if quick else ""),
+        touched=touched or None,
     )
 
 
@@ -175,27 +183,35 @@ def meaning_stage(
     show_progress: bool = True,
     quick: bool = False,
     map_grid: tuple | None = None,
+    world: WorldSettings = DEFAULT_WORLD,
 ) -> dict:
-    """Figures 7 and 8, probe statistics, meaning map and hidden states; return their numbers."""
+    """Figures 7 and 8, probe statistics, meaning map and hidden states; return their numbers.
+
+    Every trial runs in the world ``world``.
+    """
     from . import analysis, experiments, plots_experiments  # noqa: PLC0415
 
     test = test or experiments.BatterySettings()
     params = controllers[analysis_controller]
-    with_r = analysis.word_runs(params, TRAINING_OBJECTS, roundness_input=True)
-    without_r = analysis.word_runs(params, TRAINING_OBJECTS, roundness_input=False)
+    with_r = analysis.word_runs(params, TRAINING_OBJECTS, roundness_input=True, settings=world)
+    without_r = analysis.word_runs(params, TRAINING_OBJECTS, roundness_input=False, settings=world)
     plots_experiments.figure7(with_r, without_r, out / "fig7_word_outputs.png", analysis_controller)
-    probes = analysis.probe_runs(params)
+    probes = analysis.probe_runs(params, settings=world)
     plots_experiments.figure8(probes, out / "fig8_probes.png", analysis_controller)
     total = len(PROBE_OBJECTS) * len(controllers) * trials
     with progress_bar(total, "probe trials", disable=not show_progress) as bar:
-        stats = analysis.probe_statistics(controllers, trials, test, workers=workers, progress=bar.update)
+        stats = analysis.probe_statistics(
+            controllers, trials, test, workers=workers, settings=world, progress=bar.update
+        )
     angles, masses = map_grid or (
         ((0.0, 45.0, 90.0), (0.2, 3.0, 40.0)) if quick else (analysis.MAP_ANGLES_DEG, analysis.MAP_MASSES_KG)
     )
     with progress_bar(len(angles) * len(masses), "meaning map", disable=not show_progress) as bar:
-        mmap = analysis.meaning_map(params, angles, masses, workers=workers, progress=bar.update)
+        mmap = analysis.meaning_map(
+            params, angles, masses, workers=workers, settings=world, progress=bar.update
+        )
     plots_experiments.meaning_map_figure(mmap, out / "fig_meaning_map.png")
-    hidden = analysis.hidden_trajectories(params)
+    hidden = analysis.hidden_trajectories(params, settings=world)
     plots_experiments.hidden_figure(hidden, out / "fig_hidden_pca.png")
     return {
         "analysis_controller": analysis_controller,
@@ -208,6 +224,9 @@ def meaning_stage(
                 "label": run.label,
                 "final_words": [float(v) for v in run.word_outputs[-1]],
                 "label_track": _label_track(run),
+                "first_contact_s": None
+                if run.trial.first_contact is None
+                else float(run.trial.t[run.trial.first_contact]),
             }
             for name, run in probes.items()
         },
@@ -242,24 +261,24 @@ def reproduce(
     log = log or (lambda s: print(s, file=sys.stderr))
     stages = Stages(out, force, log)
     tag = {"version": __version__, "quick": settings.quick}
+    world = settings.world
 
     # 1. record ----------------------------------------------------------------------------
     def do_record() -> None:
         from . import plots_world  # noqa: PLC0415
         from .recording import record_training_set, run_trial, save_training_set  # noqa: PLC0415
 
-        ts, trials = record_training_set()
-        save_training_set(out / "training_set.npz", ts)
+        ts, trials = record_training_set(world)
+        save_training_set(out / "training_set.npz", ts, world)
         plots_world.figure4(trials, out / "fig4_sensors.png")
         size = (160, 120) if settings.quick else (320, 240)
-        pictured = [run_trial(n, frames=True, frame_size=size) for n in ("sphere", "box")]
+        pictured = [run_trial(n, frames=True, frame_size=size, settings=world) for n in ("sphere", "box")]
         plots_world.figure3(pictured, path=out / "fig3_reach_strip.png")
 
     from .recording import REACH_END, REACH_SPEED  # noqa: PLC0415
-    from .world import DEFAULT_SETTINGS  # noqa: PLC0415
 
     # The key holds the world's settings; a change of the simulation's code bumps __version__.
-    record_key = {**tag, "world": asdict(DEFAULT_SETTINGS), "reach": [REACH_SPEED, REACH_END]}
+    record_key = {**tag, "world": asdict(world), "reach": [REACH_SPEED, REACH_END]}
     record_files = ["training_set.npz", "fig4_sensors.png", "fig3_reach_strip.png"]
     stages.run("record", record_key, record_files, do_record)
     ts_digest = _file_digest(out / "training_set.npz")
@@ -307,12 +326,14 @@ def reproduce(
 
     # 3. test ------------------------------------------------------------------------------
     test = experiments.BatterySettings(trials=settings.trials, seed=settings.seed)
-    test_key = {**tag, "controllers": ctrl_digest, "test": asdict(test)}
+    test_key = {**tag, "controllers": ctrl_digest, "test": asdict(test), "world": asdict(world)}
 
     def do_test() -> None:
         total = len(experiments.CONDITIONS) * len(controllers) * test.trials
         with progress_bar(total, "open-loop trials", disable=not show_progress) as bar:
-            battery = experiments.run_battery(controllers, test, workers=workers, progress=bar.update)
+            battery = experiments.run_battery(
+                controllers, test, workers=workers, settings=world, progress=bar.update
+            )
         summary = experiments.battery_summary(battery)
         summary["quick"] = settings.quick
         save_json(out / "battery.json", summary)
@@ -342,6 +363,7 @@ def reproduce(
             workers,
             show_progress,
             quick=settings.quick,
+            world=world,
         )
         result["quick"] = settings.quick
         save_json(out / "probes.json", result)
@@ -350,14 +372,36 @@ def reproduce(
     meaning = json.loads((out / "probes.json").read_text())
 
     # 5. report ----------------------------------------------------------------------------
-    results = build_results(settings, training, summary, meaning, stages.timings)
+    cues = static_cues(load_training_set(out / "training_set.npz"))
+    results = build_results(settings, training, summary, meaning, stages.timings, cues)
     save_json(out / "results.json", results)
     save_text(out / "REPRODUCTION.md", reproduction_report(results))
     log(f"wrote {out / 'results.json'} and {out / 'REPRODUCTION.md'}")
     return results
 
 
-def build_results(settings: ReproduceSettings, training, summary: dict, meaning: dict, timings: dict) -> dict:
+def static_cues(training_set: np.ndarray) -> dict:
+    """The sensor values at t = 0 of the three recorded training sequences (before any movement).
+
+    ``{"neck_tilt": {object: value}, "roundness": {...}, "tilt_spread": max - min}``: what a
+    network can name the objects by before the arm has touched anything.
+    """
+    from .world import SENSOR_NAMES  # noqa: PLC0415
+
+    ts = np.asarray(training_set, dtype=float)
+    tilt = {n: float(ts[i, 0, SENSOR_NAMES.index("neck_tilt")]) for i, n in enumerate(TRAINING_OBJECTS)}
+    rnd = {n: float(ts[i, 0, SENSOR_NAMES.index("roundness")]) for i, n in enumerate(TRAINING_OBJECTS)}
+    return {"neck_tilt": tilt, "roundness": rnd, "tilt_spread": max(tilt.values()) - min(tilt.values())}
+
+
+def build_results(
+    settings: ReproduceSettings,
+    training,
+    summary: dict,
+    meaning: dict,
+    timings: dict,
+    cues: dict | None = None,
+) -> dict:
     """Assemble ``results.json`` (plain JSON; identical across runs apart from ``timings``)."""
     reps = [
         {
@@ -381,8 +425,11 @@ def build_results(settings: ReproduceSettings, training, summary: dict, meaning:
         "generalization": {
             **gen,
             "by_object": {c: v["by_object"] for c, v in summary["conditions"].items()},
+            "touched": {c: v["touched"] for c, v in summary["conditions"].items()},
+            "touched_by_object": {c: v["touched_by_object"] for c, v in summary["conditions"].items()},
             "test_settings": summary["settings"],
         },
+        "static_cues": cues or {},
         "analysis_controller": meaning["analysis_controller"],
         "figure7": meaning["figure7"],
         "probes": meaning["probes"],
@@ -431,11 +478,15 @@ def compare_with_paper(results: dict) -> list[dict]:
             f"{'yes' if same else 'no'} (differ for {int(np.sum(ling != noling))})",
             # The paper's controllers succeed in (nearly) every Ling trial; equal rates near 0 are no match.
             "verdict": _verdict(same and ling.mean() >= 0.9, bool(abs(ling.mean() - noling.mean()) < 0.05)),
-            "reason": ("" if same else "the word input is what differs; ")
-            + (
-                ""
-                if ling.mean() >= 0.9
-                else f"Ling itself succeeds in only {100 * ling.mean():.0f} % of trials"
+            "reason": "; ".join(
+                part
+                for part in (
+                    "" if same else _noling_reason(g, ling, noling),
+                    ""
+                    if ling.mean() >= 0.9
+                    else f"Ling itself succeeds in only {100 * ling.mean():.0f} % of trials",
+                )
+                if part
             ),
         }
     )
@@ -484,12 +535,23 @@ def compare_with_paper(results: dict) -> list[dict]:
         and len(set(e["label_track"])) == 1
         and e["final_label"] == TRAINING_OBJECTS.index(n) + 1
     ]
+    cues = results.get("static_cues") or {}
+    fixation = results.get("settings", {}).get("world", {}).get("fixation", "centroid")
+    cue_text = ""
+    if cues.get("neck_tilt"):
+        cue_text = (
+            f" (neck tilt at t = 0 with {fixation} fixation: "
+            + ", ".join(f"{n} {v:.3f}" for n, v in cues["neck_tilt"].items())
+            + "; roundness "
+            + ", ".join(f"{n} {v:.2f}" for n, v in cues["roundness"].items())
+            + ")"
+        )
     probe_reason = ""
     if len(from_start) == len(TRAINING_OBJECTS):
         probe_reason = (
             "without word or roundness the analysis controller gives each training object its label from "
-            "t = 0, before any contact: the initial neck tilt (the object's height: 12, 7, 25 cm) already "
-            "tells them apart, so the probes are labelled by how tall they look, not by how they move"
+            "t = 0, before any contact: the inputs at t = 0 already tell them apart" + cue_text + ", so "
+            "objects are named by how they look, not by how they move (docs/meaning.md)"
         )
     rows.append(
         {
@@ -517,6 +579,31 @@ def compare_with_paper(results: dict) -> list[dict]:
             else "",
         }
     )
+    touched = g.get("touched")
+    if touched:
+        nol = np.array(touched["noling"])
+        by = {
+            n: g["touched_by_object"]["noling"][n]
+            for n in TRAINING_OBJECTS
+            if n in g["touched_by_object"]["noling"]
+        }
+        ac = results["analysis_controller"]
+        rows.append(
+            {
+                "finding": "Figure 7 (no word input): the arm reaches and touches the object (at about 3 s)",
+                "ours": f"the hand touched the object in {100 * nol.mean():.0f} % of NoLing trials ("
+                + ", ".join(f"{n} {100 * np.mean(v):.0f} %" for n, v in by.items())
+                + f"); analysis controller {ac}: "
+                + ", ".join(f"{n} {100 * v[ac]:.0f} %" for n, v in by.items()),
+                "verdict": _verdict(bool(nol.mean() >= 0.9), bool(nol.mean() >= 0.5)),
+                "reason": ""
+                if nol.mean() >= 0.9
+                else "in the open loop the network's shoulder output often settles before the arm reaches "
+                "the object; the word outputs are right anyway, since the object is named before contact "
+                "(docs/meaning.md, 'Reaching in the open loop')",
+            }
+        )
+    same_label = len({results["probes"][n]["label"] for n in PAPER["probe_labels"]}) == 1
     for name, paper_label in PAPER["probe_labels"].items():
         got = results["probes"][name]["label"]
         stat = results["probe_statistics"][name]
@@ -528,10 +615,50 @@ def compare_with_paper(results: dict) -> list[dict]:
                 f"all controllers: label {paper_label} in {100 * rate:.0f} % "
                 f"of {sum(stat['counts'])} trials",
                 "verdict": _verdict(got == paper_label and rate > 0.5, got == paper_label or rate > 0.5),
-                "reason": "" if got == paper_label and rate > 0.5 else probe_reason,
+                "reason": (
+                    f"every probe gets label {got}, so this match says nothing about meaning"
+                    if same_label
+                    else ""
+                )
+                if got == paper_label and rate > 0.5
+                else _probe_reason(results["probes"][name]),
             }
         )
     return rows
+
+
+def _noling_reason(g: dict, ling: np.ndarray, noling: np.ndarray) -> str:
+    """Where NoLing falls short of Ling: how many controllers, and for which objects."""
+    k = int(np.sum(noling < ling))
+    who = "1 controller misnames" if k == 1 else f"{k} controllers misname"
+    text = f"without the word at t = 0, {who} some objects"
+    by = (g.get("by_object") or {}).get("noling")
+    if by:
+        text += (
+            " (NoLing success: "
+            + ", ".join(f"{n} {100 * np.mean(by[n]):.0f} %" for n in TRAINING_OBJECTS if n in by)
+            + ")"
+        )
+    return text
+
+
+def _probe_reason(probe: dict) -> str:
+    """Why a probe got its label: when, against the first contact, its final label appeared."""
+    track = probe.get("label_track") or []
+    if not track:
+        return ""
+    k = len(track) - 1
+    while k > 0 and track[k - 1] == track[-1]:
+        k -= 1
+    since = 0.5 * k
+    contact = probe.get("first_contact_s")
+    if contact is None:
+        how = f"label {track[-1]} from t = {since:.1f} s; the arm never touches the probe"
+    elif since <= contact:
+        how = f"label {track[-1]} from t = {since:.1f} s, before the first contact at {contact:.1f} s"
+    else:
+        return f"label {track[-1]} from t = {since:.1f} s, after the first contact at {contact:.1f} s"
+    return how + ": the probe is named by how it looks, not by how it moves (docs/meaning.md)"
 
 
 def _spearman(a: np.ndarray, b: np.ndarray) -> float:

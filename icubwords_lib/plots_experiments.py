@@ -20,23 +20,58 @@ CONDITION_TITLES = {
 
 
 def figure6(
-    rates: Mapping[str, Sequence[float]], path: str | Path | None = None, note: str = ""
+    rates: Mapping[str, Sequence[float]],
+    path: str | Path | None = None,
+    note: str = "",
+    touched: Mapping[str, Sequence[float]] | None = None,
 ) -> plt.Figure:
     """Figure 6: success rate (%) per condition, mean and standard deviation over the controllers.
 
-    ``rates[condition]`` lists the success rate (0 to 1) of each controller.
+    ``rates[condition]`` lists the success rate (0 to 1) of each controller. With
+    ``touched`` (the same shape: the fraction of trials in which the hand touched the
+    object), a white bar beside each condition shows how often the arm reached the object.
     """
     conds = list(rates)
     vals = [100 * np.asarray(rates[c], dtype=float) for c in conds]
-    fig, ax = plt.subplots(figsize=(6, 3.8))
-    means = [v.mean() for v in vals]
-    stds = [v.std() for v in vals]
-    ax.bar(range(len(conds)), means, yerr=stds, capsize=5, color="0.7", edgecolor="k")
+    fig, ax = plt.subplots(figsize=(6.4 if touched else 6, 3.8))
+    x = np.arange(len(conds), dtype=float)
+    width = 0.4 if touched else 0.8
+    shift = -width / 2 if touched else 0.0
+    ax.bar(
+        x + shift,
+        [v.mean() for v in vals],
+        width,
+        yerr=[v.std() for v in vals],
+        capsize=4,
+        color="0.7",
+        edgecolor="k",
+        label="word outputs right (success)",
+    )
     for i, v in enumerate(vals):
-        ax.scatter(np.full(len(v), i) + np.linspace(-0.25, 0.25, len(v)), v, s=10, color="k", zorder=3)
-    ax.set_xticks(range(len(conds)), [CONDITION_TITLES.get(c, c) for c in conds])
+        ax.scatter(
+            np.full(len(v), x[i] + shift) + np.linspace(-0.3, 0.3, len(v)) * width,
+            v,
+            s=9,
+            color="k",
+            zorder=3,
+        )
+    if touched:
+        tv = [100 * np.asarray(touched[c], dtype=float) for c in conds]
+        ax.bar(
+            x + width / 2,
+            [v.mean() for v in tv],
+            width,
+            yerr=[v.std() for v in tv],
+            capsize=4,
+            color="white",
+            edgecolor="k",
+            hatch="//",
+            label="hand touched the object",
+        )
+        ax.legend(fontsize=7, loc="lower left")
+    ax.set_xticks(x, [CONDITION_TITLES.get(c, c) for c in conds])
     ax.set_ylim(0, 105)
-    ax.set_ylabel("successful trials (%)")
+    ax.set_ylabel("trials (%)" if touched else "successful trials (%)")
     ax.set_title("Generalisation: mean +- s.d. over controllers (dots: each controller)" + note, fontsize=9)
     fig.tight_layout()
     return save_figure(fig, path)

@@ -13,9 +13,18 @@ pixel masks this contour length gives about 0.86 for a disc of radius 15 px and
 0.75 for a 12:7 rectangle (a pixel-edge count would give about 0.62 for any
 disc): the measure behind the paper's 0.87 / 0.71 / 0.43.
 
-Fixation is a proportional visual servo: the angular offset of the silhouette's
-centroid from the image centre is added (times :data:`FIXATION_GAIN`) to the
-current neck pan and tilt to give the neck's targets for the next cycle.
+Fixation is a proportional visual servo: the angular offset of the fixated point
+from its aim point in the image is added (times :data:`FIXATION_GAIN`) to the
+current neck pan and tilt to give the neck's targets for the next cycle. Two
+fixated points (:data:`FIXATION_MODES`, chosen by ``WorldSettings.fixation``):
+
+- ``"centroid"``: the silhouette's centroid, aimed at the image centre. The neck
+  tilt then encodes the object's height (the eye is only about 12 cm above the
+  desk), so a network can name the three training objects from the tilt at t = 0.
+- ``"base"``: the silhouette's centroid column and its lowest row (where the object
+  stands on the desk), aimed at :data:`BASE_ROW`, below the centre so that tall
+  objects stay in view. The tilt then encodes where the object stands, not how
+  tall it is.
 """
 
 from __future__ import annotations
@@ -24,6 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from skimage.measure import find_contours
+
+from .errors import InputError
 
 #: Eye image size (pixels) and vertical field of view (degrees).
 IMAGE_WIDTH = 64
@@ -39,6 +50,11 @@ HEAD_UP = np.array([0.0, 1.0, 0.0])
 
 #: Fraction of the measured angular error corrected per cycle by the neck.
 FIXATION_GAIN = 0.9
+#: The fixated points the vision routine can use (see the module docstring).
+FIXATION_MODES: tuple[str, ...] = ("centroid", "base")
+#: Image row (pixels from the top, 0..IMAGE_HEIGHT-1) at which ``"base"`` fixation holds the
+#: silhouette's lowest row: 16.5 rows (14 degrees) below the centre.
+BASE_ROW = 40.0
 
 
 @dataclass(frozen=True)
@@ -49,6 +65,8 @@ class EyeFrame:
     mask: np.ndarray
     centroid_px: tuple[float, float] | None
     roundness: float
+    #: (column, row) of the silhouette's lowest row, at the centroid's column; None when empty.
+    base_px: tuple[float, float] | None = None
 
 
 def focal_px(height: int = IMAGE_HEIGHT, fov_deg: float = FOV_DEG) -> float:
@@ -82,10 +100,42 @@ def centroid(mask: np.ndarray) -> tuple[float, float] | None:
     return float(cols.mean()), float(rows.mean())
 
 
-def angular_error(centroid_px: tuple[float, float], width: int = IMAGE_WIDTH, height: int = IMAGE_HEIGHT):
-    """Angles (rad) by which the eye must turn left (pan) and up (tilt) to centre ``centroid_px``."""
+def base_point(mask: np.ndarray) -> tuple[float, float] | None:
+    """(centroid column, lowest row) of the mask in pixels, or None when it is empty."""
+    rows, cols = np.nonzero(mask)
+    if rows.size == 0:
+        return None
+    return float(cols.mean()), float(rows.max())
+
+
+def check_fixation(mode: str) -> str:
+    """Return ``mode`` if it is one of :data:`FIXATION_MODES`, else raise InputError."""
+    if mode not in FIXATION_MODES:
+        raise InputError(f"fixation {mode!r} is not allowed; allowed: {', '.join(FIXATION_MODES)}")
+    return mode
+
+
+def aim_px(mode: str, width: int = IMAGE_WIDTH, height: int = IMAGE_HEIGHT) -> tuple[float, float]:
+    """(column, row) at which fixation ``mode`` holds its fixated point."""
+    row = BASE_ROW * (height / IMAGE_HEIGHT) if check_fixation(mode) == "base" else (height - 1) / 2
+    return (width - 1) / 2, row
+
+
+def angular_error(
+    point_px: tuple[float, float],
+    width: int = IMAGE_WIDTH,
+    height: int = IMAGE_HEIGHT,
+    aim: tuple[float, float] | None = None,
+) -> tuple[float, float]:
+    """Angles (rad) by which the eye must turn left (pan) and up (tilt) to bring ``point_px`` to ``aim``.
+
+    ``aim`` is a (column, row) pixel position; None means the image centre.
+    """
     f = focal_px(height)
-    cx, cy = centroid_px
-    pan = np.arctan2((width - 1) / 2 - cx, f)  # object left of centre -> turn left (positive)
-    tilt = np.arctan2((height - 1) / 2 - cy, f)  # object above centre -> look up (positive)
+    cx, cy = point_px
+    mx, my = (width - 1) / 2, (height - 1) / 2
+    ax, ay = aim if aim is not None else (mx, my)
+    # Angle of a pixel from the optical axis: arctan(offset / f); the error is the difference of two.
+    pan = np.arctan2(mx - cx, f) - np.arctan2(mx - ax, f)  # point left of the aim -> turn left (+)
+    tilt = np.arctan2(my - cy, f) - np.arctan2(my - ay, f)  # point above the aim -> look up (+)
     return float(pan), float(tilt)

@@ -72,6 +72,11 @@ class WorldSettings:
     neck_max_speed: float = 3.0
     neck_force: float = 20.0
     hand_friction: float = 0.6
+    #: The point the eye fixates: "centroid" or "base" (see :mod:`icubwords_lib.vision`).
+    fixation: str = "centroid"
+
+    def __post_init__(self) -> None:
+        vision.check_fixation(self.fixation)
 
 
 DEFAULT_SETTINGS = WorldSettings()
@@ -86,7 +91,10 @@ class Reading:
 
     ``sensors`` is a float array of shape (5,) in :data:`SENSOR_NAMES` order;
     ``object_xyz`` (m) and ``object_quat`` (x, y, z, w) give the object's pose;
-    ``shoulder_rad``, ``pan_rad``, ``tilt_rad`` are the raw joint angles.
+    ``shoulder_rad``, ``pan_rad``, ``tilt_rad`` are the raw joint angles;
+    ``image_centre_offset_px`` is the fixated point's offset (column, row; pixels) from
+    where fixation aims it (the image centre for centroid fixation), None when the
+    object is out of view.
     """
 
     t: float
@@ -233,8 +241,10 @@ class World:
         centre = [s.desk_near_edge + half[0], -0.15, s.desk_top - half[2]]
         self.desk = p.createMultiBody(0, col, vis, centre, physicsClientId=c)
         p.changeDynamics(self.desk, -1, lateralFriction=s.desk_friction, physicsClientId=c)
-        floor = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
-        self.floor = p.createMultiBody(0, floor, -1, [0, 0, 0], physicsClientId=c)
+        # The floor catches an object that leaves the desk. A thin static box, not a GEOM_PLANE: a
+        # plane costs about 10 ms to create in a fresh client (measured), 8 % of a whole trial.
+        floor = p.createCollisionShape(p.GEOM_BOX, halfExtents=[5.0, 5.0, 0.05], physicsClientId=c)
+        self.floor = p.createMultiBody(0, floor, -1, [0, 0, -0.05], physicsClientId=c)
 
     def _object(self) -> None:
         s, c, o = self.settings, self.client, self.spec
@@ -327,32 +337,58 @@ class World:
         rgb = np.reshape(np.asarray(rgb, dtype=np.uint8), (height, width, 4))[..., :3]
         mask = np.reshape(np.asarray(seg), (height, width)) == self.obj
         return vision.EyeFrame(
-            rgb=rgb, mask=mask, centroid_px=vision.centroid(mask), roundness=vision.roundness(mask)
+            rgb=rgb,
+            mask=mask,
+            centroid_px=vision.centroid(mask),
+            roundness=vision.roundness(mask),
+            base_px=vision.base_point(mask),
         )
 
     def _aim_eye_at_object(self) -> None:
-        """Before t = 0: turn the neck so that the eye looks at the object's centre.
+        """Before t = 0: turn the neck so that the eye fixates the object.
 
-        Three passes of the same proportional correction the fixation routine uses,
-        computed from the object's known position instead of the image (at t = 0 the
-        object may be outside the field of view).
+        Four passes of the same correction the fixation routine uses, computed from the
+        object's known position instead of the image (at t = 0 the object may be outside
+        the field of view): its centre for ``"centroid"`` fixation, the desk point under
+        its centre, held :data:`vision.BASE_ROW`'s angle below the optical axis, for
+        ``"base"``. ``"base"`` then settles on the image with three passes of the
+        fixation routine itself, so that the first cycle starts fixated.
         """
-        target = self.object_start
+        base = self.settings.fixation == "base"
+        target = self.object_start.copy()
+        below = 0.0
+        if base:
+            target[2] = self.settings.desk_top
+            mx, my = vision.aim_px("centroid")
+            below = math.atan2(vision.aim_px("base")[1] - my, vision.focal_px())
         for _ in range(4):
             eye, fwd, up = self.eye_pose()
             left = np.cross(up, fwd)
             d = target - eye
             d_pan = math.atan2(float(d @ left), float(d @ fwd))
-            d_tilt = math.atan2(float(d @ up), float(math.hypot(d @ fwd, d @ left)))
+            d_tilt = math.atan2(float(d @ up), float(math.hypot(d @ fwd, d @ left))) + below
             pan = float(np.clip(self._angle(self.j_pan) + d_pan * PAN_SIGN, *self._limits[self.j_pan]))
             tilt = float(np.clip(self._angle(self.j_tilt) + d_tilt * TILT_SIGN, *self._limits[self.j_tilt]))
             p.resetJointState(self.robot, self.j_pan, pan, physicsClientId=self.client)
             p.resetJointState(self.robot, self.j_tilt, tilt, physicsClientId=self.client)
+        if base:
+            for _ in range(3):
+                frame = self.eye_frame()
+                if frame.base_px is None:
+                    break
+                pan, tilt = self._fixation_targets(frame)
+                p.resetJointState(self.robot, self.j_pan, pan, physicsClientId=self.client)
+                p.resetJointState(self.robot, self.j_tilt, tilt, physicsClientId=self.client)
         self._neck_targets = (self._angle(self.j_pan), self._angle(self.j_tilt))
         self._apply_neck()
 
+    def _fixated_point(self, frame: vision.EyeFrame) -> tuple[float, float] | None:
+        """The image point (column, row) the fixation routine holds at its aim, or None."""
+        return frame.base_px if self.settings.fixation == "base" else frame.centroid_px
+
     def _fixation_targets(self, frame: vision.EyeFrame) -> tuple[float, float]:
-        d_pan, d_tilt = vision.angular_error(frame.centroid_px)
+        aim = vision.aim_px(self.settings.fixation)
+        d_pan, d_tilt = vision.angular_error(self._fixated_point(frame), aim=aim)
         pan = self._angle(self.j_pan) + vision.FIXATION_GAIN * d_pan * PAN_SIGN
         tilt = self._angle(self.j_tilt) + vision.FIXATION_GAIN * d_tilt * TILT_SIGN
         lo_p, hi_p = self._limits[self.j_pan]
@@ -419,13 +455,12 @@ class World:
     def _read(self) -> Reading:
         c = self.client
         frame = self.eye_frame()
-        if frame.centroid_px is not None:
+        point = self._fixated_point(frame)
+        if point is not None:
             self._neck_targets = self._fixation_targets(frame)
             self._apply_neck()
-            off = (
-                frame.centroid_px[0] - (vision.IMAGE_WIDTH - 1) / 2,
-                frame.centroid_px[1] - (vision.IMAGE_HEIGHT - 1) / 2,
-            )
+            aim = vision.aim_px(self.settings.fixation)
+            off = (point[0] - aim[0], point[1] - aim[1])
         else:
             off = None
         if self.t == 0.0:

@@ -259,6 +259,58 @@ def test_analysis_params_tracks_and_reports(results, controllers):
     assert grid[1].split() == ["40", "|", "3", "3"] and grid[2].split() == ["0.2", "|", "1", "2"]
 
 
+def _with_cues_and_touch(results: dict, fixation: str, tilts, touched) -> dict:
+    """Add what version 0.2.0 stores: static cues, touch counts, Figure 7 tracks, probe statistics."""
+    objs = ("sphere", "box", "cylinder")
+    r = json.loads(json.dumps({k: v for k, v in results.items() if k not in ("controllers", "dir")}))
+    r["dir"] = results["dir"]
+    r["settings"] = {"world": {"fixation": fixation}}
+    r["static_cues"] = {
+        "neck_tilt": dict(zip(objs, tilts, strict=True)),
+        "roundness": dict(zip(objs, (0.87, 0.74, 0.41), strict=True)),
+        "tilt_spread": max(tilts) - min(tilts),
+    }
+    r["generalization"]["touched"] = {"ling": [1.0, 1.0, 1.0], "noling": touched}
+    r["generalization"]["touched_by_object"] = {
+        c: {n: list(v) for n in objs} for c, v in r["generalization"]["touched"].items()
+    }
+    r["figure7"] = {"without_roundness": {n: {"label_track": [i + 1] * 30} for i, n in enumerate(objs)}}
+    probes = ("rolling-cylinder", "sliding-cylinder", "fixed-box")
+    r["probes"] = {n: {"label": 2} for n in probes}
+    r["probe_statistics"] = {n: {"rates": [0.1, 0.9, 0.0]} for n in probes}
+    return r
+
+
+def test_static_cues_touch_and_variant_comparison(results, tmp_path):
+    assert "rerun the reproduction" in course.static_cues_text(results)  # results of version 0.1.0
+    assert "rerun the reproduction" in course.touch_table(results)
+    default = _with_cues_and_touch(results, "centroid", (0.43, 0.36, 0.61), [1.0, 0.5, 0.0])
+    cues = course.static_cues_text(default).splitlines()
+    assert "centroid fixation" in cues[0] and cues[3].split() == ["cylinder", "0.610", "0.410"]
+    assert cues[-1].endswith("0.250")
+    touch = course.touch_table(default).splitlines()
+    assert touch[0].split()[:2] == ["condition", "all"] and touch[0].endswith("controller 1")
+    assert touch[2].split()[:2] == ["noling", "50%"] and touch[2].endswith("sphere 50% box 50% cylinder 50%")
+    # No variant folder yet: the text says how to make it.
+    assert course.load_variant(default) is None
+    assert "--fixation base" in course.fixation_comparison_text(default, None)
+    variant = _with_cues_and_touch(results, "base", (0.49, 0.46, 0.48), [0.0, 0.0, 0.0])
+    folder = tmp_path / course.VARIANT_DIR
+    folder.mkdir()
+    (folder / "results.json").write_text(json.dumps({k: v for k, v in variant.items() if k != "dir"}))
+    loaded = course.load_variant(default)
+    assert loaded["settings"]["world"]["fixation"] == "base"
+    rows = {
+        line[:30].strip(): line[30:].split()
+        for line in course.fixation_comparison_text(default, loaded).splitlines()
+    }
+    assert rows["fixation"] == ["centroid", "base"]
+    assert rows["tilt spread at t = 0"] == ["0.250", "0.030"]
+    assert rows["NoLing: hand touched"] == ["50", "%", "0", "%"]
+    assert rows["Fig. 7, no roundness, box"] == ["2" * 30, "2" * 30]
+    assert rows["Fig. 8, fixed box (paper 3)"][:3] == ["2", "(all:", "90"]
+
+
 def test_map_run_and_widget(monkeypatch, controllers):
     run = course.map_run(controllers[0], 90.0, 0.2)
     assert run.trial.object_name == "cylinder-90deg-0.2kg" and run.word is None

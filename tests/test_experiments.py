@@ -112,6 +112,16 @@ def test_battery_identical_for_one_and_two_workers():
     assert set(s["conditions"]) == {"ling", "position"}
 
 
+def test_battery_counts_the_trials_in_which_the_hand_touched_the_object():
+    # Target 0 (scaled): the arm sweeps to the front through every object; 0.5: it stays out at the side.
+    reach, stay = constant_controller(0.0), constant_controller(0.5)
+    battery = E.run_battery([reach, stay], E.BatterySettings(trials=3), conditions=("noling",))
+    assert battery.touched("noling").tolist() == [[True] * 3, [False] * 3]
+    summary = E.battery_summary(battery)["conditions"]["noling"]
+    assert summary["touched"] == [1.0, 0.0]
+    assert summary["touched_by_object"] == {"sphere": [1.0, 0.0], "box": [1.0, 0.0], "cylinder": [1.0, 0.0]}
+
+
 @pytest.mark.parametrize(
     "call",
     [

@@ -147,6 +147,74 @@ def test_compare_with_paper_verdicts():
     assert verdicts["Figure 8, fixed-box: label 3"] == "not reproduced"
 
 
+def test_compare_with_paper_reports_the_reach_and_when_probes_are_named():
+    res = paper_like_results()
+    res["analysis_controller"] = 1
+    res["generalization"]["touched"] = {"noling": [1.0, 0.5, 0.0]}
+    res["generalization"]["touched_by_object"] = {
+        "noling": {"sphere": [1.0, 0.0, 0.0], "box": [1.0, 1.0, 0.0], "cylinder": [1.0, 0.5, 0.0]}
+    }
+    res["probes"]["fixed-box"] = {"label": 2, "label_track": [2] * 30, "first_contact_s": 3.0}
+    res["probe_statistics"]["fixed-box"]["rates"] = [0.0, 1.0, 0.0]
+    rows = {r["finding"]: r for r in pipeline.compare_with_paper(res)}
+    reach = rows["Figure 7 (no word input): the arm reaches and touches the object (at about 3 s)"]
+    assert reach["verdict"] == "partly"
+    assert "50 % of NoLing trials (sphere 33 %, box 67 %, cylinder 50 %)" in reach["ours"]
+    assert "analysis controller 1: sphere 0 %, box 100 %, cylinder 50 %" in reach["ours"]
+    probe = rows["Figure 8, fixed-box: label 3"]
+    assert probe["verdict"] == "not reproduced"
+    assert probe["reason"].startswith("label 2 from t = 0.0 s, before the first contact at 3.0 s")
+    late = pipeline._probe_reason({"label_track": [1] * 10 + [3] * 20, "first_contact_s": 3.0})
+    assert late == "label 3 from t = 5.0 s, after the first contact at 3.0 s"
+    assert "never touches" in pipeline._probe_reason({"label_track": [2] * 30, "first_contact_s": None})
+
+
+def test_compare_with_paper_caveats_a_match_when_every_probe_gets_one_label():
+    res = paper_like_results()
+    for name in res["probes"]:
+        res["probes"][name]["label"] = 2
+        res["probe_statistics"][name]["rates"] = [0.0, 1.0, 0.0]
+    res["generalization"]["noling"] = [1, 0.5, 1]
+    res["generalization"]["by_object"] = {
+        "noling": {"sphere": [1, 0.0, 1], "box": [1, 1, 1], "cylinder": [1, 1, 1]}
+    }
+    rows = {r["finding"]: r for r in pipeline.compare_with_paper(res)}
+    sliding = rows["Figure 8, sliding-cylinder: label 2"]
+    assert sliding["verdict"] == "reproduced"
+    assert sliding["reason"] == "every probe gets label 2, so this match says nothing about meaning"
+    ling = rows["Ling and NoLing identical for all 10 replications"]
+    assert ling["reason"] == (
+        "without the word at t = 0, 1 controller misnames some objects "
+        "(NoLing success: sphere 67 %, box 100 %, cylinder 100 %)"
+    )
+
+
+def test_static_cues_are_the_first_readings_of_the_recorded_sequences():
+    ts = np.zeros((6, 30, 8))
+    ts[:3, 0, 2] = [0.4, 0.3, 0.6]  # neck tilt at t = 0
+    ts[:3, 0, 4] = [0.87, 0.73, 0.41]  # roundness
+    ts[:3, 5, 2] = 1.0  # later readings do not count
+    cues = pipeline.static_cues(ts)
+    assert cues["neck_tilt"] == {"sphere": 0.4, "box": 0.3, "cylinder": 0.6}
+    assert cues["roundness"] == {"sphere": 0.87, "box": 0.73, "cylinder": 0.41}
+    assert cues["tilt_spread"] == pytest.approx(0.3)
+
+
 def test_spearman():
     assert pipeline._spearman(np.array([1, 2, 3]), np.array([10, 20, 30])) == pytest.approx(1.0)
     assert pipeline._spearman(np.array([1, 2, 3]), np.array([3, 2, 1])) == pytest.approx(-1.0)
+
+
+def test_figure6_draws_the_touch_bars_beside_the_success_bars(tmp_path):
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    from icubwords_lib.plots_experiments import figure6  # noqa: PLC0415
+
+    rates = {"ling": [1.0, 0.8], "noling": [0.9, 0.7]}
+    plain = figure6(rates)
+    assert len(plain.axes[0].patches) == 2
+    both = figure6(rates, tmp_path / "f6.png", touched={"ling": [0.5, 0.5], "noling": [0.0, 1.0]})
+    heights = [round(b.get_height(), 6) for b in both.axes[0].patches]
+    assert heights == [90.0, 80.0, 50.0, 50.0]  # success means, then touch means (%)
+    assert (tmp_path / "f6.png").stat().st_size > 0
+    plt.close("all")

@@ -10,7 +10,7 @@ from icubwords_lib import robot, vision
 from icubwords_lib.errors import InputError
 from icubwords_lib.objects import get_object
 from icubwords_lib.recording import run_trial, scripted_targets
-from icubwords_lib.world import World, p
+from icubwords_lib.world import World, WorldSettings, p
 
 
 def displacement(trial) -> np.ndarray:
@@ -134,9 +134,11 @@ def test_readings_are_scaled_and_in_range(trials):
         assert np.allclose(np.diff(t.t), 0.5)
 
 
-def test_fixation_keeps_the_object_near_the_image_centre():
+@pytest.mark.parametrize("fixation", vision.FIXATION_MODES)
+def test_fixation_keeps_the_object_near_its_aim_point(fixation):
+    settings = WorldSettings(fixation=fixation)
     for name in ("sphere", "box", "cylinder"):
-        with World(name) as w:
+        with World(name, settings=settings) as w:
             r = w.reset()
             offsets = [r.image_centre_offset_px]
             for target in scripted_targets()[:29]:
@@ -147,6 +149,50 @@ def test_fixation_keeps_the_object_near_the_image_centre():
         worst = max(np.hypot(*o) for o in offsets)
         assert worst < 0.35 * vision.IMAGE_WIDTH, (name, worst)
         assert np.hypot(*offsets[-1]) < 2.0  # centred once the object is at rest
+
+
+def first_tilts(fixation: str) -> dict[str, float]:
+    """Scaled neck tilt at t = 0 for the three training objects under one fixation mode."""
+    settings = WorldSettings(fixation=fixation)
+    out = {}
+    for name in ("sphere", "box", "cylinder"):
+        with World(name, settings=settings) as w:
+            out[name] = float(w.reset().sensors[2])
+    return out
+
+
+def test_base_fixation_removes_the_height_cue_of_the_neck_tilt():
+    # Centroid fixation: the tilt at t = 0 tells the 25 cm cylinder from the 7 cm box (measured 0.25).
+    centroid = first_tilts("centroid")
+    assert max(centroid.values()) - min(centroid.values()) > 0.2, centroid
+    # Base fixation: the three objects stand at the same place, so the tilt hardly differs (0.04).
+    base = first_tilts("base")
+    assert max(base.values()) - min(base.values()) < 0.06, base
+
+
+def test_base_fixation_holds_the_lowest_silhouette_row_at_base_row():
+    with World("cylinder", settings=WorldSettings(fixation="base")) as w:
+        w.reset()
+        frame = w.eye_frame()
+    rows = np.nonzero(frame.mask)[0]
+    assert abs(rows.max() - vision.BASE_ROW) <= 1.0
+    assert frame.base_px == (pytest.approx(frame.centroid_px[0]), float(rows.max()))
+    assert rows.min() == 0  # the 25 cm cylinder reaches the top of the image, as with centroid fixation
+
+
+def test_angular_error_aims_at_a_pixel():
+    centre = ((vision.IMAGE_WIDTH - 1) / 2, (vision.IMAGE_HEIGHT - 1) / 2)
+    assert vision.angular_error(centre) == (0.0, 0.0)
+    assert vision.angular_error((10.0, 40.0), aim=(10.0, 40.0)) == pytest.approx((0.0, 0.0))
+    pan, tilt = vision.angular_error((centre[0], vision.BASE_ROW + 5), aim=vision.aim_px("base"))
+    assert pan == pytest.approx(0.0) and tilt < 0  # below the aim point: look down
+    f = vision.focal_px()
+    assert vision.angular_error((centre[0] - f, centre[1])) == pytest.approx((np.pi / 4, 0.0))
+
+
+def test_bad_fixation_mode():
+    with pytest.raises(InputError, match="fixation 'eyes' is not allowed; allowed: centroid, base"):
+        WorldSettings(fixation="eyes")
 
 
 @pytest.mark.parametrize("name, paper", [("sphere", 0.87), ("box", 0.71), ("cylinder", 0.43)])
