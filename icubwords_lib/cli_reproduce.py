@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -14,10 +15,11 @@ from .world import DEFAULT_SETTINGS
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Record, train 10 replications, run the 4 x 100-trial battery, the meaning analysis and the
     probes; write every figure, results.json and REPRODUCTION.md. Finished stages are reused."""
-    from .pipeline import ReproduceSettings, reproduce  # noqa: PLC0415
-    from .world import WorldSettings  # noqa: PLC0415
+    from .pipeline import ReproduceSettings, reproduce, results_world  # noqa: PLC0415
 
-    world = WorldSettings(fixation=args.fixation)
+    world = results_world(args.out)  # the world the folder was made in, else the default world
+    if args.fixation is not None:
+        world = dataclasses.replace(world, fixation=args.fixation)
     settings = ReproduceSettings.quick_settings(world) if args.quick else ReproduceSettings(world=world)
     t0 = time.perf_counter()
     results = reproduce(
@@ -48,8 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument(
         "--fixation",
         choices=FIXATION_MODES,
-        default=DEFAULT_SETTINGS.fixation,
-        help=f"the point the eye fixates (default: {DEFAULT_SETTINGS.fixation}; see docs/fixation.md)",
+        default=None,
+        help="the point the eye fixates (default: as in the folder's results.json, else "
+        f"{DEFAULT_SETTINGS.fixation}; see docs/meaning.md)",
     )
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
     r.set_defaults(func=cmd_reproduce)

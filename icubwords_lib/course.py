@@ -360,7 +360,10 @@ def load_results(quick: bool | None = None) -> dict:
     if quick is None:
         quick = _quick_from_env()
     out = results_dir()
-    settings = pipeline.ReproduceSettings.quick_settings() if quick else pipeline.ReproduceSettings()
+    world = pipeline.results_world(out)
+    settings = (
+        pipeline.ReproduceSettings.quick_settings(world) if quick else pipeline.ReproduceSettings(world=world)
+    )
     pipeline.reproduce(out, settings, workers=None, show_progress=False, log=lambda _msg: None)
     results = json.loads((out / "results.json").read_text())
     controllers, training = load_controller_list(out / "controllers.npz")

@@ -19,6 +19,7 @@ runs a reduced version (fewer trials, capped epochs) and says so in every output
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import sys
@@ -240,6 +241,26 @@ def meaning_stage(
             "separation_after_contact": hidden["separation_after_contact"],
         },
     }
+
+
+def results_world(folder: Path) -> WorldSettings:
+    """The world a results folder was made in (its ``results.json``), or the default world.
+
+    So that a folder made with another world (``reproduce --fixation base``) is reused as it
+    is, not recomputed in the default world.
+    """
+    path = Path(folder) / "results.json"
+    if path.is_file():
+        try:
+            world = json.loads(path.read_text()).get("settings", {}).get("world")
+        except (json.JSONDecodeError, AttributeError):
+            world = None  # unreadable: the run rewrites results.json at its end
+        if world:
+            known = {f.name for f in dataclasses.fields(WorldSettings)}
+            return WorldSettings(
+                **{k: tuple(v) if isinstance(v, list) else v for k, v in world.items() if k in known}
+            )
+    return DEFAULT_WORLD
 
 
 # --------------------------------------------------------------------------- the run

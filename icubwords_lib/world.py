@@ -242,7 +242,7 @@ class World:
         self.desk = p.createMultiBody(0, col, vis, centre, physicsClientId=c)
         p.changeDynamics(self.desk, -1, lateralFriction=s.desk_friction, physicsClientId=c)
         # The floor catches an object that leaves the desk. A thin static box, not a GEOM_PLANE: a
-        # plane costs about 10 ms to create in a fresh client (measured), 8 % of a whole trial.
+        # plane costs 3 to 15 ms to create in a fresh client (measured), up to a tenth of a trial.
         floor = p.createCollisionShape(p.GEOM_BOX, halfExtents=[5.0, 5.0, 0.05], physicsClientId=c)
         self.floor = p.createMultiBody(0, floor, -1, [0, 0, -0.05], physicsClientId=c)
 

@@ -17,6 +17,7 @@ from icubwords_lib.cli import main
         (["reproduce", "--workers", "-1", "--out", "{tmp}"], "positive integer"),
         (["reproduce", "--out", "/proc/icubwords-no"], "cannot be created"),
         (["reproduce", "--fast"], "unrecognized arguments: --fast"),
+        (["reproduce", "--fixation", "eyes", "--out", "{tmp}"], "invalid choice: 'eyes'"),
     ],
 )
 def test_bad_arguments(args, fragment, tmp_path, capsys):

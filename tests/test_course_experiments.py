@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import matplotlib.pyplot as plt
@@ -104,6 +105,20 @@ def test_load_results_reuses_pipeline(monkeypatch, tmp_path, small_training, env
     assert r["training_result"].n_replications == 3
     course.load_results(quick=True)
     assert calls[1][1].quick is True
+
+
+def test_results_world_reads_the_world_a_folder_was_made_in(tmp_path):
+    from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings  # noqa: PLC0415
+
+    assert pipeline.results_world(tmp_path) == DEFAULT_SETTINGS  # nothing there yet
+    base = WorldSettings(fixation="base")
+    settings = pipeline.ReproduceSettings(world=base)
+    (tmp_path / "results.json").write_text(json.dumps({"settings": dataclasses.asdict(settings)}))
+    assert pipeline.results_world(tmp_path) == base  # lists from JSON become the tuples again
+    (tmp_path / "results.json").write_text(json.dumps({"settings": {}}))  # results of version 0.1.0
+    assert pipeline.results_world(tmp_path) == DEFAULT_SETTINGS
+    (tmp_path / "results.json").write_text("{not json")
+    assert pipeline.results_world(tmp_path) == DEFAULT_SETTINGS
 
 
 def test_banner_training_set_and_image(results, tmp_path):
