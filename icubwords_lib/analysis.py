@@ -196,8 +196,12 @@ def hidden_trajectories(
 
 
 def label_name(label: int) -> str:
-    """The paper's reading of a label: 1 rolls, 2 slides, 3 is fixed."""
-    return {1: "label 1 (rolls)", 2: "label 2 (slides)", 3: "label 3 (fixed)"}[int(label)]
+    """A label with the training object whose word it is, and the paper's reading of that word."""
+    return {
+        1: "label 1 (the sphere's word; the paper: rolls)",
+        2: "label 2 (the box's word; the paper: slides)",
+        3: "label 3 (the cylinder's word; the paper: fixed)",
+    }[int(label)]
 
 
 def probe_runs(params: dict[str, np.ndarray], settings: WorldSettings = DEFAULT_SETTINGS) -> dict:

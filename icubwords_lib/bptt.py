@@ -71,7 +71,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .network import H_INIT, N_HIDDEN, N_INPUT, N_OUTPUT, PARAM_SHAPES, WORD_UNITS, sigmoid
+from .network import H_INIT, N_HIDDEN, N_INPUT, N_OUTPUT, WORD_UNITS, hidden_size, sigmoid
 
 #: Fraction of the recorded input mixed into the closed-loop input (s = 0.1 s* + 0.9 s+).
 MIX_RECORDED: float = 0.1
@@ -165,10 +165,11 @@ def forward_closed_loop(
     n_seq, n_t, _ = s_star.shape
     m_star = recorded_part(s_star, word_after_start)
     w_hx, w_hh, k_h, w_yh, k_y = (params[k] for k in ("w_hx", "w_hh", "k_h", "w_yh", "k_y"))
+    n_h = hidden_size(params)
     x = np.empty((n_seq, n_t - 1, N_INPUT))
-    h = np.empty((n_seq, n_t - 1, N_HIDDEN))
+    h = np.empty((n_seq, n_t - 1, n_h))
     y = np.empty((n_seq, n_t - 1, N_OUTPUT))
-    h_prev = np.full((n_seq, N_HIDDEN), H_INIT)
+    h_prev = np.full((n_seq, n_h), H_INIT)
     x[:, 0] = first_input(s_star, mix_start_word)  # x(0) = s*(0): the recorded pattern in full
     for t in range(n_t - 1):
         u_h = x[:, t] @ w_hx.T + h_prev @ w_hh.T - k_h  # Eq. 1 (hidden units)
@@ -242,9 +243,10 @@ def loss_and_gradients(
     value = loss_value(y, y_star, c, loss)
 
     w_hx, w_hh, w_yh = params["w_hx"], params["w_hh"], params["w_yh"]
-    grads = {name: np.zeros(shape) for name, shape in PARAM_SHAPES.items()}
+    n_h = hidden_size(params)
+    grads = {name: np.zeros_like(value, dtype=float) for name, value in params.items()}
     dx_next = np.zeros((n_seq, N_INPUT))  # dL/dx(t+1), nothing after the last step
-    dh_next = np.zeros((n_seq, N_HIDDEN))  # dL/dh(t) through u_h(t+1)
+    dh_next = np.zeros((n_seq, n_h))  # dL/dh(t) through u_h(t+1)
     for t in reversed(range(n_t - 1)):
         dsig = y[:, t] * (1 - y[:, t])  # sigma'(u_y) = y (1 - y)
         if loss == "squared":
@@ -257,7 +259,7 @@ def loss_and_gradients(
         grads["k_y"] -= du_y.sum(axis=0)  # u = ... - k, so dL/dk = -dL/du
         dh = du_y @ w_yh + dh_next  # dL/dh(t): through the outputs and through u_h(t+1)
         du_h = dh * h[:, t] * (1 - h[:, t])  # back through Eq. 2: sigma' = h (1 - h)
-        h_prev = h[:, t - 1] if t > 0 else np.full((n_seq, N_HIDDEN), H_INIT)
+        h_prev = h[:, t - 1] if t > 0 else np.full((n_seq, n_h), H_INIT)
         grads["w_hx"] += du_h.T @ x[:, t]
         grads["w_hh"] += du_h.T @ h_prev
         grads["k_h"] -= du_h.sum(axis=0)
@@ -348,12 +350,13 @@ def fuse_params(params: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def split_params(w_h: np.ndarray, w_y: np.ndarray) -> dict[str, np.ndarray]:
-    """Inverse of :func:`fuse_params` (copies)."""
+    """Inverse of :func:`fuse_params` (copies); the hidden size is read from ``w_h``'s shape."""
+    n_h = w_h.shape[-2]
     return {
         "w_hx": w_h[..., :N_INPUT].copy(),
-        "w_hh": w_h[..., N_INPUT : N_INPUT + N_HIDDEN].copy(),
+        "w_hh": w_h[..., N_INPUT : N_INPUT + n_h].copy(),
         "k_h": w_h[..., -1].copy(),
-        "w_yh": w_y[..., :N_HIDDEN].copy(),
+        "w_yh": w_y[..., :n_h].copy(),
         "k_y": w_y[..., -1].copy(),
     }
 
@@ -402,18 +405,9 @@ class BatchedBPTT:
 
     Without the feedback gradient dL/du_y(t) is known before the sweep (c (y - y*) y (1 - y),
     or c (y - y*) for the cross-entropy) and only the last two lines run per step.
-    Results for replication r do not depend on R (tests check bit equality).
+    Results for replication r do not depend on R (tests check bit equality). Shapes in
+    the comments are for the paper's H = 10 hidden units (``n_hidden`` sets H).
     """
-
-    # row blocks of Z[:, :, t]
-    _TY = slice(0, N_INPUT)
-    _TH = slice(N_INPUT, N_INPUT + N_HIDDEN)
-    _ONE = N_INPUT + N_HIDDEN
-    _O = slice(N_INPUT + N_HIDDEN + 1, 2 * N_INPUT + N_HIDDEN + 1)
-    # row blocks of D[:, :, t]
-    _DY = slice(0, N_OUTPUT)
-    _DH = slice(N_OUTPUT, N_OUTPUT + N_HIDDEN)
-    _E = slice(N_OUTPUT + N_HIDDEN, 2 * N_OUTPUT + N_HIDDEN)
 
     def __init__(
         self,
@@ -425,14 +419,25 @@ class BatchedBPTT:
         word_after_start: str = "recorded",
         loss: str = "squared",
         mix_start_word: bool = False,
+        n_hidden: int = N_HIDDEN,
     ) -> None:
         check_loss(loss)
         self.loss = loss
+        n_in, n_h, n_out = N_INPUT, int(n_hidden), N_OUTPUT
+        self.n_h = n_h
+        # row blocks of Z[:, :, t]: tau_y(t-1), tau_h(t-1), the constant 1, o(t)
+        self._TY = slice(0, n_in)
+        self._TH = slice(n_in, n_in + n_h)
+        self._ONE = n_in + n_h
+        self._O = slice(n_in + n_h + 1, 2 * n_in + n_h + 1)
+        # row blocks of D[:, :, t]: dL/du_y(t-1), dL/du_h(t), e(t-1)
+        self._DY = slice(0, n_out)
+        self._DH = slice(n_out, n_out + n_h)
+        self._E = slice(n_out + n_h, 2 * n_out + n_h)
         s_star = np.asarray(training_set, dtype=float)
         if s_star.ndim != 3 or s_star.shape[2] != N_INPUT or s_star.shape[1] < 2 or s_star.shape[0] < 1:
             raise ValueError(f"training set must have shape (S>=1, T>=2, {N_INPUT}), not {s_star.shape}")
         n_seq, n_t, _ = s_star.shape
-        n_in, n_h, n_out = N_INPUT, N_HIDDEN, N_OUTPUT
         self.n_rep, self.n_seq, self.n_t = n_rep, n_seq, n_t
         self.c = normalisation_factor(normalisation, n_seq, n_t)
         self.feedback_gradient = feedback_gradient
@@ -484,7 +489,7 @@ class BatchedBPTT:
         """Closed-loop forward pass; returns y (R, 8, T-1, S) and h (R, 10, T-1, S)."""
         u_h, u_y = self._u_h, self._u_y
         w_hx, w_hh, k_h = w_h[:, :, :N_INPUT], w_h[:, :, N_INPUT:-1], w_h[:, :, -1]
-        w_yh, k_y = w_y[:, :, :N_HIDDEN], w_y[:, :, -1]
+        w_yh, k_y = w_y[:, :, : self.n_h], w_y[:, :, -1]
         c_x = 0.25 * (1.0 - MIX_RECORDED)  # (u/2) of 0.45 tau_y
         bias_h = 0.25 * w_hh.sum(axis=2) - 0.5 * k_h  # (u/2) of w_hh (0.5 + ...) - k_h
         a = np.concatenate([c_x * w_hx, 0.25 * w_hh, bias_h[..., None], 0.5 * w_hx], axis=2)  # (R, 10, 27)
@@ -537,7 +542,7 @@ class BatchedBPTT:
         )
 
         # [w_yh^T, w_hh^T] (R, 10, 18) acting on [dL/du_y(t); dL/du_h(t+1)]
-        w_cat = np.concatenate([w_y[:, :, :N_HIDDEN], w_h[:, :, N_INPUT:-1]], axis=1).transpose(0, 2, 1)
+        w_cat = np.concatenate([w_y[:, :, : self.n_h], w_h[:, :, N_INPUT:-1]], axis=1).transpose(0, 2, 1)
         w_cat = np.ascontiguousarray(w_cat)
         dh, matmul, multiply = self._dh, np.matmul, np.multiply
         if self.feedback_gradient:
@@ -573,15 +578,15 @@ class BatchedBPTT:
         # rows of Z, then mapped back: x = 0.45 tau_y + o, h = 0.5 tau_h + 0.5, bias -1.
         cols = self.cols
         z = self.z
-        du_h_all = d[:, self._DH, :-1].reshape(n_rep, N_HIDDEN, cols)  # dL/du_h(t), t = 0 .. T-2
+        du_h_all = d[:, self._DH, :-1].reshape(n_rep, self.n_h, cols)  # dL/du_h(t), t = 0 .. T-2
         du_y_all = d[:, self._DY, 1:].reshape(n_rep, N_OUTPUT, cols)  # dL/du_y(t)
         gz = du_h_all @ z[:, :, :-1].reshape(n_rep, -1, cols).transpose(0, 2, 1)  # against z~(t), (R, 10, 27)
         gy = du_y_all @ z[:, th.start : one + 1, 1:].reshape(n_rep, -1, cols).transpose(0, 2, 1)  # (R, 8, 11)
-        g_h = np.empty((n_rep, N_HIDDEN, N_INPUT + N_HIDDEN + 1))
+        g_h = np.empty((n_rep, self.n_h, N_INPUT + self.n_h + 1))
         g_h[:, :, :N_INPUT] = 0.5 * (1.0 - MIX_RECORDED) * gz[:, :, ty] + gz[:, :, o_sl]  # w_hx
         g_h[:, :, N_INPUT:-1] = 0.5 * (gz[:, :, th] + gz[:, :, one, None])  # w_hh
         g_h[:, :, -1] = -gz[:, :, one]  # k_h
-        g_y = np.empty((n_rep, N_OUTPUT, N_HIDDEN + 1))
+        g_y = np.empty((n_rep, N_OUTPUT, self.n_h + 1))
         g_y[:, :, :-1] = 0.5 * (gy[:, :, :-1] + gy[:, :, -1:])  # w_yh
         g_y[:, :, -1] = -gy[:, :, -1]  # k_y
         return metrics, g_h, g_y
@@ -607,6 +612,7 @@ def batched_loss_and_gradients(
     engine = BatchedBPTT(
         training_set,
         w_h.shape[0],
+        n_hidden=hidden_size(params),
         normalisation=normalisation,
         feedback_gradient=feedback_gradient,
         word_after_start=word_after_start,

@@ -60,6 +60,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--learning-rate", type=positive_float, default=None, metavar="ETA", help="default: the recipe's"
     )
+    p.add_argument(
+        "--hidden",
+        type=positive_int,
+        default=None,
+        metavar="H",
+        help="hidden units (default 10, the paper's)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -80,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
         overrides["normalisation"] = args.normalisation
     if args.learning_rate is not None:
         overrides["learning_rate"] = args.learning_rate
+    if args.hidden is not None:
+        overrides["n_hidden"] = args.hidden
     base = TrainingSettings.printed() if args.recipe == "printed" else TrainingSettings()
     settings = TrainingSettings(**{**base.__dict__, **overrides})
     settings.validate()

@@ -882,11 +882,19 @@ def fixation_comparison_text(results: dict, variant: dict | None) -> str:
 
 
 def meaning_map_text(result: dict) -> str:
-    """The meaning map's labels as a text grid (rows: mass, heaviest first; columns: axis angle)."""
+    """The meaning map as text grids (rows: mass, heaviest first; columns: axis angle).
+
+    The labels, and, when the map holds them, how far the object moved (cm): a label can
+    only follow the object's behaviour where the object was pushed at all.
+    """
     head = f"{'mass (kg)':>10} | " + " ".join(f"{a:>4g}" for a in result["angles_deg"]) + "  <- angle (deg)"
-    lines = [head]
+    lines = ["labels:", head]
     for m, row in reversed(list(zip(result["masses_kg"], result["labels"], strict=True))):
         lines.append(f"{m:>10g} | " + " ".join(f"{v:>4d}" for v in row))
+    if "moved_m" in result:
+        lines += ["moved (cm):", head]
+        for m, row in reversed(list(zip(result["masses_kg"], result["moved_m"], strict=True))):
+            lines.append(f"{m:>10g} | " + " ".join(f"{100 * v:>4.1f}" for v in row))
     return "\n".join(lines)
 
 
@@ -986,12 +994,24 @@ def relabel(training_set: np.ndarray, words: Sequence[int]) -> np.ndarray:
     return out
 
 
-def train_variant(training_set: np.ndarray, replications: int = 2, max_epochs: int = 10_000, settings=None):
-    """Train a few replications on a (changed) training set with the default recipe and an epoch cap."""
+def train_variant(
+    training_set: np.ndarray,
+    replications: int = 2,
+    max_epochs: int = 10_000,
+    settings=None,
+    n_hidden: int | None = None,
+):
+    """Train a few replications on a (changed) training set with the default recipe and an epoch cap.
+
+    ``n_hidden``: the number of hidden units (None: the recipe's, 10 as in the paper).
+    """
     from .training import TrainingSettings, train_replications
 
     settings = settings or TrainingSettings()
-    return train_replications(training_set, replications, 0, settings, max_epochs=max_epochs)
+    overrides: dict[str, object] = {"max_epochs": max_epochs}
+    if n_hidden is not None:
+        overrides["n_hidden"] = n_hidden
+    return train_replications(training_set, replications, 0, settings, **overrides)
 
 
 def unit_errors(result, training_set: np.ndarray) -> str:

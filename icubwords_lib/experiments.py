@@ -54,7 +54,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .errors import InputError
-from .network import initial_hidden, step
+from .network import hidden_size, initial_hidden, step
 from .objects import TRAINING_OBJECTS, ObjectSpec, get_object
 from .recording import N_CYCLES, Trial, run_trial
 from .world import DEFAULT_SETTINGS, SENSOR_NAMES, Reading, WorldSettings, path_direction
@@ -155,7 +155,7 @@ class NetworkPolicy:
         self.word = word
         self.word_feedback = word_feedback
         self.roundness_input = roundness_input
-        self.h = initial_hidden()
+        self.h = initial_hidden(n_hidden=hidden_size(params))
         self.inputs: list[np.ndarray] = []
         self.outputs: list[np.ndarray] = []
         self.hidden: list[np.ndarray] = []

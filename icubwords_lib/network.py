@@ -68,23 +68,48 @@ WORD_UNITS: slice = slice(5, 8)
 #: Fixed initial hidden activation h(-1) of every hidden unit (not learned).
 H_INIT: float = 0.5
 
-#: Parameter names and their shapes for one controller.
-PARAM_SHAPES: dict[str, tuple[int, ...]] = {
-    "w_hx": (N_HIDDEN, N_INPUT),  # input -> hidden
-    "w_hh": (N_HIDDEN, N_HIDDEN),  # hidden(t-1) -> hidden(t), the recurrence
-    "k_h": (N_HIDDEN,),  # hidden biases (subtracted, Eq. 1)
-    "w_yh": (N_OUTPUT, N_HIDDEN),  # hidden -> output
-    "k_y": (N_OUTPUT,),  # output biases (subtracted, Eq. 1)
-}
+
+def param_shapes(n_hidden: int = N_HIDDEN) -> dict[str, tuple[int, ...]]:
+    """Parameter names and their shapes for one controller with ``n_hidden`` hidden units."""
+    return {
+        "w_hx": (n_hidden, N_INPUT),  # input -> hidden
+        "w_hh": (n_hidden, n_hidden),  # hidden(t-1) -> hidden(t), the recurrence
+        "k_h": (n_hidden,),  # hidden biases (subtracted, Eq. 1)
+        "w_yh": (N_OUTPUT, n_hidden),  # hidden -> output
+        "k_y": (N_OUTPUT,),  # output biases (subtracted, Eq. 1)
+    }
 
 
-def init_params(rng: np.random.Generator, scale: float = 0.01) -> dict[str, np.ndarray]:
+#: Parameter names and their shapes for one controller of the paper's size (10 hidden units).
+PARAM_SHAPES: dict[str, tuple[int, ...]] = param_shapes()
+
+
+def check_hidden(n_hidden: object) -> int:
+    """Return ``n_hidden`` if it is a whole number >= 1, else raise InputError."""
+    from .errors import InputError  # noqa: PLC0415
+
+    if isinstance(n_hidden, bool) or not isinstance(n_hidden, (int, np.integer)) or n_hidden < 1:
+        raise InputError(
+            f"number of hidden units {n_hidden!r} is not allowed; give a whole number >= 1 (the paper: 10)"
+        )
+    return int(n_hidden)
+
+
+def hidden_size(params: dict[str, np.ndarray]) -> int:
+    """The number of hidden units of one controller or of R stacked controllers."""
+    return int(params["w_hh"].shape[-1])
+
+
+def init_params(
+    rng: np.random.Generator, scale: float = 0.01, n_hidden: int = N_HIDDEN
+) -> dict[str, np.ndarray]:
     """Draw one controller's parameters uniformly in [-scale, scale] (paper: 0.01).
 
-    Weights and biases alike are drawn, in the order of :data:`PARAM_SHAPES`, from
-    ``rng``. Returns a dict name -> float64 array of the shape in :data:`PARAM_SHAPES`.
+    Weights and biases alike are drawn, in the order of :func:`param_shapes`, from
+    ``rng``. Returns a dict name -> float64 array of the shape in ``param_shapes(n_hidden)``.
     """
-    return {name: rng.uniform(-scale, scale, size=shape) for name, shape in PARAM_SHAPES.items()}
+    shapes = param_shapes(check_hidden(n_hidden))
+    return {name: rng.uniform(-scale, scale, size=shape) for name, shape in shapes.items()}
 
 
 def stack_params(params_list: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
@@ -102,11 +127,11 @@ def sigmoid(u: np.ndarray) -> np.ndarray:
     return 1.0 / (1.0 + np.exp(-u))
 
 
-def initial_hidden(n_batch: tuple[int, ...] | int = ()) -> np.ndarray:
-    """The hidden state before the first step, h(-1) = :data:`H_INIT`; shape (*n_batch, 10)."""
+def initial_hidden(n_batch: tuple[int, ...] | int = (), n_hidden: int = N_HIDDEN) -> np.ndarray:
+    """The hidden state before the first step, h(-1) = :data:`H_INIT`; shape (*n_batch, n_hidden)."""
     if isinstance(n_batch, int):
         n_batch = (n_batch,)
-    return np.full((*n_batch, N_HIDDEN), H_INIT)
+    return np.full((*n_batch, n_hidden), H_INIT)
 
 
 def _matvec(w: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -149,7 +174,7 @@ def run_open_loop(params: dict[str, np.ndarray], inputs: np.ndarray) -> tuple[np
     """Feed a given input sequence (open loop) through one or R controllers.
 
     ``inputs`` has shape (T, ..., 8) for one controller or (R, T, ..., 8) for R; returns
-    the outputs ``y`` (same shape) and hidden activations (same shape with 10 units),
+    the outputs ``y`` (same shape) and hidden activations (same shape with H units),
     starting from :func:`initial_hidden`.
     """
     inputs = np.asarray(inputs, dtype=float)
@@ -157,7 +182,7 @@ def run_open_loop(params: dict[str, np.ndarray], inputs: np.ndarray) -> tuple[np
     t_axis = 1 if batched else 0
     n_t = inputs.shape[t_axis]
     x0 = np.take(inputs, 0, axis=t_axis)
-    h = initial_hidden(x0.shape[:-1])
+    h = initial_hidden(x0.shape[:-1], hidden_size(params))
     ys, hs = [], []
     for t in range(n_t):
         y, h = step(params, np.take(inputs, t, axis=t_axis), h)

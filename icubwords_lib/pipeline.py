@@ -480,12 +480,13 @@ def compare_with_paper(results: dict) -> list[dict]:
         {
             "finding": "epochs to E < 0.001: fastest 22,695, slowest 42,254 (10 of 10 converge)",
             "ours": f"{int(conv.sum())} of {len(conv)} stop at {stop_text} within the cap; "
-            f"epochs {epochs.min()}-{epochs.max()} (median {int(np.median(epochs))}); "
-            f"{int(fit.sum())} of {len(fit)} fit every output within 0.1",
+            f"epochs {epochs.min()}-{epochs.max()} (median {int(np.median(epochs))})"
+            + ("" if rule == "fit" else f"; {int(fit.sum())} of {len(fit)} fit every output within 0.1"),
             "verdict": _verdict(bool(in_range and fit.all()), bool(conv.all())),
-            "reason": "the printed recipe stops on outputs saturated at the wrong value; the documented "
-            "change (cross-entropy delta, lr 0.004, gradient clipped at 10, stop on fit) is measured in "
-            "docs/training_decisions.md",
+            "reason": "the printed recipe reaches E < 0.001 with some outputs stuck at the wrong value "
+            "(a saturated logistic unit gets almost no error signal from the paper's delta); the documented "
+            "change (cross-entropy delta, lr 0.004, gradient clipped at 10, stop when every output is within "
+            "0.1) is measured in docs/training_decisions.md",
         }
     )
     g = results["generalization"]
@@ -512,16 +513,28 @@ def compare_with_paper(results: dict) -> list[dict]:
         }
     )
     order_ok = bool(pos.mean() <= noling.mean() and size.mean() >= pos.mean() and noling.mean() >= 0.8)
+    # "slightly": each gap at most 10 percentage points
+    gaps = (100 * (noling.mean() - pos.mean()), 100 * (size.mean() - pos.mean()))
+    slight = bool(max(gaps) <= 10.0)
     rows.append(
         {
             "finding": "position variation slightly worse than NoLing; size slightly better than position",
             "ours": f"NoLing {100 * noling.mean():.1f} %, "
             f"position {100 * pos.mean():.1f} % (sd {100 * pos.std():.1f}), "
             f"size {100 * size.mean():.1f} % (sd {100 * size.std():.1f})",
-            "verdict": _verdict(order_ok, bool(pos.mean() <= noling.mean() and noling.mean() >= 0.5)),
-            "reason": ""
-            if noling.mean() >= 0.8
-            else f"NoLing succeeds in only {100 * noling.mean():.0f} % of trials",
+            "verdict": _verdict(
+                order_ok and slight, bool(order_ok or (pos.mean() <= noling.mean() and noling.mean() >= 0.5))
+            ),
+            "reason": (
+                f"NoLing succeeds in only {100 * noling.mean():.0f} % of trials"
+                if noling.mean() < 0.8
+                else (
+                    ""
+                    if slight or not order_ok
+                    else f"the order is the paper's, but the gaps are {gaps[0]:.0f} and {gaps[1]:.0f} "
+                    "percentage points, more than slight"
+                )
+            ),
         }
     )
     slow, fast = int(np.argmax(epochs)), int(np.argmin(epochs))
@@ -578,9 +591,16 @@ def compare_with_paper(results: dict) -> list[dict]:
         {
             "finding": "Figure 7, sphere: label 1, switches to label 2 around contact, "
             "back to 1 as it rolls away",
-            "ours": f"labels over time {''.join(map(str, sph.get('label_track', [])))}; contact at "
-            f"{sph.get('first_contact_s')} s",
-            "verdict": _verdict(switched and back and sph.get("start_label") == 1, back),
+            "ours": f"labels over time {''.join(map(str, sph.get('label_track', [])))}; "
+            + (
+                "no contact"
+                if sph.get("first_contact_s") is None
+                else f"contact at {sph['first_contact_s']} s"
+            ),
+            "verdict": _verdict(
+                switched and back and sph.get("start_label") == 1,
+                bool(back and sph.get("first_contact_s") is not None),
+            ),
             "reason": ("the label is right from t = 0 and never switches: " + probe_reason)
             if probe_reason and not switched
             else ("" if sph.get("first_contact_s") is not None else "the arm does not touch the sphere"),
@@ -635,7 +655,9 @@ def compare_with_paper(results: dict) -> list[dict]:
                 "ours": f"analysis controller: label {got}; "
                 f"all controllers: label {paper_label} in {100 * rate:.0f} % "
                 f"of {sum(stat['counts'])} trials",
-                "verdict": _verdict(got == paper_label and rate > 0.5, got == paper_label or rate > 0.5),
+                "verdict": _verdict(
+                    got == paper_label and rate > 0.5 and not same_label, got == paper_label or rate > 0.5
+                ),
                 "reason": (
                     f"every probe gets label {got}, so this match says nothing about meaning"
                     if same_label
@@ -651,8 +673,8 @@ def compare_with_paper(results: dict) -> list[dict]:
 def _noling_reason(g: dict, ling: np.ndarray, noling: np.ndarray) -> str:
     """Where NoLing falls short of Ling: how many controllers, and for which objects."""
     k = int(np.sum(noling < ling))
-    who = "1 controller misnames" if k == 1 else f"{k} controllers misname"
-    text = f"without the word at t = 0, {who} some objects"
+    who = "1 controller fails" if k == 1 else f"{k} controllers fail"
+    text = f"without the word at t = 0, {who} in some trials"
     by = (g.get("by_object") or {}).get("noling")
     if by:
         text += (

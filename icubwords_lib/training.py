@@ -51,7 +51,7 @@ import numpy as np
 from .bptt import LOSSES, NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
 from .errors import InputError
 from .fileio import save_npz
-from .network import N_INPUT, PARAM_SHAPES, init_params, stack_params
+from .network import N_HIDDEN, N_INPUT, check_hidden, init_params, param_shapes, stack_params
 
 #: Format version written into controller files.
 CONTROLLERS_FORMAT = 1
@@ -96,6 +96,7 @@ class TrainingSettings:
     stop: str = "fit"  #: stop when "E" < threshold (paper) or when max |err| < fit_tolerance ("fit")
     fit_tolerance: float = 0.1  #: "fit": every output within this of its target (paper's test: 0.1)
     clip_norm: float = 10.0  #: rescale a replication's gradient to at most this norm (0: no clipping)
+    n_hidden: int = N_HIDDEN  #: number of hidden (recurrent) units (paper: 10)
 
     @classmethod
     def printed(cls, **overrides: object) -> TrainingSettings:
@@ -142,6 +143,7 @@ class TrainingSettings:
             raise InputError(f"clip norm must be a number >= 0 (0: no clipping), not {self.clip_norm}")
         if int(self.record_every) != self.record_every or self.record_every < 1:
             raise InputError(f"record_every must be a whole number >= 1, not {self.record_every}")
+        check_hidden(self.n_hidden)
 
 
 @dataclass
@@ -193,10 +195,15 @@ class TrainingResult:
 ProgressCallback = Callable[[int, np.ndarray, np.ndarray], None]
 
 
-def initial_params(n_replications: int, seed: int, init_scale: float = 0.01) -> dict[str, np.ndarray]:
-    """Stacked initial parameters; replication i from ``default_rng([seed, i])``."""
+def initial_params(
+    n_replications: int, seed: int, init_scale: float = 0.01, n_hidden: int = N_HIDDEN
+) -> dict[str, np.ndarray]:
+    """Stacked initial parameters (H = ``n_hidden``); replication i from ``default_rng([seed, i])``."""
     return stack_params(
-        [init_params(np.random.default_rng([seed, i]), scale=init_scale) for i in range(n_replications)]
+        [
+            init_params(np.random.default_rng([seed, i]), scale=init_scale, n_hidden=n_hidden)
+            for i in range(n_replications)
+        ]
     )
 
 
@@ -239,7 +246,7 @@ def train_replications(
     clip = float(settings.clip_norm)
     n_out = s_star.shape[0] * (s_star.shape[1] - 1) * N_INPUT
 
-    w_h_all, w_y_all = fuse_params(initial_params(n_rep, seed, settings.init_scale))
+    w_h_all, w_y_all = fuse_params(initial_params(n_rep, seed, settings.init_scale, settings.n_hidden))
     epochs = np.full(n_rep, max_epochs, dtype=np.int64)
     converged = np.zeros(n_rep, dtype=bool)
     final = {k: np.full(n_rep, np.nan) for k in ("E", "sse", "max_abs")}
@@ -257,6 +264,7 @@ def train_replications(
             word_after_start=settings.word_after_start,
             loss=settings.loss,
             mix_start_word=settings.mix_start_word,
+            n_hidden=settings.n_hidden,
         )
 
     active = np.arange(n_rep)  # replications still training, in order
@@ -400,7 +408,7 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
     data = _read_npz(path, "controllers")
     where = f"controllers file {str(path)!r}"
     needed = (
-        [f"param_{k}" for k in PARAM_SHAPES]
+        [f"param_{k}" for k in param_shapes()]
         + list(_PER_REP)
         + ["curve_epochs", *_CURVES, "seed", "settings_json"]
     )
@@ -410,8 +418,15 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
     n_rep = data["epochs"].shape[0] if data["epochs"].ndim == 1 else -1
     if n_rep < 1:
         raise InputError(f"{where}: 'epochs' must be a 1-d array with one entry per replication")
+    try:
+        raw = json.loads(str(data["settings_json"]))
+        known = {f.name for f in fields(TrainingSettings)}
+        settings = TrainingSettings(**{k: v for k, v in raw.items() if k in known})
+        settings.validate()
+    except (ValueError, TypeError, InputError) as exc:
+        raise InputError(f"{where}: settings are unreadable ({exc})") from None
     params = {}
-    for k, shape in PARAM_SHAPES.items():
+    for k, shape in param_shapes(settings.n_hidden).items():
         a = data[f"param_{k}"]
         if a.shape != (n_rep, *shape) or a.dtype.kind != "f":
             raise InputError(
@@ -430,13 +445,6 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
     for name in _CURVES:
         if data[name].shape != (n_k, n_rep):
             raise InputError(f"{where}: {name} has shape {data[name].shape}, expected ({n_k}, {n_rep})")
-    try:
-        raw = json.loads(str(data["settings_json"]))
-        known = {f.name for f in fields(TrainingSettings)}
-        settings = TrainingSettings(**{k: v for k, v in raw.items() if k in known})
-        settings.validate()
-    except (ValueError, TypeError, InputError) as exc:
-        raise InputError(f"{where}: settings are unreadable ({exc})") from None
     return TrainingResult(
         params=params,
         epochs=data["epochs"].astype(np.int64),

@@ -57,4 +57,5 @@ def test_map_object_turns_and_weighs():
 
 
 def test_label_names():
-    assert A.label_name(1).endswith("(rolls)") and A.label_name(3).endswith("(fixed)")
+    assert A.label_name(1) == "label 1 (the sphere's word; the paper: rolls)"
+    assert A.label_name(3).endswith("(the cylinder's word; the paper: fixed)")

@@ -5,6 +5,7 @@ import pytest
 
 from icubwords_lib import bptt
 from icubwords_lib import network as net
+from icubwords_lib.errors import InputError
 from icubwords_lib.training import synthetic_training_set
 
 
@@ -140,3 +141,29 @@ def test_cross_entropy_output_delta_has_no_sigmoid_factor(s_star):
 def test_bad_loss_raises(s_star):
     with pytest.raises(ValueError, match="loss"):
         bptt.loss_and_gradients(_random_params(0, 1.0), s_star, loss="hinge")
+
+
+@pytest.mark.parametrize("n_hidden", [1, 4, 13])
+def test_other_network_sizes_gradient_check_and_batched_equals_single(s_star, n_hidden):
+    rng = np.random.default_rng(n_hidden)
+    ps = [net.init_params(rng, scale=1.0, n_hidden=n_hidden) for _ in range(2)]
+    assert ps[0]["w_hh"].shape == (n_hidden, n_hidden) and ps[0]["w_yh"].shape == (8, n_hidden)
+    assert bptt.gradient_check(ps[0], s_star[:, :8], loss="cross_entropy") < 1e-6
+    fwd = bptt.forward_closed_loop(ps[0], s_star)
+    assert fwd["h"].shape == (s_star.shape[0], s_star.shape[1] - 1, n_hidden)
+    kw = {"feedback_gradient": True, "loss": "cross_entropy"}
+    losses, grads = bptt.batched_loss_and_gradients(net.stack_params(ps), s_star, **kw)
+    for r, p in enumerate(ps):
+        loss, g = bptt.loss_and_gradients(p, s_star, **kw)
+        assert losses[r] == pytest.approx(loss, rel=1e-12)
+        for k in p:
+            np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-10, atol=1e-13 * np.abs(g[k]).max())
+    q = bptt.split_params(*bptt.fuse_params(net.stack_params(ps)))
+    assert all(np.array_equal(q[k], net.stack_params(ps)[k]) for k in q)
+
+
+def test_bad_network_size():
+    with pytest.raises(InputError, match="number of hidden units 0 is not allowed"):
+        net.init_params(np.random.default_rng(0), n_hidden=0)
+    with pytest.raises(InputError, match="number of hidden units 2.5 is not allowed"):
+        net.check_hidden(2.5)

@@ -54,6 +54,14 @@ def test_train_short_run(tmp_path, data_file, capsys):
     assert (out / "fig5_training.png").stat().st_size > 1000
 
 
+def test_train_another_network_size(tmp_path, data_file, capsys):
+    out = tmp_path / "h4"
+    args = ["train", "--data", str(data_file), "--out", str(out), "--replications", "1", "--max-epochs", "5"]
+    assert cli.main([*args, "--hidden", "4", "--no-progress"]) == 0
+    res = load_controllers(out / "controllers.npz")
+    assert res.settings.n_hidden == 4 and res.params["w_hx"].shape == (1, 4, 8)
+
+
 def test_bad_arguments(tmp_path, data_file, capsys):
     out = str(tmp_path / "o")
     with pytest.raises(SystemExit) as exc:
@@ -68,6 +76,12 @@ def test_bad_arguments(tmp_path, data_file, capsys):
     with pytest.raises(SystemExit) as exc:
         cli.main(["train", "--out", out])
     assert exc.value.code == 2
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["train", "--data", str(data_file), "--out", out, "--hidden", "0"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--hidden" in err
 
 
 def test_bad_data_files(tmp_path, capsys):

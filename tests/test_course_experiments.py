@@ -271,7 +271,12 @@ def test_analysis_params_tracks_and_reports(results, controllers):
     text = course.hidden_report(results)
     assert "72 %" not in text and "70 %" in text and "1.200" in text
     grid = course.meaning_map_text(results["meaning_map"]).splitlines()
-    assert grid[1].split() == ["40", "|", "3", "3"] and grid[2].split() == ["0.2", "|", "1", "2"]
+    assert grid[0] == "labels:" and len(grid) == 4  # no distances in this map
+    assert grid[2].split() == ["40", "|", "3", "3"] and grid[3].split() == ["0.2", "|", "1", "2"]
+    moved = {**results["meaning_map"], "moved_m": [[0.0, 0.031], [0.0001, 0.0]]}
+    grid = course.meaning_map_text(moved).splitlines()
+    assert grid[4] == "moved (cm):" and grid[6].split() == ["40", "|", "0.0", "0.0"]
+    assert grid[7].split() == ["0.2", "|", "0.0", "3.1"]
 
 
 def _with_cues_and_touch(results: dict, fixation: str, tilts, touched) -> dict:
@@ -377,6 +382,9 @@ def test_train_variant_and_unit_errors():
     assert result.n_replications == 2 and result.epochs.max() <= 20
     lines = course.unit_errors(result, ts).splitlines()
     assert len(lines) == 3 and lines[0].split()[1:3] == ["shoulder", "neck_pan"]
+    small = course.train_variant(ts, replications=1, max_epochs=5, n_hidden=3)
+    assert small.params["w_hh"].shape == (1, 3, 3) and small.settings.n_hidden == 3
+    assert small.settings.max_epochs == 5 and result.settings.n_hidden == 10
 
 
 def test_try_object(controllers):

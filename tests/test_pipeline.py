@@ -111,7 +111,7 @@ def paper_like_results() -> dict:
         "generalization": {
             "ling": [1, 1, 1],
             "noling": [1, 1, 1],
-            "position": [0.95, 0.9, 0.8],
+            "position": [0.97, 0.93, 0.9],
             "size": [0.97, 0.95, 0.9],
         },
         "figure7": {
@@ -145,6 +145,14 @@ def test_compare_with_paper_verdicts():
     verdicts = {r["finding"]: r["verdict"] for r in pipeline.compare_with_paper(bad)}
     assert verdicts["Ling and NoLing identical for all 10 replications"] == "not reproduced"
     assert verdicts["Figure 8, fixed-box: label 3"] == "not reproduced"
+    wide = paper_like_results()
+    wide["generalization"]["position"] = [0.8, 0.8, 0.8]  # 20 points below NoLing: not "slightly"
+    row = next(r for r in pipeline.compare_with_paper(wide) if r["finding"].startswith("position variation"))
+    assert row["verdict"] == "partly"
+    assert (
+        row["reason"]
+        == "the order is the paper's, but the gaps are 20 and 14 percentage points, more than slight"
+    )
 
 
 def test_compare_with_paper_reports_the_reach_and_when_probes_are_named():
@@ -180,11 +188,11 @@ def test_compare_with_paper_caveats_a_match_when_every_probe_gets_one_label():
     }
     rows = {r["finding"]: r for r in pipeline.compare_with_paper(res)}
     sliding = rows["Figure 8, sliding-cylinder: label 2"]
-    assert sliding["verdict"] == "reproduced"
+    assert sliding["verdict"] == "partly"
     assert sliding["reason"] == "every probe gets label 2, so this match says nothing about meaning"
     ling = rows["Ling and NoLing identical for all 10 replications"]
     assert ling["reason"] == (
-        "without the word at t = 0, 1 controller misnames some objects "
+        "without the word at t = 0, 1 controller fails in some trials "
         "(NoLing success: sphere 67 %, box 100 %, cylinder 100 %)"
     )
 

@@ -246,3 +246,33 @@ def test_mix_start_word_option(s_star):
     mixed = tr.train_replications(s_star, 1, seed=2, mix_start_word=True, **kw)
     plain = tr.train_replications(s_star, 1, seed=2, mix_start_word=False, **kw)
     assert mixed.settings.mix_start_word and not np.allclose(mixed.params["w_hx"], plain.params["w_hx"])
+
+
+def test_another_network_size_trains_saves_and_runs_open_loop(tmp_path, s_star):
+    from icubwords_lib.experiments import open_loop_trial  # noqa: PLC0415
+
+    result = tr.train_replications(s_star, 2, seed=0, max_epochs=50, n_hidden=4)
+    assert result.params["w_hh"].shape == (2, 4, 4) and result.settings.n_hidden == 4
+    assert result.curve_E[-1, 0] < result.curve_E[0, 0]  # it learns
+    tr.save_controllers(tmp_path / "c.npz", result)
+    back = tr.load_controllers(tmp_path / "c.npz")
+    assert back.settings.n_hidden == 4
+    assert all(np.array_equal(back.params[k], result.params[k]) for k in result.params)
+    params = {k: v[0] for k, v in back.params.items()}
+    run = open_loop_trial(params, "box", cycles=3)
+    assert run.hidden.shape == (3, 4) and run.outputs.shape == (3, 8)
+    with pytest.raises(InputError, match="number of hidden units 0"):
+        tr.TrainingSettings(n_hidden=0).validate()
+
+
+def test_default_network_size_is_the_papers_and_old_files_load(tmp_path, short_run):
+    assert tr.TrainingSettings().n_hidden == 10 == short_run.params["w_hh"].shape[-1]
+    # A file written before n_hidden existed (version 0.1.0) loads as 10 hidden units.
+    tr.save_controllers(tmp_path / "c.npz", short_run)
+    with np.load(tmp_path / "c.npz", allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    settings = json.loads(str(arrays["settings_json"]))
+    del settings["n_hidden"]
+    arrays["settings_json"] = np.asarray(json.dumps(settings))
+    np.savez(tmp_path / "old.npz", **arrays)
+    assert tr.load_controllers(tmp_path / "old.npz").settings.n_hidden == 10
