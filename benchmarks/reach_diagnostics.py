@@ -12,9 +12,15 @@ Prints, for the controllers of a finished reproduction (default ``figures/``):
    (closed loop, 0.9 of each input self-generated) and when it is fed the recorded
    sensors in full (the open loop, in a world that repeated the recording exactly);
 4. with ``--tolerance X``: the same touch totals for 10 controllers retrained with the
-   stop rule "every output within X" (slow: about 90 s for X = 0.05).
+   stop rule "every output within X" (slow: about 70 s for X = 0.05);
+5. with ``--noise SD ...``: for each SD, 10 controllers retrained with Gaussian noise of
+   that sd on the sensory inputs (``TrainingSettings.input_noise``; about 80 s each): the
+   touch totals, and what the words then mean: how many of the 30 runs without word and
+   roundness end with the right label and how many of those had it already at t = 0,
+   before any contact, and the labels the 10 controllers give the three probes.
 
-    python benchmarks/reach_diagnostics.py [--results figures] [--speeds 0.45 1 3] [--tolerance 0.05]
+    python benchmarks/reach_diagnostics.py [--results figures] [--speeds 1 3] [--tolerance 0.05]
+                                           [--noise 0.05 0.1]
 
 The numbers are quoted in ``docs/meaning.md``.
 """
@@ -28,11 +34,12 @@ from pathlib import Path
 
 import numpy as np
 
+from icubwords_lib.analysis import probe_runs, word_runs
 from icubwords_lib.bptt import forward_closed_loop
 from icubwords_lib.cli_experiments import load_controller_list
 from icubwords_lib.experiments import open_loop_trial
 from icubwords_lib.network import initial_hidden, step, unstack_params
-from icubwords_lib.objects import TRAINING_OBJECTS, get_object
+from icubwords_lib.objects import PROBE_OBJECTS, TRAINING_OBJECTS, get_object
 from icubwords_lib.training import TrainingSettings, load_training_set, train_replications
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
 
@@ -56,6 +63,27 @@ def reach_table(controllers: list[dict], world: WorldSettings, verbose: bool) ->
         if verbose:
             print(f"  {r:2d}  " + "  ".join(cells))
     return n, touched, right
+
+
+def meaning_summary(controllers: list[dict], world: WorldSettings) -> str:
+    """Without word and roundness: right at the end, right from t = 0; and the probes' labels."""
+    right = from_start = 0
+    for params in controllers:
+        for name, run in word_runs(params, TRAINING_OBJECTS, roundness_input=False, settings=world).items():
+            labels = np.argmax(run.word_outputs, axis=1)
+            word = get_object(name).word
+            right += int(labels[-1] == word)
+            from_start += int(labels[-1] == word and np.all(labels == word))
+    counts = {name: [0, 0, 0] for name in PROBE_OBJECTS}
+    for params in controllers:
+        for name, run in probe_runs(params, settings=world).items():
+            counts[name][run.label - 1] += 1
+    n = 3 * len(controllers)
+    probes = "; ".join(f"{name} labels 1/2/3: {'/'.join(map(str, c))}" for name, c in counts.items())
+    return (
+        f"without word and roundness {right}/{n} runs end with the right label, {from_start} of them "
+        f"with that label from t = 0; probes (paper: rolling 1, sliding 2, fixed box 3): {probes}"
+    )
 
 
 def replay_errors(controllers: list[dict], training_set: np.ndarray, settings: TrainingSettings):
@@ -88,6 +116,9 @@ def main() -> None:
     parser.add_argument("--fixation", default=DEFAULT_SETTINGS.fixation, choices=("centroid", "base"))
     parser.add_argument("--speeds", type=float, nargs="*", default=[1.0, 3.0], help="arm speed limits, rad/s")
     parser.add_argument("--tolerance", type=float, default=None, help="also retrain with this fit tolerance")
+    parser.add_argument(
+        "--noise", type=float, nargs="*", default=[], help="also retrain with these input noises"
+    )
     args = parser.parse_args()
     world = WorldSettings(fixation=args.fixation)
     controllers, training = load_controller_list(args.results / "controllers.npz")
@@ -95,6 +126,7 @@ def main() -> None:
 
     print(f"1. open-loop reach, {args.fixation} fixation (object-condition touched label final-shoulder):")
     n, hit, ok = reach_table(controllers, world, verbose=True)
+    touched_default = hit
     print(f"   speed limit {world.shoulder_speed} rad/s: touched {hit}/{n}, word outputs right {ok}/{n}")
 
     print("2. the arm's speed limit raised:")
@@ -117,6 +149,21 @@ def main() -> None:
             f"4. retrained with fit tolerance {args.tolerance} ({time.perf_counter() - t0:.0f} s): "
             f"{int(result.converged.sum())}/{len(controllers)} converged within {settings.max_epochs} epochs "
             f"(epochs {', '.join(map(str, result.epochs))}); touched {hit}/{n}, word outputs right {ok}/{n}"
+        )
+
+    if args.noise:
+        print(f"5. retrained with noise on the sensory inputs (noise 0: the controllers of {args.results}):")
+        print(f"   sd 0: touched {touched_default}/{n}; " + meaning_summary(controllers, world))
+    for sd in args.noise:
+        t0 = time.perf_counter()
+        settings = dataclasses.replace(training.settings, input_noise=sd)
+        result = train_replications(training_set, len(controllers), training.seed, settings)
+        noisy = [unstack_params(result.params, r) for r in range(len(controllers))]
+        n, hit, ok = reach_table(noisy, world, verbose=False)
+        print(
+            f"   sd {sd} ({time.perf_counter() - t0:.0f} s; {int(result.converged.sum())}/{len(noisy)} fit, "
+            f"epochs {min(result.epochs)}-{max(result.epochs)}): touched {hit}/{n}, "
+            f"word outputs right {ok}/{n}; " + meaning_summary(noisy, world)
         )
 
 

@@ -71,7 +71,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .network import H_INIT, N_HIDDEN, N_INPUT, N_OUTPUT, WORD_UNITS, hidden_size, sigmoid
+from .network import H_INIT, N_HIDDEN, N_INPUT, N_OUTPUT, SENSORY_UNITS, WORD_UNITS, hidden_size, sigmoid
 
 #: Fraction of the recorded input mixed into the closed-loop input (s = 0.1 s* + 0.9 s+).
 MIX_RECORDED: float = 0.1
@@ -147,6 +147,7 @@ def forward_closed_loop(
     *,
     word_after_start: str = "recorded",
     mix_start_word: bool = False,
+    input_noise: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Run one controller in closed loop over every sequence of the training set at once.
 
@@ -155,6 +156,8 @@ def forward_closed_loop(
         s_star: training set, shape (S, T, 8), values in [0, 1].
         word_after_start: how m* is given after t = 0 (see :func:`recorded_part`).
         mix_start_word: x(0) word = 0.1 m*(0) instead of m*(0) (see :func:`first_input`).
+        input_noise: optional (S, T, 5) array added to the five sensory inputs x(t)
+            after the closed-loop mixing (``TrainingSettings.input_noise``; column T-1 unused).
 
     Returns:
         dict with ``x`` (S, T-1, 8) the inputs actually fed, ``h`` (S, T-1, 10) the
@@ -171,6 +174,8 @@ def forward_closed_loop(
     y = np.empty((n_seq, n_t - 1, N_OUTPUT))
     h_prev = np.full((n_seq, n_h), H_INIT)
     x[:, 0] = first_input(s_star, mix_start_word)  # x(0) = s*(0): the recorded pattern in full
+    if input_noise is not None:
+        x[:, 0, SENSORY_UNITS] += input_noise[:, 0]
     for t in range(n_t - 1):
         u_h = x[:, t] @ w_hx.T + h_prev @ w_hh.T - k_h  # Eq. 1 (hidden units)
         h[:, t] = sigmoid(u_h)  # Eq. 2
@@ -180,6 +185,8 @@ def forward_closed_loop(
             x[:, t + 1] = (
                 MIX_RECORDED * m_star[:, t + 1] + (1 - MIX_RECORDED) * y[:, t]
             )  # s = 0.1 s* + 0.9 s+
+            if input_noise is not None:
+                x[:, t + 1, SENSORY_UNITS] += input_noise[:, t + 1]
         h_prev = h[:, t]
     return {"x": x, "h": h, "y": y, "target": s_star[:, 1:]}
 
@@ -212,6 +219,7 @@ def loss_and_gradients(
     word_after_start: str = "recorded",
     loss: str = "squared",
     mix_start_word: bool = False,
+    input_noise: np.ndarray | None = None,
 ) -> tuple[float, dict[str, np.ndarray]]:
     """The minimised loss L and its gradient dL/dparam for one controller, by BPTT.
 
@@ -222,6 +230,7 @@ def loss_and_gradients(
         feedback_gradient: propagate the error back through the fed-back 0.9 y(t).
         word_after_start: how m* is given after t = 0.
         mix_start_word: x(0) word = 0.1 m*(0) (see :func:`first_input`).
+        input_noise: optional (S, T, 5) noise on the sensory inputs (see :func:`forward_closed_loop`).
         loss: ``"squared"``: L = c/2 sum (y* - y)^2, whose output delta is the paper's
             (y* - y) y (1 - y); ``"cross_entropy"``: L = -c sum [y* ln y + (1 - y*) ln(1 - y)],
             whose output delta is y* - y (no y (1 - y) factor, so a saturated wrong
@@ -237,7 +246,11 @@ def loss_and_gradients(
     n_seq, n_t, _ = s_star.shape
     c = normalisation_factor(normalisation, n_seq, n_t)
     fwd = forward_closed_loop(
-        params, s_star, word_after_start=word_after_start, mix_start_word=mix_start_word
+        params,
+        s_star,
+        word_after_start=word_after_start,
+        mix_start_word=mix_start_word,
+        input_noise=input_noise,
     )
     x, h, y, y_star = fwd["x"], fwd["h"], fwd["y"], fwd["target"]
     value = loss_value(y, y_star, c, loss)
@@ -277,6 +290,7 @@ def gradient_check(
     word_after_start: str = "recorded",
     loss: str = "squared",
     mix_start_word: bool = False,
+    input_noise: np.ndarray | None = None,
 ) -> float:
     """Compare :func:`loss_and_gradients` with central finite differences; return the error.
 
@@ -300,20 +314,22 @@ def gradient_check(
         feedback_gradient=True,
         loss=loss,
         mix_start_word=mix_start_word,
+        input_noise=input_noise,
     )
+    fwd_kw = {
+        "word_after_start": word_after_start,
+        "mix_start_word": mix_start_word,
+        "input_noise": input_noise,
+    }
     worst = 0.0
     for name, p in params.items():
         numeric = np.zeros_like(p)
         for idx in np.ndindex(p.shape):
             old = p[idx]
             p[idx] = old + eps
-            fwd_plus = forward_closed_loop(
-                params, s_star, word_after_start=word_after_start, mix_start_word=mix_start_word
-            )
+            fwd_plus = forward_closed_loop(params, s_star, **fwd_kw)
             p[idx] = old - eps
-            fwd_minus = forward_closed_loop(
-                params, s_star, word_after_start=word_after_start, mix_start_word=mix_start_word
-            )
+            fwd_minus = forward_closed_loop(params, s_star, **fwd_kw)
             p[idx] = old
             y_plus, y_minus, y_star = fwd_plus["y"], fwd_minus["y"], fwd_plus["target"]
             # L+ - L- = c/2 sum[(y* - y+)^2 - (y* - y-)^2] = c/2 sum (y- - y+)(2 y* - y+ - y-),
@@ -449,6 +465,7 @@ class BatchedBPTT:
         self.z = np.zeros((n_rep, 2 * n_in + n_h + 1, n_t, n_seq))
         self.z[:, self._ONE] = 1.0
         self.z[:, self._O] = o[None]
+        self._o_sensory = np.ascontiguousarray(o[SENSORY_UNITS])  # (5, T, S), the noise-free part
         self.z[:, self._TY, 0] = 0.0  # tau_y(-1) = 0
         self.z[:, self._TH, 0] = 2.0 * H_INIT - 1.0  # tau_h(-1), h(-1) = (1 + tau_h(-1)) / 2
         self.d = np.zeros((n_rep, 2 * n_out + n_h, n_t, n_seq))  # d[:, _DH, T-1] stays 0
@@ -484,6 +501,23 @@ class BatchedBPTT:
             )
             for t in reversed(range(n_t - 1))
         ]
+
+    @property
+    def noise_shape(self) -> tuple[int, int, int]:
+        """Shape (5, T, S) of one replication's sensory input noise (see :meth:`set_input_noise`)."""
+        return self._o_sensory.shape
+
+    def set_input_noise(self, noise: np.ndarray | None) -> None:
+        """Add ``noise`` (R, 5, T, S) to the five sensory inputs x(t) of the next passes (None: none).
+
+        x(t) = 0.45 tau_y(t-1) + o(t), so the noise is added to o(t); it is the same as
+        :func:`forward_closed_loop`'s ``input_noise`` transposed to (S, T, 5).
+        """
+        rows = slice(self._O.start + SENSORY_UNITS.start, self._O.start + SENSORY_UNITS.stop)
+        if noise is None:
+            self.z[:, rows] = self._o_sensory[None]
+        else:
+            np.add(self._o_sensory[None], noise, out=self.z[:, rows])
 
     def forward(self, w_h: np.ndarray, w_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Closed-loop forward pass; returns y (R, 8, T-1, S) and h (R, 10, T-1, S)."""

@@ -45,3 +45,11 @@ def positive_float(text: str) -> float:
     if value <= 0:
         raise argparse.ArgumentTypeError(f"{text} is not allowed; give a positive number")
     return value
+
+
+def nonneg_float(text: str) -> float:
+    """A finite number >= 0."""
+    value = finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number >= 0")
+    return value

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli_args import nonneg_int, positive_float, positive_int
+from .cli_args import nonneg_float, nonneg_int, positive_float, positive_int
 from .errors import InputError
 from .fileio import ensure_writable_dir
 
@@ -67,6 +67,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="H",
         help="hidden units (default 10, the paper's)",
     )
+    p.add_argument(
+        "--input-noise",
+        type=nonneg_float,
+        default=None,
+        metavar="SD",
+        help="sd of Gaussian noise on the sensory inputs in training (default 0, as in the paper)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -89,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
         overrides["learning_rate"] = args.learning_rate
     if args.hidden is not None:
         overrides["n_hidden"] = args.hidden
+    if args.input_noise is not None:
+        overrides["input_noise"] = args.input_noise
     base = TrainingSettings.printed() if args.recipe == "printed" else TrainingSettings()
     settings = TrainingSettings(**{**base.__dict__, **overrides})
     settings.validate()

@@ -61,6 +61,8 @@ PAPER_EPOCHS_FASTEST = 22_695
 PAPER_EPOCHS_SLOWEST = 42_254
 PAPER_EPOCHS_MOST = 28_000
 
+#: Third seed word of the input-noise streams, default_rng([seed, replication, NOISE_STREAM]).
+NOISE_STREAM = 1
 #: Stop rules: the paper's E < threshold, or every output within fit_tolerance of its target.
 STOP_RULES: tuple[str, ...] = ("E", "fit")
 
@@ -97,6 +99,9 @@ class TrainingSettings:
     fit_tolerance: float = 0.1  #: "fit": every output within this of its target (paper's test: 0.1)
     clip_norm: float = 10.0  #: rescale a replication's gradient to at most this norm (0: no clipping)
     n_hidden: int = N_HIDDEN  #: number of hidden (recurrent) units (paper: 10)
+    #: sd of Gaussian noise added to the five sensory inputs at every step, drawn anew every epoch
+    #: (0: none, as in the paper; docs/meaning.md measures what it does to the open-loop reach)
+    input_noise: float = 0.0
 
     @classmethod
     def printed(cls, **overrides: object) -> TrainingSettings:
@@ -144,6 +149,8 @@ class TrainingSettings:
         if int(self.record_every) != self.record_every or self.record_every < 1:
             raise InputError(f"record_every must be a whole number >= 1, not {self.record_every}")
         check_hidden(self.n_hidden)
+        if not (np.isfinite(self.input_noise) and self.input_noise >= 0):
+            raise InputError(f"input noise must be a number >= 0 (0: none), not {self.input_noise}")
 
 
 @dataclass
@@ -271,8 +278,20 @@ def train_replications(
     w_h, w_y = w_h_all.copy(), w_y_all.copy()
     v_h, v_y = np.zeros_like(w_h), np.zeros_like(w_y)  # Delta w(n) of Eq. 4
     engine = make_engine(n_rep)
+    # Input noise: replication i draws from its own stream, so results do not depend on R.
+    noise_rngs = (
+        [np.random.default_rng([seed, i, NOISE_STREAM]) for i in range(n_rep)]
+        if settings.input_noise > 0
+        else None
+    )
     k = 0
     for epoch in range(max_epochs + 1):
+        if noise_rngs is not None:
+            engine.set_input_noise(
+                np.stack(
+                    [noise_rngs[i].normal(0.0, settings.input_noise, engine.noise_shape) for i in active]
+                )
+            )
         m, g_h, g_y = engine.run(w_h, w_y, with_loss=False)
         last_E[active] = m.E
         record = epoch % every == 0 or epoch == max_epochs

@@ -167,3 +167,30 @@ def test_bad_network_size():
         net.init_params(np.random.default_rng(0), n_hidden=0)
     with pytest.raises(InputError, match="number of hidden units 2.5 is not allowed"):
         net.check_hidden(2.5)
+
+
+def test_input_noise_gradient_check_and_batched_equals_single(s_star):
+    rng = np.random.default_rng(4)
+    ps = [_random_params(30 + r, 1.0) for r in range(2)]
+    n_seq, n_t, _ = s_star.shape
+    noise = rng.normal(0.0, 0.1, (2, n_seq, n_t, 5))  # per replication, (S, T, 5)
+    assert bptt.gradient_check(ps[0], s_star[:, :8], input_noise=noise[0, :, :8], loss="cross_entropy") < 1e-6
+    clean = bptt.forward_closed_loop(ps[0], s_star)["x"]
+    noisy = bptt.forward_closed_loop(ps[0], s_star, input_noise=noise[0])["x"]
+    np.testing.assert_array_equal(noisy[:, 0, 5:], clean[:, 0, 5:])  # no noise on the word inputs
+    np.testing.assert_allclose(noisy[:, 0, :5] - clean[:, 0, :5], noise[0, :, 0])  # x(0) gets it too
+    kw = {"feedback_gradient": False, "loss": "cross_entropy", "word_after_start": "zero"}
+    w_h, w_y = bptt.fuse_params(net.stack_params(ps))
+    engine = bptt.BatchedBPTT(s_star, 2, **kw)
+    assert engine.noise_shape == (5, n_t, n_seq)
+    engine.set_input_noise(noise.transpose(0, 3, 2, 1))  # (R, 5, T, S)
+    _, g_h, g_y = engine.run(w_h, w_y)
+    grads = bptt.split_params(g_h, g_y)
+    for r, p in enumerate(ps):
+        _, g = bptt.loss_and_gradients(p, s_star, input_noise=noise[r], **kw)
+        for k in p:
+            np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-10, atol=1e-13 * np.abs(g[k]).max())
+    engine.set_input_noise(None)  # back to the noise-free inputs
+    _, g_h0, _ = engine.run(w_h, w_y)
+    _, g0 = bptt.loss_and_gradients(ps[0], s_star, **kw)
+    np.testing.assert_allclose(bptt.split_params(g_h0, g_y)["w_hx"][0], g0["w_hx"], rtol=1e-10)

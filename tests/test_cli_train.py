@@ -60,6 +60,13 @@ def test_train_another_network_size(tmp_path, data_file, capsys):
     assert cli.main([*args, "--hidden", "4", "--no-progress"]) == 0
     res = load_controllers(out / "controllers.npz")
     assert res.settings.n_hidden == 4 and res.params["w_hx"].shape == (1, 4, 8)
+    assert cli.main([*args, "--input-noise", "0.1", "--no-progress"]) == 0
+    assert load_controllers(out / "controllers.npz").settings.input_noise == 0.1
+    with pytest.raises(SystemExit) as exc:
+        cli.main([*args, "--input-noise", "-1"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "-1 is not allowed; give a number >= 0" in err[0]
 
 
 def test_bad_arguments(tmp_path, data_file, capsys):

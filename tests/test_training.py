@@ -276,3 +276,17 @@ def test_default_network_size_is_the_papers_and_old_files_load(tmp_path, short_r
     arrays["settings_json"] = np.asarray(json.dumps(settings))
     np.savez(tmp_path / "old.npz", **arrays)
     assert tr.load_controllers(tmp_path / "old.npz").settings.n_hidden == 10
+
+
+def test_input_noise_is_seeded_per_replication_and_changes_training(s_star):
+    kw = {"max_epochs": 40, "threshold": 1e-12, "input_noise": 0.1}
+    one = tr.train_replications(s_star, 1, seed=2, **kw)
+    three = tr.train_replications(s_star, 3, seed=2, **kw)
+    assert all(np.array_equal(one.params[k][0], three.params[k][0]) for k in one.params)  # independent of R
+    again = tr.train_replications(s_star, 1, seed=2, **kw)
+    assert all(np.array_equal(one.params[k], again.params[k]) for k in one.params)  # deterministic
+    clean = tr.train_replications(s_star, 1, seed=2, max_epochs=40, threshold=1e-12)
+    assert not np.array_equal(one.params["w_hx"], clean.params["w_hx"])
+    assert one.settings.input_noise == 0.1
+    with pytest.raises(InputError, match="input noise must be a number >= 0"):
+        tr.TrainingSettings(input_noise=-0.1).validate()
