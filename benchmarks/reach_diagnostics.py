@@ -139,29 +139,32 @@ def main() -> None:
     print("   training mode (closed loop): " + " ".join(f"{v:.2f}" for v in closed))
     print("   fed the recorded sensors:    " + " ".join(f"{v:.2f}" for v in replay))
 
-    if args.tolerance is not None:
+    def retrain(**change: object) -> tuple[object, list[dict], float]:
+        """The controllers retrained with the run's recipe changed by ``change``; and the seconds."""
         t0 = time.perf_counter()
-        settings = dataclasses.replace(training.settings, fit_tolerance=args.tolerance)
+        settings = dataclasses.replace(training.settings, **change)
         result = train_replications(training_set, len(controllers), training.seed, settings)
-        retrained = [unstack_params(result.params, r) for r in range(len(controllers))]
+        params = [unstack_params(result.params, r) for r in range(len(controllers))]
+        return result, params, time.perf_counter() - t0
+
+    if args.tolerance is not None:
+        result, retrained, seconds = retrain(fit_tolerance=args.tolerance)
         n, hit, ok = reach_table(retrained, world, verbose=False)
         print(
-            f"4. retrained with fit tolerance {args.tolerance} ({time.perf_counter() - t0:.0f} s): "
-            f"{int(result.converged.sum())}/{len(controllers)} converged within {settings.max_epochs} epochs "
-            f"(epochs {', '.join(map(str, result.epochs))}); touched {hit}/{n}, word outputs right {ok}/{n}"
+            f"4. retrained with fit tolerance {args.tolerance} ({seconds:.0f} s): "
+            f"{int(result.converged.sum())}/{len(controllers)} converged within "
+            f"{result.settings.max_epochs} epochs (epochs {', '.join(map(str, result.epochs))}); "
+            f"touched {hit}/{n}, word outputs right {ok}/{n}"
         )
 
     if args.noise:
         print(f"5. retrained with noise on the sensory inputs (noise 0: the controllers of {args.results}):")
         print(f"   sd 0: touched {touched_default}/{n}; " + meaning_summary(controllers, world))
     for sd in args.noise:
-        t0 = time.perf_counter()
-        settings = dataclasses.replace(training.settings, input_noise=sd)
-        result = train_replications(training_set, len(controllers), training.seed, settings)
-        noisy = [unstack_params(result.params, r) for r in range(len(controllers))]
+        result, noisy, seconds = retrain(input_noise=sd)
         n, hit, ok = reach_table(noisy, world, verbose=False)
         print(
-            f"   sd {sd} ({time.perf_counter() - t0:.0f} s; {int(result.converged.sum())}/{len(noisy)} fit, "
+            f"   sd {sd} ({seconds:.0f} s; {int(result.converged.sum())}/{len(noisy)} fit, "
             f"epochs {min(result.epochs)}-{max(result.epochs)}): touched {hit}/{n}, "
             f"word outputs right {ok}/{n}; " + meaning_summary(noisy, world)
         )

@@ -342,13 +342,26 @@ class BatteryResult:
     n_controllers: int
     outcomes: list[TrialOutcome] = field(default_factory=list)
 
-    def success(self, condition: str) -> np.ndarray:
-        """(R, trials) bool array of successes for one condition."""
+    def _trial_matrix(self, condition: str, value: Callable[[TrialOutcome], bool]) -> np.ndarray:
+        """(R, trials) bool array of ``value(outcome)`` for one condition."""
         out = np.zeros((self.n_controllers, self.test.trials), dtype=bool)
         for o in self.outcomes:
             if o.condition == condition:
-                out[o.controller, o.index] = o.success
+                out[o.controller, o.index] = value(o)
         return out
+
+    def _by_object(self, matrix: np.ndarray) -> dict[str, np.ndarray]:
+        """Per training object, the mean over its trials of an (R, trials) array, shape (R,) each."""
+        idx = np.arange(self.test.trials)
+        return {
+            name: matrix[:, idx % 3 == i].mean(axis=1)
+            for i, name in enumerate(TRAINING_OBJECTS)
+            if np.any(idx % 3 == i)
+        }
+
+    def success(self, condition: str) -> np.ndarray:
+        """(R, trials) bool array of successes for one condition."""
+        return self._trial_matrix(condition, lambda o: o.success)
 
     def rates(self, condition: str) -> np.ndarray:
         """Success rate (0 to 1) per controller, shape (R,)."""
@@ -356,31 +369,15 @@ class BatteryResult:
 
     def touched(self, condition: str) -> np.ndarray:
         """(R, trials) bool array: did the hand touch the object at any cycle of the trial?"""
-        out = np.zeros((self.n_controllers, self.test.trials), dtype=bool)
-        for o in self.outcomes:
-            if o.condition == condition:
-                out[o.controller, o.index] = o.first_contact is not None
-        return out
+        return self._trial_matrix(condition, lambda o: o.first_contact is not None)
 
     def touch_by_object(self, condition: str) -> dict[str, np.ndarray]:
         """Fraction of trials (0 to 1) in which the hand touched the object, per controller, per object."""
-        s = self.touched(condition)
-        idx = np.arange(self.test.trials)
-        return {
-            name: s[:, idx % 3 == i].mean(axis=1)
-            for i, name in enumerate(TRAINING_OBJECTS)
-            if np.any(idx % 3 == i)
-        }
+        return self._by_object(self.touched(condition))
 
     def rates_by_object(self, condition: str) -> dict[str, np.ndarray]:
         """Success rate per controller for each training object."""
-        s = self.success(condition)
-        idx = np.arange(self.test.trials)
-        return {
-            name: s[:, idx % 3 == i].mean(axis=1)
-            for i, name in enumerate(TRAINING_OBJECTS)
-            if np.any(idx % 3 == i)
-        }
+        return self._by_object(self.success(condition))
 
 
 def run_battery(

@@ -32,42 +32,29 @@ def figure6(
     object), a white bar beside each condition shows how often the arm reached the object.
     """
     conds = list(rates)
-    vals = [100 * np.asarray(rates[c], dtype=float) for c in conds]
     fig, ax = plt.subplots(figsize=(6.4 if touched else 6, 3.8))
     x = np.arange(len(conds), dtype=float)
     width = 0.4 if touched else 0.8
-    shift = -width / 2 if touched else 0.0
-    ax.bar(
-        x + shift,
-        [v.mean() for v in vals],
-        width,
-        yerr=[v.std() for v in vals],
-        capsize=4,
-        color="0.7",
-        edgecolor="k",
-        label="word outputs right (success)",
-    )
-    for i, v in enumerate(vals):
-        ax.scatter(
-            np.full(len(v), x[i] + shift) + np.linspace(-0.3, 0.3, len(v)) * width,
-            v,
-            s=9,
-            color="k",
-            zorder=3,
-        )
+    series = [(rates, -width / 2 if touched else 0.0, {"color": "0.7"}, "word outputs right (success)")]
     if touched:
-        tv = [100 * np.asarray(touched[c], dtype=float) for c in conds]
+        series.append((touched, width / 2, {"color": "white", "hatch": "//"}, "hand touched the object"))
+    for values, shift, style, label in series:
+        vals = [100 * np.asarray(values[c], dtype=float) for c in conds]
         ax.bar(
-            x + width / 2,
-            [v.mean() for v in tv],
+            x + shift,
+            [v.mean() for v in vals],
             width,
-            yerr=[v.std() for v in tv],
+            yerr=[v.std() for v in vals],
             capsize=4,
-            color="white",
             edgecolor="k",
-            hatch="//",
-            label="hand touched the object",
+            label=label,
+            **style,
         )
+        if values is rates:  # one dot per controller on the success bars
+            for i, v in enumerate(vals):
+                offsets = np.linspace(-0.3, 0.3, len(v)) * width
+                ax.scatter(np.full(len(v), x[i] + shift) + offsets, v, s=9, color="k", zorder=3)
+    if touched:
         ax.legend(fontsize=7, loc="lower left")
     ax.set_xticks(x, [CONDITION_TITLES.get(c, c) for c in conds])
     ax.set_ylim(0, 105)
