@@ -43,6 +43,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import InputError
+
 #: Number of input units: 5 sensory + 3 linguistic.
 N_INPUT: int = 8
 #: Number of hidden (recurrent) units.
@@ -86,8 +88,6 @@ PARAM_SHAPES: dict[str, tuple[int, ...]] = param_shapes()
 
 def check_hidden(n_hidden: object) -> int:
     """Return ``n_hidden`` if it is a whole number >= 1, else raise InputError."""
-    from .errors import InputError  # noqa: PLC0415
-
     if isinstance(n_hidden, bool) or not isinstance(n_hidden, (int, np.integer)) or n_hidden < 1:
         raise InputError(
             f"number of hidden units {n_hidden!r} is not allowed; give a whole number >= 1 (the paper: 10)"

@@ -359,8 +359,8 @@ class World:
         below = 0.0
         if base:
             target[2] = self.settings.desk_top
-            mx, my = vision.aim_px("centroid")
-            below = math.atan2(vision.aim_px("base")[1] - my, vision.focal_px())
+            centre_row = vision.aim_px("centroid")[1]
+            below = math.atan2(vision.aim_px("base")[1] - centre_row, vision.focal_px())
         for _ in range(4):
             eye, fwd, up = self.eye_pose()
             left = np.cross(up, fwd)
