@@ -58,12 +58,24 @@ def word_runs(
     }
 
 
-def _probe_task(task: tuple) -> tuple[int, str, int, int]:
-    controller, name, index, params, test, settings = task
+def probe_offset(test: BatterySettings, name: str, controller: int, index: int) -> tuple[float, float]:
+    """Offset (m) of probe trial ``index`` of ``name`` for ``controller``: the battery's jitter,
+    drawn from ``default_rng([seed, 100 + probe number, controller, index])``."""
     rng = np.random.default_rng([test.seed, 100 + PROBE_OBJECTS.index(name), controller, index])
     offset = rng.uniform(-test.jitter, test.jitter, size=2)
+    return float(offset[0]), float(offset[1])
+
+
+def _probe_task(task: tuple) -> tuple[int, str, int, int]:
+    controller, name, index, params, test, settings, roundness_input = task
     trial = open_loop_trial(
-        params, name, word=None, offset=(float(offset[0]), float(offset[1])), settings=settings
+        params,
+        name,
+        word=None,
+        offset=probe_offset(test, name, controller, index),
+        settings=settings,
+        roundness_input=roundness_input,
+        word_feedback=test.noling_word_feedback,
     )
     return controller, name, index, trial.label
 
@@ -75,15 +87,17 @@ def probe_statistics(
     workers: int = 1,
     settings: WorldSettings = DEFAULT_SETTINGS,
     progress: Callable[[int], None] | None = None,
+    roundness_input: bool = True,
 ) -> dict:
     """Label counts and rates of each probe, per controller and pooled (plain JSON).
 
-    Returns ``{probe: {"counts": [n1, n2, n3], "rates": [...], "per_controller": [[n1, n2, n3], ...],
+    No word input; the word feedback of ``test.noling_word_feedback``; roundness in the
+    input unless ``roundness_input`` is False. Returns ``{probe: {"counts": [n1, n2, n3], "rates": [...], "per_controller": [[n1, n2, n3], ...],
     "majority_label": L}}``.
     """
     test = test or BatterySettings()
     tasks = [
-        (r, name, i, controllers[r], test, settings)
+        (r, name, i, controllers[r], test, settings, roundness_input)
         for name in PROBE_OBJECTS
         for r in range(len(controllers))
         for i in range(trials)

@@ -503,6 +503,11 @@ class BatchedBPTT:
         ]
 
     @property
+    def last_error(self) -> np.ndarray:
+        """y - y* of the last :meth:`run`, shape (R, 8, T-1, S) (a view of a reused buffer)."""
+        return self._err
+
+    @property
     def noise_shape(self) -> tuple[int, int, int]:
         """Shape (5, T, S) of one replication's sensory input noise (see :meth:`set_input_noise`)."""
         return self._o_sensory.shape

@@ -23,6 +23,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "icubwords_lib.cli_train",
     "icubwords_lib.cli_experiments",
     "icubwords_lib.cli_reproduce",
+    "icubwords_lib.cli_sweep",
 )
 
 PROG = "python -m icubwords_lib"

@@ -69,7 +69,8 @@ class Trial:
     ``sensors`` (T, 5) in [0, 1]; ``object_xyz`` (T, 3) m; ``object_quat`` (T, 4)
     (x, y, z, w); ``object_velocity`` (T, 3) m/s and ``object_angular_velocity`` (T, 3) rad/s; ``t`` (T,) s;
     ``targets`` (T,) the scaled shoulder targets applied after each reading;
-    ``frames``: optional list of (viewer RGB, eye RGB) pictures.
+    ``object_whole`` (T,) bool: the object's silhouette was whole in the eye image (not cut
+    by the border); ``frames``: optional list of (viewer RGB, eye RGB) pictures.
     """
 
     object_name: str
@@ -83,6 +84,7 @@ class Trial:
     object_angular_velocity: np.ndarray
     targets: np.ndarray
     frames: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    object_whole: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     @property
     def first_contact(self) -> int | None:
@@ -160,6 +162,7 @@ def run_trial(
         object_angular_velocity=np.array([r.object_angular_velocity for r in rows]),
         targets=targets,
         frames=pictures,
+        object_whole=np.array([r.object_whole for r in rows], dtype=bool),
     )
 
 

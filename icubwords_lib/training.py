@@ -51,7 +51,16 @@ import numpy as np
 from .bptt import LOSSES, NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
 from .errors import InputError
 from .fileio import save_npz
-from .network import N_HIDDEN, N_INPUT, check_hidden, init_params, param_shapes, stack_params
+from .network import (
+    N_HIDDEN,
+    N_INPUT,
+    WORD_UNITS,
+    check_hidden,
+    init_params,
+    param_shapes,
+    stack_params,
+    unstack_params,
+)
 
 #: Format version written into controller files.
 CONTROLLERS_FORMAT = 1
@@ -102,6 +111,10 @@ class TrainingSettings:
     #: sd of Gaussian noise added to the five sensory inputs at every step, drawn anew every epoch
     #: (0: none, as in the paper; docs/meaning.md measures what it does to the open-loop reach)
     input_noise: float = 0.0
+    #: also train on word-less copies of the sequences (word input 0 at t = 0, word targets kept):
+    #: the net must name the object from the sensorimotor flow. This goes past the paper; see
+    #: :func:`with_wordless_copies` for the copies and their stop rule (docs/sweep.md)
+    wordless_copies: bool = False
 
     @classmethod
     def printed(cls, **overrides: object) -> TrainingSettings:
@@ -182,6 +195,10 @@ class TrainingResult:
         """Number of replications R."""
         return int(self.epochs.shape[0])
 
+    def controller_list(self) -> list[dict[str, np.ndarray]]:
+        """One parameter dict per replication (unstacked), in replication order."""
+        return [unstack_params(self.params, r) for r in range(self.n_replications)]
+
     def summary_rows(self) -> list[dict[str, float | int | bool]]:
         """One dict per replication: id, epochs, converged, E, sse, mse, max_abs."""
         return [
@@ -200,6 +217,33 @@ class TrainingResult:
 
 #: progress(epoch, E of every replication (R,), done mask (R,)) - called every few hundred epochs.
 ProgressCallback = Callable[[int, np.ndarray, np.ndarray], None]
+
+
+def with_wordless_copies(training_set: np.ndarray) -> np.ndarray:
+    """The training set (S, T, 8) followed by its word-less copies: shape (2 S, T, 8).
+
+    Copy s is sequence s with the word units at t = 0 set to 0, so that the word is never
+    given (with ``mix_start_word`` the start word is 0.1 m*(0) = 0); its targets y*(t) =
+    s*(t + 1) keep the object's word. Goes past the paper (which always gives the word).
+    """
+    s_star = np.asarray(training_set, dtype=float)
+    copies = s_star.copy()
+    copies[:, 0, WORD_UNITS] = 0.0
+    return np.concatenate([s_star, copies], axis=0)
+
+
+def stop_mask(n_given: int, n_wordless: int, n_steps: int) -> np.ndarray:
+    """Which outputs the "fit" stop rule checks: bool (8, T-1, S) in the engine's (unit, t, s) order.
+
+    Every output of the ``n_given`` sequences with the word given, and every sensory output of
+    the ``n_wordless`` word-less copies; their word outputs only at the last step (the
+    prediction of reading T - 1), the paper's success test "after 30 cycles". Before contact
+    nothing in a copy's input tells the objects apart (with desk fixation), so no net could
+    meet the rule there.
+    """
+    mask = np.ones((N_INPUT, n_steps - 1, n_given + n_wordless), dtype=bool)
+    mask[WORD_UNITS, :-1, n_given:] = False
+    return mask
 
 
 def initial_params(
@@ -248,6 +292,13 @@ def train_replications(
         raise InputError(f"number of replications must be a whole number >= 1, not {n_replications}")
     if int(seed) != seed or seed < 0:
         raise InputError(f"seed must be a whole number >= 0, not {seed}")
+    n_given = s_star.shape[0]
+    if settings.wordless_copies:
+        s_star = with_wordless_copies(s_star)
+    # the outputs the "fit" rule checks (None: all of them)
+    checked = (
+        stop_mask(n_given, s_star.shape[0] - n_given, s_star.shape[1]) if settings.wordless_copies else None
+    )
     n_rep, max_epochs, every = int(n_replications), int(settings.max_epochs), int(settings.record_every)
     lr, mom, thr = settings.learning_rate, settings.momentum, settings.threshold
     clip = float(settings.clip_norm)
@@ -293,6 +344,8 @@ def train_replications(
                 )
             )
         m, g_h, g_y = engine.run(w_h, w_y, with_loss=False)
+        if checked is not None:  # max |err| over the checked outputs only (see stop_mask)
+            m.max_abs = np.abs(engine.last_error[:, checked]).max(axis=1)
         last_E[active] = m.E
         record = epoch % every == 0 or epoch == max_epochs
         if record:

@@ -25,6 +25,17 @@ fixated points (:data:`FIXATION_MODES`, chosen by ``WorldSettings.fixation``):
   stands on the desk), aimed at :data:`BASE_ROW`, below the centre so that tall
   objects stay in view. The tilt then encodes where the object stands, not how
   tall it is.
+- ``"desk"``: the point of the desk under the object's centre (where it stands: the
+  paper's "position of the object in the visual field"), held
+  :data:`DESK_BELOW_DEG` below the optical axis. That point is hidden under the
+  object, so it cannot be read off the image: the routine takes the object's
+  position from the simulator (an idealised localiser). Pan and tilt then encode
+  only where the object is, the same for every object standing on the same spot.
+
+The camera's field of view and image size are settings of the world
+(``WorldSettings.eye_fov_deg``, ``eye_width``, ``eye_height``); the defaults
+below are those of version 0.2 (:data:`FOV_DEG`, :data:`IMAGE_WIDTH` x
+:data:`IMAGE_HEIGHT`), in which the 25 cm cylinder does not fit in the image.
 """
 
 from __future__ import annotations
@@ -51,10 +62,15 @@ HEAD_UP = np.array([0.0, 1.0, 0.0])
 #: Fraction of the measured angular error corrected per cycle by the neck.
 FIXATION_GAIN = 0.9
 #: The fixated points the vision routine can use (see the module docstring).
-FIXATION_MODES: tuple[str, ...] = ("centroid", "base")
+FIXATION_MODES: tuple[str, ...] = ("centroid", "base", "desk")
 #: Image row (pixels from the top, 0..IMAGE_HEIGHT-1) at which ``"base"`` fixation holds the
 #: silhouette's lowest row: 16.5 rows (14 degrees) below the centre.
 BASE_ROW = 40.0
+#: Angle (degrees) below the optical axis at which ``"desk"`` fixation holds the desk point under
+#: the object: the eye is about 12 cm above the desk and 30 cm from the object, so the desk
+#: point is about 22 degrees below the eye's horizon and the top of the 25 cm cylinder about
+#: 23 degrees above it; holding the desk point 22 degrees below the axis centres that span.
+DESK_BELOW_DEG = 22.0
 
 
 @dataclass(frozen=True)
@@ -67,6 +83,11 @@ class EyeFrame:
     roundness: float
     #: (column, row) of the silhouette's lowest row, at the centroid's column; None when empty.
     base_px: tuple[float, float] | None = None
+
+    @property
+    def whole(self) -> bool:
+        """True when the object is in view and its silhouette touches no image border (not cut)."""
+        return whole_in_view(self.mask)
 
 
 def focal_px(height: int = IMAGE_HEIGHT, fov_deg: float = FOV_DEG) -> float:
@@ -92,6 +113,14 @@ def roundness(mask: np.ndarray) -> float:
     return float(min(1.0, 4.0 * np.pi * area / perimeter**2))
 
 
+def whole_in_view(mask: np.ndarray) -> bool:
+    """True when the boolean (H, W) mask has object pixels and none on the image's border."""
+    mask = np.asarray(mask, dtype=bool)
+    if not mask.any():
+        return False
+    return not (mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
+
+
 def centroid(mask: np.ndarray) -> tuple[float, float] | None:
     """(column, row) centroid of the mask in pixels, or None when it is empty."""
     rows, cols = np.nonzero(mask)
@@ -108,6 +137,22 @@ def base_point(mask: np.ndarray) -> tuple[float, float] | None:
     return float(cols.mean()), float(rows.max())
 
 
+def check_camera(fov_deg: float, width: int, height: int) -> None:
+    """Raise InputError unless the eye camera is a field of view in (0, 120) degrees and a size of
+    16 to 1024 pixels each way (whole numbers)."""
+    try:
+        ok = 0.0 < float(fov_deg) < 120.0
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise InputError(f"eye field of view {fov_deg!r} is not allowed; give degrees in (0, 120)")
+    for name, n in (("width", width), ("height", height)):
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 16 <= n <= 1024:
+            raise InputError(
+                f"eye image {name} {n!r} is not allowed; give a whole number of pixels, 16 to 1024"
+            )
+
+
 def check_fixation(mode: str) -> str:
     """Return ``mode`` if it is one of :data:`FIXATION_MODES`, else raise InputError."""
     if mode not in FIXATION_MODES:
@@ -115,9 +160,17 @@ def check_fixation(mode: str) -> str:
     return mode
 
 
-def aim_px(mode: str, width: int = IMAGE_WIDTH, height: int = IMAGE_HEIGHT) -> tuple[float, float]:
-    """(column, row) at which fixation ``mode`` holds its fixated point."""
-    row = BASE_ROW * (height / IMAGE_HEIGHT) if check_fixation(mode) == "base" else (height - 1) / 2
+def aim_px(
+    mode: str, width: int = IMAGE_WIDTH, height: int = IMAGE_HEIGHT, fov_deg: float = FOV_DEG
+) -> tuple[float, float]:
+    """(column, row) at which fixation ``mode`` holds its fixated point (pixels)."""
+    mode = check_fixation(mode)
+    if mode == "base":
+        row = BASE_ROW * (height / IMAGE_HEIGHT)
+    elif mode == "desk":
+        row = (height - 1) / 2 + focal_px(height, fov_deg) * float(np.tan(np.radians(DESK_BELOW_DEG)))
+    else:
+        row = (height - 1) / 2
     return (width - 1) / 2, row
 
 
@@ -126,12 +179,13 @@ def angular_error(
     width: int = IMAGE_WIDTH,
     height: int = IMAGE_HEIGHT,
     aim: tuple[float, float] | None = None,
+    fov_deg: float = FOV_DEG,
 ) -> tuple[float, float]:
     """Angles (rad) by which the eye must turn left (pan) and up (tilt) to bring ``point_px`` to ``aim``.
 
     ``aim`` is a (column, row) pixel position; None means the image centre.
     """
-    f = focal_px(height)
+    f = focal_px(height, fov_deg)
     cx, cy = point_px
     mx, my = (width - 1) / 2, (height - 1) / 2
     ax, ay = aim if aim is not None else (mx, my)

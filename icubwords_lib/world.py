@@ -72,14 +72,25 @@ class WorldSettings:
     neck_max_speed: float = 3.0
     neck_force: float = 20.0
     hand_friction: float = 0.6
-    #: The point the eye fixates: "centroid" or "base" (see :mod:`icubwords_lib.vision`).
+    #: The point the eye fixates: "centroid", "base" or "desk" (see :mod:`icubwords_lib.vision`).
     fixation: str = "centroid"
+    #: The eye camera: vertical field of view (degrees) and image size (pixels).
+    eye_fov_deg: float = vision.FOV_DEG
+    eye_width: int = vision.IMAGE_WIDTH
+    eye_height: int = vision.IMAGE_HEIGHT
 
     def __post_init__(self) -> None:
         vision.check_fixation(self.fixation)
+        vision.check_camera(self.eye_fov_deg, self.eye_width, self.eye_height)
 
 
 DEFAULT_SETTINGS = WorldSettings()
+
+#: An eye camera that keeps every object and probe whole in the image before contact (the default
+#: 40-degree, 64 x 48 camera of version 0.2 cuts the 25 cm cylinder at the top and the bottom):
+#: 70 degrees, 128 x 96 pixels. Measured with desk fixation (docs/sweep.md): pre-contact roundness
+#: sphere 0.896, box 0.762, cylinder 0.377; 60 degrees cuts the rolling cylinder.
+WHOLE_VIEW_EYE: dict[str, float | int] = {"eye_fov_deg": 70.0, "eye_width": 128, "eye_height": 96}
 
 #: Vertical axis of the right shoulder roll in the world frame (x, y), measured from the model.
 SHOULDER_AXIS_XY = (0.0106, -0.1094)
@@ -108,6 +119,8 @@ class Reading:
     tilt_rad: float
     hand_contact_steps: int
     image_centre_offset_px: tuple[float, float] | None
+    #: the object's silhouette is in the eye image and not cut by its border
+    object_whole: bool = False
     info: dict = field(default_factory=dict)
 
 
@@ -235,9 +248,7 @@ class World:
         s, c = self.settings, self.client
         half = [s.desk_size[0] / 2, s.desk_size[1] / 2, 0.02]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
-        vis = p.createVisualShape(
-            p.GEOM_BOX, halfExtents=half, rgbaColor=[0.72, 0.6, 0.45, 1], physicsClientId=c
-        )
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(DESK_RGBA), physicsClientId=c)
         centre = [s.desk_near_edge + half[0], -0.15, s.desk_top - half[2]]
         self.desk = p.createMultiBody(0, col, vis, centre, physicsClientId=c)
         p.changeDynamics(self.desk, -1, lateralFriction=s.desk_friction, physicsClientId=c)
@@ -295,11 +306,12 @@ class World:
         rgba = list(DESK_RGBA) if visible else [0, 0, 0, 0]
         p.changeVisualShape(self.desk, -1, rgbaColor=rgba, physicsClientId=self.client)
 
-    def eye_picture(self, width: int = vision.IMAGE_WIDTH, height: int = vision.IMAGE_HEIGHT) -> np.ndarray:
+    def eye_picture(self, width: int | None = None, height: int | None = None) -> np.ndarray:
         """RGB picture (height, width, 3) uint8 of what the left eye sees, desk included.
 
-        The same camera as :meth:`eye_frame`; for showing only (the measured silhouette
-        comes from :meth:`eye_frame`, which draws the object alone).
+        The same camera as :meth:`eye_frame` (default size: the settings' eye image); for
+        showing only (the measured silhouette comes from :meth:`eye_frame`, which draws the
+        object alone).
         """
         self._set_desk_visible(True)
         try:
@@ -324,13 +336,18 @@ class World:
         rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
         return pos + rot @ vision.EYE_OFFSET, rot @ vision.HEAD_FORWARD, rot @ vision.HEAD_UP
 
-    def eye_frame(
-        self, width: int = vision.IMAGE_WIDTH, height: int = vision.IMAGE_HEIGHT
-    ) -> vision.EyeFrame:
-        """Render the left eye's image and measure the object's silhouette in it."""
+    def eye_frame(self, width: int | None = None, height: int | None = None) -> vision.EyeFrame:
+        """Render the left eye's image and measure the object's silhouette in it.
+
+        ``width`` x ``height`` pixels (default: the settings' eye image, which is the one
+        the sensors are measured on).
+        """
+        s = self.settings
+        width = s.eye_width if width is None else width
+        height = s.eye_height if height is None else height
         eye, fwd, up = self.eye_pose()
         view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist())
-        proj = p.computeProjectionMatrixFOV(vision.FOV_DEG, width / height, vision.NEAR, vision.FAR)
+        proj = p.computeProjectionMatrixFOV(s.eye_fov_deg, width / height, vision.NEAR, vision.FAR)
         _, _, rgb, _, seg = p.getCameraImage(
             width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=self.client
         )
@@ -344,31 +361,54 @@ class World:
             base_px=vision.base_point(mask),
         )
 
+    def _aim(self, mode: str) -> tuple[float, float]:
+        """(column, row) pixel at which fixation ``mode`` holds its point, in this world's eye image."""
+        s = self.settings
+        return vision.aim_px(mode, s.eye_width, s.eye_height, s.eye_fov_deg)
+
+    def _angles_to(self, target: np.ndarray, below: float) -> tuple[float, float]:
+        """Angles (rad) to turn the eye left (pan) and up (tilt) to see world point ``target`` (m)
+        ``below`` rad under the optical axis."""
+        eye, fwd, up = self.eye_pose()
+        left = np.cross(up, fwd)
+        d = target - eye
+        d_pan = math.atan2(float(d @ left), float(d @ fwd))
+        d_tilt = math.atan2(float(d @ up), float(math.hypot(d @ fwd, d @ left))) + below
+        return d_pan, d_tilt
+
+    def _desk_point(self) -> np.ndarray:
+        """World point (m) of the desk under the object's centre now ("desk" fixation's target)."""
+        pos = p.getBasePositionAndOrientation(self.obj, physicsClientId=self.client)[0]
+        return np.array([pos[0], pos[1], self.settings.desk_top])
+
+    def _below_axis(self, mode: str) -> float:
+        """Angle (rad) below the optical axis at which fixation ``mode`` holds its point."""
+        s = self.settings
+        centre_row = self._aim("centroid")[1]
+        return math.atan2(self._aim(mode)[1] - centre_row, vision.focal_px(s.eye_height, s.eye_fov_deg))
+
     def _aim_eye_at_object(self) -> None:
         """Before t = 0: turn the neck so that the eye fixates the object.
 
         Four passes of the same correction the fixation routine uses, computed from the
         object's known position instead of the image (at t = 0 the object may be outside
         the field of view): its centre for ``"centroid"`` fixation, the desk point under
-        its centre, held :data:`vision.BASE_ROW`'s angle below the optical axis, for
-        ``"base"``. ``"base"`` then settles on the image with three passes of the
-        fixation routine itself, so that the first cycle starts fixated.
+        its centre, held the aim row's angle below the optical axis, for ``"base"`` and
+        ``"desk"``. ``"base"`` then settles on the image with three passes of the
+        fixation routine itself, so that the first cycle starts fixated; ``"desk"`` is
+        the same geometric correction at every cycle (see :mod:`icubwords_lib.vision`).
         """
-        base = self.settings.fixation == "base"
+        mode = self.settings.fixation
+        base = mode == "base"
         target = self.object_start.copy()
         below = 0.0
-        if base:
+        if mode in ("base", "desk"):
             target[2] = self.settings.desk_top
-            centre_row = vision.aim_px("centroid")[1]
-            below = math.atan2(vision.aim_px("base")[1] - centre_row, vision.focal_px())
+            below = self._below_axis(mode)
         for _ in range(4):
-            eye, fwd, up = self.eye_pose()
-            left = np.cross(up, fwd)
-            d = target - eye
-            d_pan = math.atan2(float(d @ left), float(d @ fwd))
-            d_tilt = math.atan2(float(d @ up), float(math.hypot(d @ fwd, d @ left))) + below
-            pan = float(np.clip(self._angle(self.j_pan) + d_pan * PAN_SIGN, *self._limits[self.j_pan]))
-            tilt = float(np.clip(self._angle(self.j_tilt) + d_tilt * TILT_SIGN, *self._limits[self.j_tilt]))
+            d_pan, d_tilt = self._angles_to(target, below)
+            pan = float(np.clip(self._angle(self.j_pan) + d_pan, *self._limits[self.j_pan]))
+            tilt = float(np.clip(self._angle(self.j_tilt) + d_tilt, *self._limits[self.j_tilt]))
             p.resetJointState(self.robot, self.j_pan, pan, physicsClientId=self.client)
             p.resetJointState(self.robot, self.j_tilt, tilt, physicsClientId=self.client)
         if base:
@@ -383,14 +423,33 @@ class World:
         self._apply_neck()
 
     def _fixated_point(self, frame: vision.EyeFrame) -> tuple[float, float] | None:
-        """The image point (column, row) the fixation routine holds at its aim, or None."""
-        return frame.base_px if self.settings.fixation == "base" else frame.centroid_px
+        """The image point (column, row) the fixation routine holds at its aim, or None.
+
+        For ``"desk"`` fixation: where the desk point under the object projects in the image.
+        """
+        mode = self.settings.fixation
+        if mode == "desk":
+            s = self.settings
+            d_pan, d_tilt = self._angles_to(self._desk_point(), 0.0)
+            f = vision.focal_px(s.eye_height, s.eye_fov_deg)
+            return (s.eye_width - 1) / 2 - f * math.tan(d_pan), (s.eye_height - 1) / 2 - f * math.tan(d_tilt)
+        return frame.base_px if mode == "base" else frame.centroid_px
 
     def _fixation_targets(self, frame: vision.EyeFrame) -> tuple[float, float]:
-        aim = vision.aim_px(self.settings.fixation)
-        d_pan, d_tilt = vision.angular_error(self._fixated_point(frame), aim=aim)
-        pan = self._angle(self.j_pan) + vision.FIXATION_GAIN * d_pan * PAN_SIGN
-        tilt = self._angle(self.j_tilt) + vision.FIXATION_GAIN * d_tilt * TILT_SIGN
+        """Neck pan and tilt targets (rad) for the next cycle: the proportional visual servo."""
+        s = self.settings
+        if s.fixation == "desk":
+            d_pan, d_tilt = self._angles_to(self._desk_point(), self._below_axis("desk"))
+        else:
+            d_pan, d_tilt = vision.angular_error(
+                self._fixated_point(frame),
+                s.eye_width,
+                s.eye_height,
+                aim=self._aim(s.fixation),
+                fov_deg=s.eye_fov_deg,
+            )
+        pan = self._angle(self.j_pan) + vision.FIXATION_GAIN * d_pan
+        tilt = self._angle(self.j_tilt) + vision.FIXATION_GAIN * d_tilt
         lo_p, hi_p = self._limits[self.j_pan]
         lo_t, hi_t = self._limits[self.j_tilt]
         return float(np.clip(pan, lo_p, hi_p)), float(np.clip(tilt, lo_t, hi_t))
@@ -459,7 +518,7 @@ class World:
         if point is not None:
             self._neck_targets = self._fixation_targets(frame)
             self._apply_neck()
-            aim = vision.aim_px(self.settings.fixation)
+            aim = self._aim(self.settings.fixation)
             off = (point[0] - aim[0], point[1] - aim[1])
         else:
             off = None
@@ -493,6 +552,7 @@ class World:
             tilt_rad=q_t,
             hand_contact_steps=self._contact_steps,
             image_centre_offset_px=off,
+            object_whole=frame.whole,
         )
 
     @property
@@ -540,8 +600,3 @@ class World:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-#: Signs mapping "turn the eye left / up" onto the neck yaw / pitch joints (measured on the model).
-PAN_SIGN = 1.0
-TILT_SIGN = 1.0

@@ -1,0 +1,71 @@
+"""Command ``sweep``: the grid of readings of the protocol, each cell scored against the paper."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .cli_args import positive_int
+from .errors import InputError
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run every reading of the protocol (fixation x NoLing word input x word-less training x
+    training noise: 24 cells) with 10 controllers each, score each cell against the paper's findings,
+    and write sweep.json, sweep.md and sweep_map.png. Finished stages are reused (restartable)."""
+    from .sweep import SweepSettings, cell_cost, grid, run_sweep
+
+    readings = grid()
+    if args.cells:
+        wanted = [c.strip() for c in args.cells.split(",") if c.strip()]
+        known = {r.cell_id: r for r in readings}
+        unknown = [c for c in wanted if c not in known]
+        if unknown:
+            raise InputError(f"unknown cell {unknown[0]!r}; allowed: {', '.join(known)}")
+        readings = [known[c] for c in wanted]
+    if str(args.out) == "":
+        raise InputError("--out must name a folder, not an empty string")
+    settings = SweepSettings(trials=args.trials, replications=args.replications, max_epochs=args.max_epochs)
+    result = run_sweep(
+        args.out,
+        readings,
+        settings,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+    )
+    cost = cell_cost(result)
+    print(
+        f"sweep of {len(result.cells)} cells written to {args.out} in {result.wall_seconds / 60:.1f} min "
+        f"({result.workers}); CPU per training {cost['train_seconds_per_training']:.0f} s, "
+        f"per cell's runs {cost['test_seconds_per_cell']:.0f} s"
+    )
+    choice = result.to_json()["choice"]
+    print(
+        f"default by the rule of docs/sweep.md: {choice.get('default')}; runner-up {choice.get('runner_up')}"
+    )
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``sweep`` command."""
+    s = sub.add_parser(
+        "sweep", help="run the grid of readings of the protocol", description=cmd_sweep.__doc__
+    )
+    s.add_argument("--out", type=Path, required=True, help="output folder")
+    s.add_argument(
+        "--trials", type=positive_int, default=12, help="runs per condition per controller (default 12)"
+    )
+    s.add_argument(
+        "--workers", type=positive_int, default=None, help="local worker processes (default: CPUs)"
+    )
+    s.add_argument(
+        "--scheduler", default=None, help="address of a Dask scheduler (tcp://HOST:PORT): run the tasks there"
+    )
+    s.add_argument(
+        "--replications", type=positive_int, default=10, help="controllers per training (default 10)"
+    )
+    s.add_argument("--max-epochs", type=positive_int, default=None, help="training cap (default: 100,000)")
+    s.add_argument("--cells", default=None, help="comma-separated cell ids (default: the whole grid)")
+    s.add_argument("--no-progress", action="store_true", help="no progress bars")
+    s.set_defaults(func=cmd_sweep)
