@@ -23,8 +23,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if unknown:
             raise InputError(f"unknown cell {unknown[0]!r}; allowed: {', '.join(known)}")
         readings = [known[c] for c in wanted]
-    if str(args.out) == "":
-        raise InputError("--out must name a folder, not an empty string")
     settings = SweepSettings(trials=args.trials, replications=args.replications, max_epochs=args.max_epochs)
     result = run_sweep(
         args.out,
@@ -47,12 +45,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _folder(text: str) -> Path:
+    """An output folder: any non-empty path."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a folder name; give a non-empty path")
+    return Path(text)
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``sweep`` command."""
     s = sub.add_parser(
         "sweep", help="run the grid of readings of the protocol", description=cmd_sweep.__doc__
     )
-    s.add_argument("--out", type=Path, required=True, help="output folder")
+    s.add_argument("--out", type=_folder, required=True, help="output folder")
     s.add_argument(
         "--trials", type=positive_int, default=12, help="runs per condition per controller (default 12)"
     )

@@ -52,7 +52,7 @@ from .experiments import BatterySettings, check_workers, open_loop_trial, trial_
 from .fileio import ensure_writable_dir, save_json, save_npz, save_text
 from .objects import PROBE_OBJECTS, get_object
 from .progress import progress_bar
-from .recording import record_training_set
+from .recording import N_CYCLES, record_training_set
 from .scores import RunRecord, Scores, distances, overall_distance, score_runs
 from .training import (
     TrainingResult,
@@ -167,9 +167,11 @@ class SweepSettings:
     seed: int = 0
     #: cap of the training epochs (None: the recipe's default, 100,000)
     max_epochs: int | None = None
+    #: cycles of every open-loop run (the paper: 30; fewer only to test the machinery quickly)
+    cycles: int = N_CYCLES
 
     def __post_init__(self) -> None:
-        for name, low, high in (("trials", 3, 1000), ("replications", 1, 100)):
+        for name, low, high in (("trials", 3, 1000), ("replications", 1, 100), ("cycles", 2, 1000)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
                 raise InputError(f"{name} {v!r} is not allowed; give a whole number from {low} to {high}")
@@ -304,7 +306,7 @@ def _train_task(task: tuple) -> tuple[TrainingResult, float]:
 
 def _run_task(task: tuple) -> tuple[RunRecord, float]:
     """Worker entry point: one open-loop run of a sweep cell."""
-    kind, controller, index, name, offset, word, roundness_input, params, world, feedback = task
+    kind, controller, index, name, offset, word, roundness_input, params, world, feedback, cycles = task
     t0 = time.perf_counter()
     run = open_loop_trial(
         params,
@@ -312,6 +314,7 @@ def _run_task(task: tuple) -> tuple[RunRecord, float]:
         word=word,
         offset=offset,
         roundness_input=roundness_input,
+        cycles=cycles,
         settings=world,
         word_feedback=feedback,
     )
@@ -341,25 +344,28 @@ def unit_tasks(
     """
     test = reading.battery(settings.trials, settings.seed)
     world = reading.world()
-    feedback = test.noling_word_feedback
     tasks = []
-    for r, params in enumerate(controllers):
+
+    def add(kind: str, r: int, i: int, name: str, offset: tuple[float, float], roundness: bool) -> None:
+        word = get_object(name).word if kind == "ling" else None
+        fb = test.noling_word_feedback
+        tasks.append((kind, r, i, name, offset, word, roundness, controllers[r], world, fb, settings.cycles))
+
+    for r in range(len(controllers)):
         if part == "ling":
             for i in range(settings.trials):
                 name, offset, _ = trial_conditions("ling", r, i, test, world)
-                tasks.append(
-                    ("ling", r, i, name, offset, get_object(name).word, True, params, world, feedback)
-                )
+                add("ling", r, i, name, offset, True)
             continue
         for i in range(settings.trials):
             name, offset, _ = trial_conditions("noling", r, i, test, world)
-            tasks.append(("noling", r, i, name, offset, None, True, params, world, feedback))
-            tasks.append(("noround", r, i, name, offset, None, False, params, world, feedback))
+            add("noling", r, i, name, offset, True)
+            add("noround", r, i, name, offset, False)
         for name in PROBE_OBJECTS:
             for i in range(settings.probe_trials):
                 offset = probe_offset(test, name, r, i)
-                tasks.append(("probe", r, i, name, offset, None, True, params, world, feedback))
-                tasks.append(("probe-noround", r, i, name, offset, None, False, params, world, feedback))
+                add("probe", r, i, name, offset, True)
+                add("probe-noround", r, i, name, offset, False)
     return tasks
 
 

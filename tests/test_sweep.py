@@ -1,0 +1,174 @@
+"""The sweep of readings: restart, identical results on a Dask cluster, readings and the rule."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from icubwords_lib.cli import main
+from icubwords_lib.errors import InputError
+from icubwords_lib.scores import Scores
+from icubwords_lib.sweep import (
+    Cell,
+    PaperReading,
+    SweepSettings,
+    choose_default,
+    grid,
+    load_sweep,
+    rank,
+    run_sweep,
+)
+
+#: Tiny but complete: one controller, 20 epochs, 3 runs per condition of 8 cycles (contact at 6).
+TINY = SweepSettings(trials=3, replications=1, max_epochs=20, cycles=8)
+CELLS = [PaperReading("desk", "zero", False, 0.0), PaperReading("desk", "feedback", False, 0.0)]
+
+
+def _cells(path) -> list[dict]:
+    """The cells of a sweep.json without their timings."""
+    cells = json.loads((path / "sweep.json").read_text())["cells"]
+    for c in cells:
+        c.pop("seconds")
+    return cells
+
+
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep")
+    result = run_sweep(out, CELLS, TINY, workers=1, progress=False, log=lambda s: None)
+    return out, result
+
+
+def test_grid_has_24_readings_with_shared_trainings():
+    readings = grid()
+    assert len(readings) == 24 and len({r.cell_id for r in readings}) == 24
+    assert len({r.training_id for r in readings}) == 12
+    assert sum(not r.beyond_paper for r in readings) == 6
+
+
+def test_sweep_writes_the_documented_json(local_run):
+    out, result = local_run
+    data = load_sweep(out / "sweep.json")
+    assert [c["reading"] for c in data["cells"]] == [r.to_json() for r in CELLS]
+    for c in data["cells"]:
+        assert set(c["reading"]) == {"fixation", "noling_word", "wordless_training", "input_noise"}
+        s = c["scores"]
+        for k in ("ling", "noling", "touch_noling", "named_before_contact", "switch_after_contact"):
+            assert 0.0 <= s[k] <= 1.0
+        assert set(s["probes"]) == {"rolling-cylinder", "sliding-cylinder", "fixed-box"}
+        # 1 controller x 1 run per probe (trials // 3)
+        assert all(sum(v) == 1 for v in s["probes"].values())
+    assert (out / "sweep.md").read_text().count("| `desk-given-noise0-") == 2
+    assert (out / "sweep_map.png").stat().st_size > 1000
+    # the two cells share their training and their Ling runs
+    assert sorted(p.name for p in (out / "train").iterdir()) == ["desk-given-noise0.npz"]
+    assert (out / "cells" / "desk-given-noise0-ling.npz").is_file()
+    assert Cell.from_json(data["cells"][0]).scores == result.cells[0].scores
+
+
+def test_a_half_finished_sweep_is_finished_and_damaged_files_are_redone(local_run, tmp_path):
+    out, _ = local_run
+    before = _cells(out)
+    train = out / "train" / "desk-given-noise0.npz"
+    train_mtime = train.stat().st_mtime_ns
+    kept = out / "cells" / "desk-given-noise0-ling.npz"
+    kept_mtime = kept.stat().st_mtime_ns
+    (out / "cells" / "desk-given-noise0-zero.npz").unlink()  # not run yet
+    (out / "cells" / "desk-given-noise0-feedback.npz").write_bytes(b"damaged")  # interrupted badly
+    (out / "sweep.json").unlink()
+    run_sweep(out, CELLS, TINY, workers=1, progress=False, log=lambda s: None)
+    assert _cells(out) == before
+    assert train.stat().st_mtime_ns == train_mtime  # reused, not retrained
+    assert kept.stat().st_mtime_ns == kept_mtime
+    assert not [p for p in out.rglob("*") if ".tmp" in p.name]  # no temporary file left behind
+
+
+def test_other_settings_are_not_reused(local_run, tmp_path):
+    out, _ = local_run
+    other = SweepSettings(trials=4, replications=1, max_epochs=20, cycles=8)
+    result = run_sweep(out, CELLS[:1], other, workers=1, progress=False, log=lambda s: None)
+    assert sum(result.cells[0].scores.probes["fixed-box"]) == 1  # 4 // 3 runs per probe
+    assert json.loads((out / "sweep.json").read_text())["settings"]["trials"] == 4
+
+
+def test_two_workers_give_the_same_cells(local_run, tmp_path):
+    out, _ = local_run
+    run_sweep(tmp_path, CELLS, TINY, workers=2, progress=False, log=lambda s: None)
+    assert _cells(tmp_path) == _cells_of(out)
+
+
+def _cells_of(out):
+    # the module's run, whatever later tests wrote into sweep.json
+    run_sweep(out, CELLS, TINY, workers=1, progress=False, log=lambda s: None)
+    return _cells(out)
+
+
+def test_a_dask_cluster_gives_the_same_cells(local_run, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    out, _ = local_run
+    with distributed.LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
+        run_sweep(tmp_path, CELLS, TINY, scheduler=cluster.scheduler_address, progress=False, log=lambda s: None)
+    data = json.loads((tmp_path / "sweep.json").read_text())
+    assert data["workers"].startswith("Dask scheduler tcp://")
+    assert _cells(tmp_path) == _cells_of(out)
+
+
+def _cell(fixation, word, wordless, noise, distance_scores):
+    ling, probes = distance_scores
+    s = Scores(
+        ling=ling,
+        noling=ling,
+        touch_noling=1.0,
+        named_before_contact=1 / 3,
+        switch_after_contact=2 / 3,
+        probes={"rolling-cylinder": probes, "sliding-cylinder": (0, 1, 0), "fixed-box": (0, 0, 1)},
+        probes_no_roundness={},
+        roundness_dip=1.0,
+    )
+    return Cell(PaperReading(fixation, word, wordless, noise), s, (1,), (True,), 0.0, 0.0)
+
+
+def test_the_rule_prefers_the_text_in_a_tie_and_keeps_readings_beyond_the_paper_apart():
+    close = _cell("centroid", "feedback", False, 0.0, (1.0, (1, 0, 0)))
+    tied = _cell("desk", "zero", False, 0.0, (0.99, (1, 0, 0)))  # distance 0.0025 larger: a tie
+    worse = _cell("base", "zero", False, 0.0, (0.5, (1, 0, 0)))
+    beyond = _cell("desk", "zero", True, 0.0, (1.0, (1, 0, 0)))
+    assert [c.reading for c in rank([close, tied, worse])][:2] == [tied.reading, close.reading]
+    choice = choose_default([close, tied, worse, beyond])
+    assert choice["default"] == "desk-given-noise0-zero"
+    assert choice["runner_up"] == "centroid-given-noise0-feedback"
+    assert choice["closest_overall"] == "desk-wordless-noise0-zero"
+    far = _cell("desk", "zero", False, 0.0, (0.5, (0, 1, 0)))
+    assert choose_default([close, far])["default"] == "centroid-given-noise0-feedback"
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"fixation": "eye"}, {"noling_word": "none"}, {"wordless_training": 1}, {"input_noise": -0.1}],
+)
+def test_bad_readings_are_refused(kwargs):
+    with pytest.raises(InputError):
+        PaperReading(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["sweep", "--out", "X", "--cells", "desk-given-noise0-nothing"],
+        ["sweep", "--out", "", "--trials", "3"],
+        ["sweep", "--out", "X", "--trials", "2"],
+        ["sweep", "--out", "X", "--trials", "0"],
+    ],
+)
+def test_bad_sweep_command_lines_exit_2(argv, tmp_path, capsys):
+    os.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main(argv))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "error" in err
+    assert not (tmp_path / "X").exists()
