@@ -36,11 +36,15 @@ import numpy as np
 
 from icubwords_lib.analysis import probe_runs, word_runs
 from icubwords_lib.bptt import forward_closed_loop
-from icubwords_lib.cli_experiments import load_controller_list
 from icubwords_lib.experiments import open_loop_trial
 from icubwords_lib.network import initial_hidden, step, unstack_params
 from icubwords_lib.objects import PROBE_OBJECTS, TRAINING_OBJECTS, get_object
-from icubwords_lib.training import TrainingSettings, load_training_set, train_replications
+from icubwords_lib.training import (
+    TrainingSettings,
+    load_controller_list,
+    load_training_set,
+    train_replications,
+)
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
 
 SHOULDER = 0

@@ -22,7 +22,7 @@ through :func:`icubwords_lib.experiments.open_loop_trial`.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -34,15 +34,96 @@ from .experiments import (
     run_tasks,
 )
 from .objects import PROBE_OBJECTS, ROLLING_CYLINDER, TRAINING_OBJECTS, ObjectSpec
-from .world import DEFAULT_SETTINGS, WorldSettings
+from .results import HiddenStates, LabelRun, ProbeRun, StaticCues
+from .world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSettings
+
+
+def best_in_generalisation(rates: Mapping[str, Sequence[float]]) -> int:
+    """Index of the controller best in the generalisation tests (see the module docstring).
+
+    ``rates``: success rates per controller, shape (R,), of at least ``position``, ``size``
+    and ``noling``.
+    """
+    gen = (np.asarray(rates["position"], float) + np.asarray(rates["size"], float)) / 2
+    noling = np.asarray(rates["noling"], float)
+    order = sorted(range(len(gen)), key=lambda r: (-gen[r], -noling[r], r))
+    return int(order[0])
 
 
 def choose_analysis_controller(battery: BatteryResult) -> int:
     """Index of the controller best in the generalisation tests (see the module docstring)."""
-    gen = (battery.rates("position") + battery.rates("size")) / 2
-    noling = battery.rates("noling")
-    order = sorted(range(len(gen)), key=lambda r: (-gen[r], -noling[r], r))
-    return int(order[0])
+    return best_in_generalisation({c: battery.rates(c) for c in ("position", "size", "noling")})
+
+
+def spearman(a: Sequence[float], b: Sequence[float]) -> float:
+    """Spearman rank correlation of two sequences of equal length (ties get average ranks); NaN if
+    either is constant."""
+
+    def rank(x: np.ndarray) -> np.ndarray:
+        order = np.argsort(x, kind="stable")
+        r = np.empty(len(x))
+        r[order] = np.arange(len(x))
+        for v in np.unique(x):  # average ranks of ties
+            r[x == v] = r[x == v].mean()
+        return r
+
+    ra, rb = rank(np.asarray(a, float)), rank(np.asarray(b, float))
+    if ra.std() == 0 or rb.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(ra, rb)[0, 1])
+
+
+def static_cues(training_set: np.ndarray) -> StaticCues:
+    """The sensor values at t = 0 of the three recorded sequences of a (6, T, 8) training set.
+
+    What a network can name the objects by before the arm has touched anything.
+    """
+    ts = np.asarray(training_set, dtype=float)
+    tilt = {n: float(ts[i, 0, SENSOR_NAMES.index("neck_tilt")]) for i, n in enumerate(TRAINING_OBJECTS)}
+    rnd = {n: float(ts[i, 0, SENSOR_NAMES.index("roundness")]) for i, n in enumerate(TRAINING_OBJECTS)}
+    return StaticCues(tilt, rnd, max(tilt.values()) - min(tilt.values()))
+
+
+def label_run(run: OpenLoopTrial) -> LabelRun:
+    """The labels of one no-word run: over time, around contact, and the roundness prediction."""
+    track = run.label_track
+    k = run.trial.first_contact
+    pred = run.outputs[:, SENSOR_NAMES.index("roundness")]
+    contact: dict = {}
+    if k is not None:
+        contact = {
+            "labels_after_contact": tuple(track[k : min(len(track), k + 5)]),
+            "roundness_prediction_before_contact": float(np.mean(pred[max(0, k - 3) : k])) if k else None,
+            "roundness_prediction_min_after_contact": float(np.min(pred[k : k + 6])),
+        }
+    return LabelRun(
+        label_track=tuple(track),
+        first_contact_s=run.trial.first_contact_s,
+        final_label=run.label,
+        start_label=track[0],
+        **contact,
+    )
+
+
+def probe_run(run: OpenLoopTrial) -> ProbeRun:
+    """One Figure 8 run as its label, final word outputs, labels over time and first contact."""
+    return ProbeRun(
+        label=run.label,
+        final_words=tuple(float(v) for v in run.word_outputs[-1]),
+        label_track=tuple(run.label_track),
+        first_contact_s=run.trial.first_contact_s,
+    )
+
+
+def hidden_states_summary(hidden: Mapping) -> HiddenStates:
+    """The numbers of :func:`hidden_trajectories` that go into the results."""
+    return HiddenStates(
+        explained_variance=tuple(float(v) for v in hidden["explained_variance"]),
+        separation=tuple(float(v) for v in hidden["separation"]),
+        first_contact=tuple(hidden["first_contact"]),
+        separation_before_contact=hidden["separation_before_contact"],
+        separation_after_contact=hidden["separation_after_contact"],
+    )
 
 
 def word_runs(
@@ -122,8 +203,7 @@ def map_object(angle_deg: float, mass: float) -> ObjectSpec:
 def _map_task(task: tuple) -> tuple[int, int, int, float]:
     i, j, angle, mass, params, settings = task
     trial = open_loop_trial(params, map_object(angle, mass), word=None, settings=settings)
-    moved = float(np.linalg.norm(trial.trial.object_xyz[-1, :2] - trial.trial.object_xyz[0, :2]))
-    return i, j, trial.label, moved
+    return i, j, trial.label, float(trial.trial.displacement[-1])
 
 
 def meaning_map(

@@ -7,26 +7,18 @@ import json
 import sys
 from pathlib import Path
 
+from . import analysis, experiments, pipeline
 from .cli_args import nonneg_int, positive_int
 from .errors import InputError
 from .fileio import ensure_writable_dir, save_json
+from .plots_experiments import battery_table, figure6_of, probe_table_text
 from .progress import progress_bar
-
-
-def load_controller_list(path: Path) -> tuple[list[dict], object]:
-    """Load a controllers file and split it into one parameter dict per controller."""
-    from .network import unstack_params  # noqa: PLC0415
-    from .training import load_controllers  # noqa: PLC0415
-
-    result = load_controllers(path)
-    n = result.params["w_hx"].shape[0]
-    return [unstack_params(result.params, r) for r in range(n)], result
+from .results import Generalization
+from .training import load_controller_list
 
 
 def cmd_test(args: argparse.Namespace) -> int:
     """Run the four conditions (Ling, NoLing, position, size) for every controller; draw Figure 6."""
-    from . import experiments, pipeline  # noqa: PLC0415
-
     out = ensure_writable_dir(args.out)
     workers = experiments.check_workers(args.workers)
     controllers, training = load_controller_list(args.controllers)
@@ -37,16 +29,15 @@ def cmd_test(args: argparse.Namespace) -> int:
         battery = experiments.run_battery(controllers, test, workers=workers, progress=bar.update)
     summary = experiments.battery_summary(battery)
     save_json(out / "battery.json", summary)
-    pipeline.draw_figure6(summary, out / "fig6_generalization.png")
-    print(pipeline.battery_table(summary, getattr(training, "epochs", None)))
+    gen = Generalization.from_battery_summary(summary)
+    figure6_of(gen, out / "fig6_generalization.png")
+    print(battery_table(gen, training.epochs))
     print(f"wrote {out / 'battery.json'} and {out / 'fig6_generalization.png'}")
     return 0
 
 
 def cmd_probe(args: argparse.Namespace) -> int:
     """Figures 7 and 8 for one controller, the probe table for all, the meaning map and hidden states."""
-    from . import experiments, pipeline  # noqa: PLC0415
-
     out = ensure_writable_dir(args.out)
     workers = experiments.check_workers(args.workers)
     controllers, _ = load_controller_list(args.controllers)
@@ -61,7 +52,13 @@ def cmd_probe(args: argparse.Namespace) -> int:
             summary = json.loads(Path(args.battery).read_text())
         except (OSError, ValueError) as exc:
             raise InputError(f"battery file {str(args.battery)!r} cannot be read as JSON ({exc})") from None
-        analysis_controller = pipeline.analysis_controller_from_summary(summary)
+        try:
+            rates = Generalization.from_battery_summary(summary).rates
+        except (KeyError, TypeError, AttributeError) as exc:
+            raise InputError(
+                f"battery file {str(args.battery)!r} is not a battery.json written by 'test' (no {exc})"
+            ) from None
+        analysis_controller = analysis.best_in_generalisation(rates)
     else:
         raise InputError("say which controller to analyse: --controller I, or --battery FILE from 'test'")
     test = experiments.BatterySettings(seed=args.seed)
@@ -74,13 +71,11 @@ def cmd_probe(args: argparse.Namespace) -> int:
         workers=workers,
         show_progress=not args.no_progress,
     )
-    save_json(out / "probes.json", result)
+    save_json(out / "probes.json", result.to_json())
     print(f"analysis controller: {analysis_controller}")
-    for name, info in result["probes"].items():
-        print(f"{name:18s} label {info['label']}")
-    from .plots_experiments import probe_table_text  # noqa: PLC0415
-
-    print(probe_table_text(result["probe_statistics"]))
+    for name, info in result.probes.items():
+        print(f"{name:18s} label {info.label}")
+    print(probe_table_text(result.probe_statistics))
     print(f"wrote {out / 'probes.json'} and the figures into {out}", file=sys.stderr)
     return 0
 

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from .cli_args import positive_int
+from .pipeline import ReproduceSettings, reproduce, results_world
 from .vision import FIXATION_MODES
 from .world import DEFAULT_SETTINGS
 
@@ -15,8 +16,6 @@ from .world import DEFAULT_SETTINGS
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Record, train 10 replications, run the 4 x 100-trial battery, the meaning analysis and the
     probes; write every figure, results.json and REPRODUCTION.md. Finished stages are reused."""
-    from .pipeline import ReproduceSettings, reproduce, results_world  # noqa: PLC0415
-
     world = results_world(args.out)  # the world the folder was made in, else the default world
     if args.fixation is not None:
         world = dataclasses.replace(world, fixation=args.fixation)
@@ -30,8 +29,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         f"{time.perf_counter() - t0:.0f} s (stage times in results.json)"
     )
     print(
-        f"analysis controller {results['analysis_controller']}; probe labels: "
-        + ", ".join(f"{k} {v['label']}" for k, v in results["probes"].items())
+        f"analysis controller {results.meaning.analysis_controller}; probe labels: "
+        + ", ".join(f"{k} {v.label}" for k, v in results.meaning.probes.items())
     )
     return 0
 

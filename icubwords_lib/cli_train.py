@@ -131,8 +131,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'rep':>3} {'epochs':>7} {'conv':>5} {'E':>10} {'SSE':>10} {'MSE':>10} {'max|err|':>9}")
     for row in result.summary_rows():
         print(
-            f"{row['replication']:>3} {row['epochs']:>7} {'yes' if row['converged'] else 'no':>5} "
-            f"{row['E']:>10.3g} {row['sse']:>10.3g} {row['mse']:>10.3g} {row['max_abs']:>9.3g}"
+            f"{row.index:>3} {row.epochs:>7} {'yes' if row.converged else 'no':>5} "
+            f"{row.E:>10.3g} {row.sse:>10.3g} {row.mse:>10.3g} {row.max_abs_error:>9.3g}"
         )
     print(f"wrote {ctrl} and {fig}")
     return 0

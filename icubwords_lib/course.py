@@ -15,6 +15,7 @@ import hashlib
 import json
 import os
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -25,9 +26,13 @@ if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.b
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import plots_world, vision  # noqa: E402
+from . import pipeline, plots_world, vision  # noqa: E402
+from .analysis import spearman  # noqa: E402
+from .experiments import CONDITIONS  # noqa: E402
 from .objects import OBJECT_NAMES, TRAINING_OBJECTS  # noqa: E402
 from .recording import N_CYCLES, Trial, run_trial, scripted_targets  # noqa: E402
+from .results import MeaningMap, ReproduceSettings, Results  # noqa: E402
+from .training import Replication, TrainingResult, load_controller_list, load_training_set  # noqa: E402
 from .world import DEFAULT_SETTINGS, SENSOR_NAMES, World  # noqa: E402
 
 #: Picture size (width, height) in pixels of the viewer frames the notebooks record.
@@ -345,51 +350,57 @@ def _quick_from_env() -> bool:
     return os.environ.get(QUICK_ENV, "").strip().lower() in ("1", "true", "yes", "on")
 
 
-def load_results(quick: bool | None = None) -> dict:
-    """Run or reuse the reproduction in :func:`results_dir` and return its results.
+@dataclass(frozen=True)
+class CourseRun:
+    """A results folder as the notebooks use it: the results, the controllers and the folder."""
+
+    results: Results
+    controllers: list[dict[str, np.ndarray]]  #: one parameter dict per replication
+    training: TrainingResult
+    folder: Path
+
+    @property
+    def analysis_params(self) -> dict[str, np.ndarray]:
+        """The analysis controller's parameters (the best in the position and size tests)."""
+        return self.controllers[self.results.meaning.analysis_controller]
+
+
+def load_results(quick: bool | None = None) -> CourseRun:
+    """Run or reuse the reproduction in :func:`results_dir` and return it.
 
     ``quick``: None reads ``$ICUBWORDS_COURSE_QUICK`` (default: the full settings); True uses
     :meth:`ReproduceSettings.quick_settings`. Every finished stage is reused, so this only
-    computes what is missing. Returns the parsed ``results.json`` plus ``"controllers"`` (one
-    parameter dict per replication), ``"training_result"`` (the loaded
-    :class:`~icubwords_lib.training.TrainingResult`) and ``"dir"`` (the folder, a Path).
+    computes what is missing.
     """
-    from . import pipeline
-    from .cli_experiments import load_controller_list
-
     if quick is None:
         quick = _quick_from_env()
     out = results_dir()
     world = pipeline.results_world(out)
-    settings = (
-        pipeline.ReproduceSettings.quick_settings(world) if quick else pipeline.ReproduceSettings(world=world)
-    )
+    settings = ReproduceSettings.quick_settings(world) if quick else ReproduceSettings(world=world)
     pipeline.reproduce(out, settings, workers=None, show_progress=False, log=lambda _msg: None)
-    results = json.loads((out / "results.json").read_text())
+    results = Results.from_json(json.loads((out / "results.json").read_text()))
     controllers, training = load_controller_list(out / "controllers.npz")
-    return {**results, "controllers": controllers, "training_result": training, "dir": out}
+    return CourseRun(results, controllers, training, out)
 
 
-def results_banner(results: dict) -> str:
+def results_banner(results: Results) -> str:
     """One line saying which run the results come from (QUICK RUN: not the reproduction)."""
-    n = len(results["training"]["replications"])
-    trials = results["generalization"]["test_settings"]["trials"]
+    n = len(results.training.replications)
+    trials = results.generalization.test_settings.trials
     head = f"{n} controllers, {trials} open-loop trials per condition and controller"
-    return f"{head}. {results['note']}" if results.get("quick") else f"{head} (full run)."
+    return f"{head}. {results.note}" if results.quick else f"{head} (full run)."
 
 
-def load_course_training_set(results: dict) -> np.ndarray:
-    """The (6, 30, 8) training set the results' controllers were trained on."""
-    from .training import load_training_set
-
-    return load_training_set(Path(results["dir"]) / "training_set.npz")
+def load_course_training_set(run: CourseRun) -> np.ndarray:
+    """The (6, 30, 8) training set the run's controllers were trained on."""
+    return load_training_set(run.folder / "training_set.npz")
 
 
-def show_result_image(results: dict, name: str, width: int = 800):
+def show_result_image(run: CourseRun, name: str, width: int = 800):
     """An IPython Image of a figure file of the results folder (e.g. ``"fig5_training.png"``)."""
     from IPython.display import Image
 
-    return Image(filename=str(Path(results["dir"]) / name), width=width)
+    return Image(filename=str(run.folder / name), width=width)
 
 
 # ---------------------------------------------------------------- 02: network and BPTT
@@ -420,13 +431,12 @@ def training_log(result, every: int = 2000, replication: int = 0) -> str:
     return "\n".join(lines)
 
 
-def _fit_rows(rows: Sequence[dict]) -> str:
+def _fit_rows(rows: Sequence[Replication]) -> str:
     lines = [f"{'rep':>3}{'epochs':>8}{'converged':>11}{'E':>12}{'SSE':>10}{'max err':>9}{'fits':>6}"]
     for r in rows:
-        fits = "yes" if r["max_abs"] <= 0.1 else "no"
         lines.append(
-            f"{r['replication']:>3d}{r['epochs']:>8d}{'yes' if r['converged'] else 'no':>11}"
-            f"{r['E']:>12.3e}{r['sse']:>10.3f}{r['max_abs']:>9.3f}{fits:>6}"
+            f"{r.index:>3d}{r.epochs:>8d}{'yes' if r.converged else 'no':>11}"
+            f"{r.E:>12.3e}{r.sse:>10.3f}{r.max_abs_error:>9.3f}{'yes' if r.fits() else 'no':>6}"
         )
     return "\n".join(lines)
 
@@ -436,20 +446,9 @@ def fit_table(result) -> str:
     return _fit_rows(result.summary_rows())
 
 
-def replication_summary(results: dict) -> str:
-    """:func:`fit_table` for the replications of the results folder (from ``results.json``)."""
-    rows = [
-        {
-            "replication": r["index"],
-            "epochs": r["epochs"],
-            "converged": r["converged"],
-            "E": r["E"],
-            "sse": r["sse"],
-            "max_abs": r["max_abs_error"],
-        }
-        for r in results["training"]["replications"]
-    ]
-    return _fit_rows(rows)
+def replication_summary(results: Results) -> str:
+    """:func:`fit_table` for the replications of a results folder (from ``results.json``)."""
+    return _fit_rows(results.training.replications)
 
 
 def saturation_report(params: dict[str, np.ndarray], training_set: np.ndarray) -> str:
@@ -605,39 +604,26 @@ def conditions_table(condition: str, controller: int = 0, n: int = 6, test=None)
     return "\n".join(lines)
 
 
-def replication_table(results: dict) -> str:
+def replication_table(results: Results) -> str:
     """Success (%) per replication and condition, with the epochs of training."""
-    from .experiments import CONDITIONS
-
-    g = results["generalization"]
-    reps = results["training"]["replications"]
+    g = results.generalization.rates
     lines = [f"{'rep':>3}{'epochs':>8}" + "".join(f"{c:>10}" for c in CONDITIONS)]
-    for r, rep in enumerate(reps):
-        lines.append(f"{r:>3}{rep['epochs']:>8d}" + "".join(f"{100 * g[c][r]:>9.0f}%" for c in CONDITIONS))
+    for r, rep in enumerate(results.training.replications):
+        lines.append(f"{r:>3}{rep.epochs:>8d}" + "".join(f"{100 * g[c][r]:>9.0f}%" for c in CONDITIONS))
     lines.append(f"{'mean':>11}" + "".join(f"{100 * np.mean(g[c]):>9.1f}%" for c in CONDITIONS))
     lines.append(f"{'sd':>11}" + "".join(f"{100 * np.std(g[c]):>9.1f}%" for c in CONDITIONS))
     return "\n".join(lines)
 
 
-def _ranks(x: np.ndarray) -> np.ndarray:
-    order = np.argsort(x, kind="stable")
-    r = np.empty(len(x))
-    r[order] = np.arange(len(x))
-    for v in np.unique(x):  # average ranks of ties
-        r[x == v] = r[x == v].mean()
-    return r
-
-
-def speed_vs_success(results: dict, condition: str = "position") -> str:
+def speed_vs_success(results: Results, condition: str = "position") -> str:
     """Are the worst and best replications in ``condition`` the slowest and fastest to train?"""
-    epochs = np.array([r["epochs"] for r in results["training"]["replications"]], dtype=float)
-    rates = np.array(results["generalization"][condition], dtype=float)
+    epochs = results.training.epochs.astype(float)
+    rates = np.array(results.generalization.rates[condition], dtype=float)
     worst = np.flatnonzero(rates == rates.min()).tolist()
     best = np.flatnonzero(rates == rates.max()).tolist()
     slow = np.flatnonzero(epochs == epochs.max()).tolist()
     fast = np.flatnonzero(epochs == epochs.min()).tolist()
-    ra, rb = _ranks(epochs), _ranks(rates)
-    rho = float("nan") if ra.std() == 0 or rb.std() == 0 else float(np.corrcoef(ra, rb)[0, 1])
+    rho = spearman(epochs, rates)
     return "\n".join(
         [
             f"slowest to train: {slow} ({int(epochs.max())} epochs); "
@@ -723,95 +709,76 @@ def check_success_fn(fn: object) -> bool:
     return _verdict(True, "a label alone is not enough: all three outputs must be within 0.1", "")
 
 
-def lowest_condition(results: dict) -> list[str]:
+def lowest_condition(results: Results) -> list[str]:
     """The condition(s) with the lowest mean success over the controllers."""
-    from .experiments import CONDITIONS
-
-    means = {c: float(np.mean(results["generalization"][c])) for c in CONDITIONS}
+    means = {c: results.generalization.mean(c) for c in CONDITIONS}
     low = min(means.values())
     return [c for c, v in means.items() if v == low]
 
 
-def check_lowest_condition(answer: object, results: dict) -> bool:
+def check_lowest_condition(answer: object, results: Results) -> bool:
     """Exercise 3.2: which condition has the lowest mean success rate over the controllers?"""
-    from .experiments import CONDITIONS
-
     truth = lowest_condition(results)
     if not isinstance(answer, str) or answer.strip().lower() not in CONDITIONS:
         return _verdict(False, "", f"set `answer` to one of {', '.join(map(repr, CONDITIONS))}")
-    mean = 100 * float(np.mean(results["generalization"][truth[0]]))
+    mean = 100 * results.generalization.mean(truth[0])
     return _verdict(
         answer.strip().lower() in truth,
         f"{' and '.join(truth)}: {mean:.1f} % on average",
-        "average results['generalization'][condition] over the controllers, for each condition",
+        "average results.generalization.rates[condition] over the controllers, for each condition",
     )
 
 
 # ---------------------------------------------------------------- 04: what the words mean
-def analysis_params(results: dict) -> dict[str, np.ndarray]:
-    """The analysis controller's parameters (the best in the position and size tests)."""
-    return results["controllers"][int(results["analysis_controller"])]
-
-
-def label_track(run) -> list[int]:
-    """The label (1-3, the largest word output) at every cycle of an open-loop run."""
-    return [int(v) + 1 for v in np.argmax(run.word_outputs, axis=1)]
-
-
 def label_tracks_text(runs: dict) -> str:
     """Per run: first contact (s), the label at every cycle as a string of digits, the final label."""
     lines = []
     for name, run in runs.items():
         k = run.trial.first_contact
         fc = "never" if k is None else f"{run.trial.t[k]:.1f} s"
-        track = "".join(map(str, label_track(run)))
+        track = "".join(map(str, run.label_track))
         lines.append(f"{name:<17} contact {fc:>6}  labels {track}  final {run.label}")
     return "\n".join(lines)
 
 
-def hidden_report(results: dict) -> str:
+def hidden_report(results: Results) -> str:
     """The hidden-state numbers of the results: explained variance and separation before/after contact."""
-    h = results["hidden_states"]
-    ev = h["explained_variance"]
+    h = results.meaning.hidden_states
+    ev = h.explained_variance
     return "\n".join(
         [
             f"variance explained by PC1, PC2: {100 * ev[0]:.0f} %, {100 * ev[1]:.0f} %",
-            f"first contact (cycle) sphere, box, cylinder: {h['first_contact']}",
+            f"first contact (cycle) sphere, box, cylinder: {list(h.first_contact)}",
             f"largest smallest-distance between objects before first contact: "
-            f"{h['separation_before_contact']:.3f}",
+            f"{h.separation_before_contact:.3f}",
             f"largest smallest-distance between objects from first contact on:  "
-            f"{h['separation_after_contact']:.3f}",
+            f"{h.separation_after_contact:.3f}",
         ]
     )
 
 
-def static_cues_text(results: dict) -> str:
+def static_cues_text(results: Results) -> str:
     """What tells the training objects apart at t = 0, before the arm moves: neck tilt and roundness."""
-    cues = results.get("static_cues") or {}
-    if not cues:
-        return "these results hold no static cues (made before version 0.2.0): rerun the reproduction"
-    fixation = results.get("settings", {}).get("world", {}).get("fixation", "centroid")
+    cues, fixation = results.static_cues, results.settings.world.fixation
     lines = [f"{'object':<9} {'neck tilt':>9} {'roundness':>9}   (t = 0, {fixation} fixation)"]
     for name in TRAINING_OBJECTS:
-        lines.append(f"{name:<9} {cues['neck_tilt'][name]:9.3f} {cues['roundness'][name]:9.3f}")
-    lines.append(f"spread of the tilt (max - min): {cues['tilt_spread']:.3f}")
+        lines.append(f"{name:<9} {cues.neck_tilt[name]:9.3f} {cues.roundness[name]:9.3f}")
+    lines.append(f"spread of the tilt (max - min): {cues.tilt_spread:.3f}")
     return "\n".join(lines)
 
 
-def touch_table(results: dict) -> str:
+def touch_table(results: Results) -> str:
     """How often the hand touched the object in the open-loop battery (%), per condition and object.
 
-    The mean over the controllers, and the analysis controller's own rate (``*``).
+    The mean over the controllers, and the analysis controller's own rate.
     """
-    g = results["generalization"]
-    if "touched" not in g:
-        return "these results hold no touch counts (made before version 0.2.0): rerun the reproduction"
-    a = int(results["analysis_controller"])
+    g = results.generalization
+    a = results.meaning.analysis_controller
     lines = [
         f"{'condition':<9} {'all':>5} " + " ".join(f"{n:>9}" for n in TRAINING_OBJECTS) + f"   controller {a}"
     ]
-    for c, rates in g["touched"].items():
-        by = g["touched_by_object"][c]
+    for c, rates in g.touched.items():
+        by = g.touched_by_object[c]
         row = f"{c:<9} {100 * np.mean(rates):4.0f}% " + " ".join(
             f"{100 * np.mean(by[n]):8.0f}%" for n in TRAINING_OBJECTS
         )
@@ -824,41 +791,37 @@ def touch_table(results: dict) -> str:
 VARIANT_DIR = "base-fixation"
 
 
-def load_variant(results: dict, name: str = VARIANT_DIR) -> dict | None:
-    """The ``results.json`` of a variant run stored in ``<results folder>/<name>``, or None if absent."""
-    path = Path(results["dir"]) / name / "results.json"
+def load_variant(run: CourseRun, name: str = VARIANT_DIR) -> Results | None:
+    """The results of a variant run stored in ``<results folder>/<name>``, or None if absent."""
+    path = run.folder / name / "results.json"
     if not path.is_file():
         return None
-    return json.loads(path.read_text())
+    return Results.from_json(json.loads(path.read_text()))
 
 
-def fixation_comparison_text(results: dict, variant: dict | None) -> str:
+def fixation_comparison_text(run: CourseRun, variant: Results | None) -> str:
     """The default run next to a variant run (e.g. base fixation): training, battery, reach, labels."""
     if variant is None:
         return (
-            f"no variant run found in {Path(results['dir']) / VARIANT_DIR}; make it with\n"
-            f"  python -m icubwords_lib reproduce --fixation base --out {Path(results['dir']) / VARIANT_DIR}"
+            f"no variant run found in {run.folder / VARIANT_DIR}; make it with\n"
+            f"  python -m icubwords_lib reproduce --fixation base --out {run.folder / VARIANT_DIR}"
         )
 
-    def column(r: dict) -> list[str]:
-        eps = np.array([rep["epochs"] for rep in r["training"]["replications"]])
-        conv = sum(rep["converged"] for rep in r["training"]["replications"])
-        g = r["generalization"]
-        cues = r.get("static_cues") or {}
-        no_r = r["figure7"]["without_roundness"]
-        probes = r["probes"]
-        stats = r["probe_statistics"]
+    def column(r: Results) -> list[str]:
+        eps, conv = r.training.epochs, r.training.converged
+        g, m = r.generalization, r.meaning
+        stats = m.probe_statistics
         return [
-            r.get("settings", {}).get("world", {}).get("fixation", "centroid"),
-            f"{cues['tilt_spread']:.3f}" if cues else "-",
-            f"{conv}/{len(eps)}, {eps.min()}-{eps.max()}",
-            *(f"{100 * np.mean(g[c]):.1f} %" for c in ("ling", "noling", "position", "size")),
-            f"{100 * np.mean(g['touched']['noling']):.0f} %" if "touched" in g else "-",
-            str(r["analysis_controller"]),
-            *("".join(map(str, no_r[n]["label_track"])) for n in TRAINING_OBJECTS),
+            r.settings.world.fixation,
+            f"{r.static_cues.tilt_spread:.3f}",
+            f"{int(conv.sum())}/{len(eps)}, {eps.min()}-{eps.max()}",
+            *(f"{100 * g.mean(c):.1f} %" for c in CONDITIONS),
+            f"{100 * np.mean(g.touched['noling']):.0f} %",
+            str(m.analysis_controller),
+            *("".join(map(str, m.figure7.without_roundness[n].label_track)) for n in TRAINING_OBJECTS),
             *(
-                f"{probes[n]['label']} (all: {100 * max(stats[n]['rates']):.0f} % label "
-                f"{int(np.argmax(stats[n]['rates'])) + 1})"
+                f"{m.probes[n].label} (all: {100 * max(stats[n].rates):.0f} % label "
+                f"{int(np.argmax(stats[n].rates)) + 1})"
                 for n in ("rolling-cylinder", "sliding-cylinder", "fixed-box")
             ),
         ]
@@ -876,25 +839,24 @@ def fixation_comparison_text(results: dict, variant: dict | None) -> str:
         *(f"Fig. 7, no roundness, {n}" for n in TRAINING_OBJECTS),
         *(f"Fig. 8, {n} (paper {v})" for n, v in (("rolling", 1), ("sliding", 2), ("fixed box", 3))),
     ]
-    a, b = column(results), column(variant)
+    a, b = column(run.results), column(variant)
     w = max(len(x) for x in a) + 2
     return "\n".join(f"{n:<30} {x:<{w}} {y}" for n, x, y in zip(names, a, b, strict=True))
 
 
-def meaning_map_text(result: dict) -> str:
+def meaning_map_text(result: MeaningMap) -> str:
     """The meaning map as text grids (rows: mass, heaviest first; columns: axis angle).
 
-    The labels, and, when the map holds them, how far the object moved (cm): a label can
-    only follow the object's behaviour where the object was pushed at all.
+    The labels, and how far the object moved (cm): a label can only follow the object's
+    behaviour where the object was pushed at all.
     """
-    head = f"{'mass (kg)':>10} | " + " ".join(f"{a:>4g}" for a in result["angles_deg"]) + "  <- angle (deg)"
+    head = f"{'mass (kg)':>10} | " + " ".join(f"{a:>4g}" for a in result.angles_deg) + "  <- angle (deg)"
     lines = ["labels:", head]
-    for m, row in reversed(list(zip(result["masses_kg"], result["labels"], strict=True))):
+    for m, row in reversed(list(zip(result.masses_kg, result.labels, strict=True))):
         lines.append(f"{m:>10g} | " + " ".join(f"{v:>4d}" for v in row))
-    if "moved_m" in result:
-        lines += ["moved (cm):", head]
-        for m, row in reversed(list(zip(result["masses_kg"], result["moved_m"], strict=True))):
-            lines.append(f"{m:>10g} | " + " ".join(f"{100 * v:>4.1f}" for v in row))
+    lines += ["moved (cm):", head]
+    for m, row in reversed(list(zip(result.masses_kg, result.moved_m, strict=True))):
+        lines.append(f"{m:>10g} | " + " ".join(f"{100 * v:>4.1f}" for v in row))
     return "\n".join(lines)
 
 
@@ -939,17 +901,17 @@ def make_map_widget(params: dict[str, np.ndarray]):
     )
 
 
-def check_probe_label(answer: object, results: dict, probe: str = "fixed-box") -> bool:
+def check_probe_label(answer: object, results: Results, probe: str = "fixed-box") -> bool:
     """Exercise 4.1: which label (1, 2 or 3) does the analysis controller give ``probe``?"""
-    truth = int(results["probes"][probe]["label"])
+    truth = results.meaning.probes[probe].label
     if isinstance(answer, bool) or not isinstance(answer, int | np.integer) or answer not in (1, 2, 3):
         return _verdict(False, "", "set `answer` to 1, 2 or 3")
     from .analysis import label_name
 
     return _verdict(
         int(answer) == truth,
-        f"the {probe} gets {label_name(truth)} from controller {results['analysis_controller']}",
-        f"read results['probes'][{probe!r}] or the title of its panel in Figure 8",
+        f"the {probe} gets {label_name(truth)} from controller {results.meaning.analysis_controller}",
+        f"read results.meaning.probes[{probe!r}] or the title of its panel in Figure 8",
     )
 
 
@@ -962,7 +924,7 @@ def check_label_track(fn: object, runs: dict) -> bool:
         if not ok:
             return _verdict(False, "", str(got))
         try:
-            good = [int(v) for v in got] == label_track(run)
+            good = [int(v) for v in got] == run.label_track
         except (TypeError, ValueError):
             good = False
         if not good:
@@ -970,7 +932,7 @@ def check_label_track(fn: object, runs: dict) -> bool:
                 False, "", f"for the {name} it returned {got!r}; use argmax of run.word_outputs + 1"
             )
     first = next(iter(runs))
-    return _verdict(True, f"{first}: {''.join(map(str, label_track(runs[first])))}", "")
+    return _verdict(True, f"{first}: {''.join(map(str, runs[first].label_track))}", "")
 
 
 # ---------------------------------------------------------------- 05: open questions

@@ -124,6 +124,11 @@ class OpenLoopTrial:
         """The label (1, 2 or 3) the network gives at the last cycle: its largest word output."""
         return int(np.argmax(self.outputs[-1, WORD_SLICE])) + 1
 
+    @property
+    def label_track(self) -> list[int]:
+        """The label (1-3, the largest word output) at every cycle: length T."""
+        return [int(v) + 1 for v in np.argmax(self.word_outputs, axis=1)]
+
     def success(self, correct_word: int, tolerance: float = 0.1) -> bool:
         """True when every word output at the last cycle is within ``tolerance`` of the one-hot word."""
         desired = np.eye(3)[correct_word]

@@ -6,8 +6,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.colors import ListedColormap
 
 from .plots_world import plt, save_figure
+from .results import Generalization, MeaningMap, ProbeCounts
 
 WORD_COLOURS = ("tab:red", "tab:blue", "tab:green")
 WORD_LABELS = ("linguistic_output_1", "linguistic_output_2", "linguistic_output_3")
@@ -64,6 +66,29 @@ def figure6(
     return save_figure(fig, path)
 
 
+def figure6_of(gen: Generalization, path: str | Path | None = None, quick: bool = False) -> plt.Figure:
+    """Figure 6 of a battery's results: success and touch bars, with the trial count in the title."""
+    return figure6(
+        gen.rates,
+        path,
+        note=f"\n{gen.test_settings.trials} trials per condition and controller"
+        + (" (QUICK RUN)" if quick else ""),
+        touched=gen.touched or None,
+    )
+
+
+def battery_table(gen: Generalization, epochs: Sequence[int] | None = None) -> str:
+    """Success (%) per replication and condition as text, mean and sd, with epochs to threshold when known."""
+    conds = list(gen.rates)
+    rows = [[f"{100 * gen.rates[c][r]:9.0f}%" for c in conds] for r in range(len(gen.rates[conds[0]]))]
+    lines = ["rep " + "".join(f"{c:>10s}" for c in conds) + ("   epochs" if epochs is not None else "")]
+    for r, row in enumerate(rows):
+        lines.append(f"{r:3d} " + "".join(row) + (f" {int(epochs[r]):8d}" if epochs is not None else ""))
+    lines.append("mean" + "".join(f"{100 * np.mean(gen.rates[c]):9.1f}%" for c in conds))
+    lines.append(" sd " + "".join(f"{100 * np.std(gen.rates[c]):9.1f}%" for c in conds))
+    return "\n".join(lines)
+
+
 def plot_word_outputs(run, ax: plt.Axes, title: str) -> plt.Axes:
     """Word outputs and roundness prediction of one open-loop run over time, dashed line at first contact."""
     t = run.trial.t
@@ -108,17 +133,15 @@ def figure8(runs: Mapping, path=None, controller: int | None = None) -> plt.Figu
     return save_figure(fig, path)
 
 
-def meaning_map_figure(result: Mapping, path=None) -> plt.Figure:
+def meaning_map_figure(result: MeaningMap, path=None) -> plt.Figure:
     """The label a controller gives as the cylinder's axis angle and mass are swept."""
-    from matplotlib.colors import ListedColormap  # noqa: PLC0415
-
-    labels = np.asarray(result["labels"])
+    labels = np.asarray(result.labels)
     fig, ax = plt.subplots(figsize=(6, 3.8))
     ax.imshow(labels, cmap=ListedColormap(WORD_COLOURS), vmin=1, vmax=3, origin="lower", aspect="auto")
     for (i, j), v in np.ndenumerate(labels):
         ax.text(j, i, str(v), ha="center", va="center", color="w", fontsize=9)
-    ax.set_xticks(range(len(result["angles_deg"])), [f"{a:g}" for a in result["angles_deg"]])
-    ax.set_yticks(range(len(result["masses_kg"])), [f"{m:g}" for m in result["masses_kg"]])
+    ax.set_xticks(range(len(result.angles_deg)), [f"{a:g}" for a in result.angles_deg])
+    ax.set_yticks(range(len(result.masses_kg)), [f"{m:g}" for m in result.masses_kg])
     ax.set_xlabel("axis angle of the lying cylinder (deg): 0 along the arm (rolls), 90 along the path")
     ax.set_ylabel("mass (kg)")
     ax.set_title("Meaning map: label 1 red, 2 blue, 3 green", fontsize=10)
@@ -152,10 +175,10 @@ def hidden_figure(result: Mapping, path=None) -> plt.Figure:
     return save_figure(fig, path)
 
 
-def probe_table_text(stats: Mapping) -> str:
+def probe_table_text(stats: Mapping[str, ProbeCounts]) -> str:
     """The all-controller probe statistics as a plain-text table."""
     lines = [f"{'probe':18s} {'label 1':>8s} {'label 2':>8s} {'label 3':>8s}  majority"]
     for name, s in stats.items():
-        r = s["rates"]
-        lines.append(f"{name:18s} {r[0]:8.0%} {r[1]:8.0%} {r[2]:8.0%}  label {s['majority_label']}")
+        r = s.rates
+        lines.append(f"{name:18s} {r[0]:8.0%} {r[1]:8.0%} {r[2]:8.0%}  label {s.majority_label}")
     return "\n".join(lines)

@@ -90,6 +90,18 @@ class Trial:
         idx = np.flatnonzero(self.sensors[:, 3] > 0.5)
         return int(idx[0]) if idx.size else None
 
+    @property
+    def first_contact_s(self) -> float | None:
+        """Time (s) of the first reading with touch = 1, or None."""
+        k = self.first_contact
+        return None if k is None else float(self.t[k])
+
+    @property
+    def displacement(self) -> np.ndarray:
+        """Horizontal distance (m) of the object from where it started, at every reading: shape (T,)."""
+        xy = self.object_xyz[:, :2]
+        return np.linalg.norm(xy - xy[0], axis=1)
+
     def to_json(self) -> dict:
         """The trial as plain JSON types (the ``simulate --json`` output)."""
         return {

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .recording import Trial
+from .results import Results
 
 
 def ex0_1_farthest(trials: Sequence[Trial]) -> str:
@@ -61,15 +62,15 @@ def ex3_1_is_success(final_words: Sequence[float], correct_word: int) -> bool:
     return bool(np.all(np.abs(np.asarray(final_words, dtype=float) - desired) <= 0.1))
 
 
-def ex3_2_lowest_condition(results: dict) -> str:
+def ex3_2_lowest_condition(results: Results) -> str:
     """Exercise 3.2: the condition with the lowest mean success rate over the controllers."""
-    means = {c: float(np.mean(results["generalization"][c])) for c in ("ling", "noling", "position", "size")}
+    means = {c: float(np.mean(rates)) for c, rates in results.generalization.rates.items()}
     return min(means, key=means.get)
 
 
-def ex4_1_probe_label(results: dict, probe: str = "fixed-box") -> int:
+def ex4_1_probe_label(results: Results, probe: str = "fixed-box") -> int:
     """Exercise 4.1: the label the analysis controller gives a probe (from results.json)."""
-    return int(results["probes"][probe]["label"])
+    return results.meaning.probes[probe].label
 
 
 def ex4_2_labels_over_time(run) -> list[int]:

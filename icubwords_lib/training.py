@@ -43,15 +43,24 @@ from __future__ import annotations
 import json
 import os
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
 from .bptt import LOSSES, NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
 from .errors import InputError
 from .fileio import save_npz
-from .network import N_HIDDEN, N_INPUT, check_hidden, init_params, param_shapes, stack_params
+from .network import (
+    N_HIDDEN,
+    N_INPUT,
+    check_hidden,
+    init_params,
+    param_shapes,
+    stack_params,
+    unstack_params,
+)
 
 #: Format version written into controller files.
 CONTROLLERS_FORMAT = 1
@@ -153,6 +162,40 @@ class TrainingSettings:
             raise InputError(f"input noise must be a number >= 0 (0: none), not {self.input_noise}")
 
 
+@dataclass(frozen=True)
+class Replication:
+    """How one replication's training ended (E, SSE and MSE as in :mod:`icubwords_lib.bptt`)."""
+
+    index: int  #: replication id (its seed word)
+    epochs: int  #: updates until the stop rule was met, or the cap
+    converged: bool  #: the stop rule was met
+    E: float  #: final E (Eq. 3 as interpreted)
+    sse: float  #: final plain sum of squared output errors
+    mse: float  #: final mean squared output error
+    max_abs_error: float  #: final largest |y* - y| over every output (activation units)
+
+    def fits(self, tolerance: float = 0.1) -> bool:
+        """Every output within ``tolerance`` of its target."""
+        return self.max_abs_error <= tolerance
+
+    def to_json(self) -> dict:
+        """Plain JSON."""
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> Replication:
+        """Inverse of :meth:`to_json`."""
+        return cls(
+            index=int(data["index"]),
+            epochs=int(data["epochs"]),
+            converged=bool(data["converged"]),
+            E=float(data["E"]),
+            sse=float(data["sse"]),
+            mse=float(data["mse"]),
+            max_abs_error=float(data["max_abs_error"]),
+        )
+
+
 @dataclass
 class TrainingResult:
     """R trained controllers with their history.
@@ -182,18 +225,18 @@ class TrainingResult:
         """Number of replications R."""
         return int(self.epochs.shape[0])
 
-    def summary_rows(self) -> list[dict[str, float | int | bool]]:
-        """One dict per replication: id, epochs, converged, E, sse, mse, max_abs."""
+    def summary_rows(self) -> list[Replication]:
+        """How each replication's training ended, one :class:`Replication` per replication."""
         return [
-            {
-                "replication": int(self.replication_ids[r]),
-                "epochs": int(self.epochs[r]),
-                "converged": bool(self.converged[r]),
-                "E": float(self.E[r]),
-                "sse": float(self.sse[r]),
-                "mse": float(self.mse[r]),
-                "max_abs": float(self.max_abs[r]),
-            }
+            Replication(
+                index=int(self.replication_ids[r]),
+                epochs=int(self.epochs[r]),
+                converged=bool(self.converged[r]),
+                E=float(self.E[r]),
+                sse=float(self.sse[r]),
+                mse=float(self.mse[r]),
+                max_abs_error=float(self.max_abs[r]),
+            )
             for r in range(self.n_replications)
         ]
 
@@ -480,6 +523,12 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
         seed=int(data["seed"]),
         replication_ids=data["replication_ids"].astype(np.int64),
     )
+
+
+def load_controller_list(path: str | os.PathLike[str]) -> tuple[list[dict[str, np.ndarray]], TrainingResult]:
+    """Load a controllers file: one parameter dict per controller (``w_hx`` (H, 8), ...), and the result."""
+    result = load_controllers(path)
+    return [unstack_params(result.params, r) for r in range(result.n_replications)], result
 
 
 def check_training_set(s_star: np.ndarray, where: str = "training set") -> None:

@@ -8,11 +8,13 @@ import json
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from factories import make_results
 
 from icubwords_lib import course, pipeline, solutions
 from icubwords_lib.network import init_params
 from icubwords_lib.objects import get_object
 from icubwords_lib.training import save_controllers, synthetic_training_set, train_replications
+from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
 
 
 @pytest.fixture(scope="module")
@@ -26,49 +28,37 @@ def controllers():
     return [init_params(np.random.default_rng(i), scale=1.0) for i in range(2)]
 
 
-def _fake_results(training, tmp_path, quick=True) -> dict:
-    """A results dict shaped like results.json (3 controllers), with its folder."""
-    reps = [
-        {
-            "index": i,
-            "epochs": int(e),
-            "converged": bool(c),
-            "E": 0.5,
-            "sse": 2.0,
-            "mse": 0.01,
-            "max_abs_error": 0.3 if i else 0.05,
-        }
-        for i, (e, c) in enumerate(zip((900, 400, 700), (True, True, False), strict=True))
-    ]
-    gen = {
-        "ling": [1.0, 1.0, 0.9],
-        "noling": [0.9, 1.0, 0.8],
-        "position": [0.6, 0.9, 0.7],
-        "size": [0.8, 1, 0.7],
-    }
-    np.savez(tmp_path / "training_set.npz", training_set=synthetic_training_set())
-    return {
-        "quick": quick,
-        "note": "QUICK RUN: not the reproduction" if quick else "",
-        "training": {"replications": reps},
-        "generalization": {**gen, "test_settings": {"trials": 3}},
-        "analysis_controller": 1,
-        "probes": {"fixed-box": {"label": 3}, "rolling-cylinder": {"label": 1}},
-        "hidden_states": {
-            "explained_variance": [0.7, 0.2],
-            "first_contact": [6, 8, None],
-            "separation_before_contact": 0.1,
-            "separation_after_contact": 1.2,
+def _course_run(folder, quick=True, **changes) -> course.CourseRun:
+    """Typed results of 3 controllers, with their folder (holding a training set)."""
+    np.savez(folder / "training_set.npz", training_set=synthetic_training_set())
+    results = make_results(
+        epochs=(900, 400, 700),
+        converged=(True, True, False),
+        max_abs_error=(0.05, 0.3, 0.3),
+        rates={
+            "ling": [1.0, 1.0, 0.9],
+            "noling": [0.9, 1.0, 0.8],
+            "position": [0.6, 0.9, 0.7],
+            "size": [0.8, 1, 0.7],
         },
-        "meaning_map": {"angles_deg": [0.0, 90.0], "masses_kg": [0.2, 40.0], "labels": [[1, 2], [3, 3]]},
-        "controllers": [init_params(np.random.default_rng(i)) for i in range(3)],
-        "dir": tmp_path,
-    }
+        trials=3,
+        quick=quick,
+        analysis_controller=1,
+        probe_labels=(1, 2, 3),
+        **changes,
+    )
+    controllers = [init_params(np.random.default_rng(i)) for i in range(3)]
+    return course.CourseRun(results, controllers, None, folder)
 
 
 @pytest.fixture
-def results(small_training, tmp_path):
-    return _fake_results(small_training, tmp_path)
+def run(tmp_path):
+    return _course_run(tmp_path)
+
+
+@pytest.fixture
+def results(run):
+    return run.results
 
 
 # ---------------------------------------------------------------- results folder
@@ -90,8 +80,9 @@ def test_load_results_reuses_pipeline(monkeypatch, tmp_path, small_training, env
         calls.append((out, settings, workers, show_progress))
         log("silent")
         save_controllers(out / "controllers.npz", small_training)
-        (out / "results.json").write_text(json.dumps({"quick": settings.quick, "note": ""}))
-        return {}
+        fake = make_results(quick=settings.quick)
+        (out / "results.json").write_text(json.dumps(fake.to_json()))
+        return fake
 
     monkeypatch.setattr(pipeline, "reproduce", fake_reproduce)
     r = course.load_results()
@@ -100,16 +91,14 @@ def test_load_results_reuses_pipeline(monkeypatch, tmp_path, small_training, env
     assert settings == (
         pipeline.ReproduceSettings.quick_settings() if quick else pipeline.ReproduceSettings()
     )
-    assert r["quick"] is quick and r["dir"] == tmp_path
-    assert len(r["controllers"]) == 3 and r["controllers"][0]["w_hx"].shape == (10, 8)
-    assert r["training_result"].n_replications == 3
+    assert r.results.quick is quick and r.folder == tmp_path
+    assert len(r.controllers) == 3 and r.controllers[0]["w_hx"].shape == (10, 8)
+    assert r.training.n_replications == 3
     course.load_results(quick=True)
     assert calls[1][1].quick is True
 
 
 def test_results_world_reads_the_world_a_folder_was_made_in(tmp_path):
-    from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings  # noqa: PLC0415
-
     assert pipeline.results_world(tmp_path) == DEFAULT_SETTINGS  # nothing there yet
     base = WorldSettings(fixation="base")
     settings = pipeline.ReproduceSettings(world=base)
@@ -121,14 +110,15 @@ def test_results_world_reads_the_world_a_folder_was_made_in(tmp_path):
     assert pipeline.results_world(tmp_path) == DEFAULT_SETTINGS
 
 
-def test_banner_training_set_and_image(results, tmp_path):
-    assert "QUICK RUN" in course.results_banner(results)
-    assert "full run" in course.results_banner({**results, "quick": False})
-    assert course.load_course_training_set(results).shape == (6, 30, 8)
+def test_banner_training_set_and_image(run, tmp_path):
+    assert "QUICK RUN" in course.results_banner(run.results)
+    assert course.results_banner(run.results).startswith("3 controllers, 3 open-loop trials")
+    assert "full run" in course.results_banner(make_results(quick=False))
+    assert course.load_course_training_set(run).shape == (6, 30, 8)
     fig, _ = plt.subplots()
     fig.savefig(tmp_path / "fig.png")
     plt.close(fig)
-    img = course.show_result_image(results, "fig.png")
+    img = course.show_result_image(run, "fig.png")
     assert img.data[:4] == b"\x89PNG"
 
 
@@ -228,7 +218,7 @@ def test_replication_table_and_speed(results):
 
 def test_open_loop_widget(monkeypatch, controllers):
     fig = course.open_loop_view(controllers, 1, "cylinder", False, True)
-    assert "NoLing" in fig.axes[0].get_title() or isinstance(fig, plt.Figure)
+    assert "NoLing" in fig.axes[0].get_title()
     plt.close(fig)
     shown = []
     monkeypatch.setattr("IPython.display.display", shown.append)
@@ -262,64 +252,51 @@ def test_check_lowest_condition(results, capsys):
 
 
 # ---------------------------------------------------------------- 04
-def test_analysis_params_tracks_and_reports(results, controllers):
-    assert course.analysis_params(results) is results["controllers"][1]
+def test_analysis_params_tracks_and_reports(run, controllers):
+    assert run.analysis_params is run.controllers[1]
     runs = {"sphere": course.open_loop_run(controllers[0], "sphere", word_on=False)}
-    assert course.label_track(runs["sphere"]) == solutions.ex4_2_labels_over_time(runs["sphere"])
-    assert len(course.label_track(runs["sphere"])) == 30
+    assert runs["sphere"].label_track == solutions.ex4_2_labels_over_time(runs["sphere"])
+    assert len(runs["sphere"].label_track) == 30
     assert course.label_tracks_text(runs).startswith("sphere ")
-    text = course.hidden_report(results)
+    text = course.hidden_report(run.results)
     assert "72 %" not in text and "70 %" in text and "1.200" in text
-    grid = course.meaning_map_text(results["meaning_map"]).splitlines()
-    assert grid[0] == "labels:" and len(grid) == 4  # no distances in this map
+    grid = course.meaning_map_text(run.results.meaning.meaning_map).splitlines()
+    assert grid[0] == "labels:" and len(grid) == 8
     assert grid[2].split() == ["40", "|", "3", "3"] and grid[3].split() == ["0.2", "|", "1", "2"]
-    moved = {**results["meaning_map"], "moved_m": [[0.0, 0.031], [0.0001, 0.0]]}
-    grid = course.meaning_map_text(moved).splitlines()
     assert grid[4] == "moved (cm):" and grid[6].split() == ["40", "|", "0.0", "0.0"]
     assert grid[7].split() == ["0.2", "|", "0.0", "3.1"]
 
 
-def _with_cues_and_touch(results: dict, fixation: str, tilts, touched) -> dict:
-    """Add what version 0.2.0 stores: static cues, touch counts, Figure 7 tracks, probe statistics."""
-    objs = ("sphere", "box", "cylinder")
-    r = json.loads(json.dumps({k: v for k, v in results.items() if k not in ("controllers", "dir")}))
-    r["dir"] = results["dir"]
-    r["settings"] = {"world": {"fixation": fixation}}
-    r["static_cues"] = {
-        "neck_tilt": dict(zip(objs, tilts, strict=True)),
-        "roundness": dict(zip(objs, (0.87, 0.74, 0.41), strict=True)),
-        "tilt_spread": max(tilts) - min(tilts),
+def test_static_cues_touch_and_variant_comparison(tmp_path):
+    touch = {
+        "touched": {"ling": [1.0, 1.0, 1.0], "noling": [1.0, 0.5, 0.0]},
+        "touched_by_object": {
+            c: {n: v for n in ("sphere", "box", "cylinder")}
+            for c, v in {"ling": [1.0, 1.0, 1.0], "noling": [1.0, 0.5, 0.0]}.items()
+        },
     }
-    r["generalization"]["touched"] = {"ling": [1.0, 1.0, 1.0], "noling": touched}
-    r["generalization"]["touched_by_object"] = {
-        c: {n: list(v) for n in objs} for c, v in r["generalization"]["touched"].items()
-    }
-    r["figure7"] = {"without_roundness": {n: {"label_track": [i + 1] * 30} for i, n in enumerate(objs)}}
-    probes = ("rolling-cylinder", "sliding-cylinder", "fixed-box")
-    r["probes"] = {n: {"label": 2} for n in probes}
-    r["probe_statistics"] = {n: {"rates": [0.1, 0.9, 0.0]} for n in probes}
-    return r
-
-
-def test_static_cues_touch_and_variant_comparison(results, tmp_path):
-    assert "rerun the reproduction" in course.static_cues_text(results)  # results of version 0.1.0
-    assert "rerun the reproduction" in course.touch_table(results)
-    default = _with_cues_and_touch(results, "centroid", (0.43, 0.36, 0.61), [1.0, 0.5, 0.0])
-    cues = course.static_cues_text(default).splitlines()
+    default = _course_run(tmp_path, tilts=(0.43, 0.36, 0.61), probe_rates=([0.1, 0.9, 0.0],) * 3, **touch)
+    cues = course.static_cues_text(default.results).splitlines()
     assert "centroid fixation" in cues[0] and cues[3].split() == ["cylinder", "0.610", "0.410"]
     assert cues[-1].endswith("0.250")
-    touch = course.touch_table(default).splitlines()
-    assert touch[0].split()[:2] == ["condition", "all"] and touch[0].endswith("controller 1")
-    assert touch[2].split()[:2] == ["noling", "50%"] and touch[2].endswith("sphere 50% box 50% cylinder 50%")
+    rows = course.touch_table(default.results).splitlines()
+    assert rows[0].split()[:2] == ["condition", "all"] and rows[0].endswith("controller 1")
+    assert rows[2].split()[:2] == ["noling", "50%"] and rows[2].endswith("sphere 50% box 50% cylinder 50%")
     # No variant folder yet: the text says how to make it.
     assert course.load_variant(default) is None
     assert "--fixation base" in course.fixation_comparison_text(default, None)
-    variant = _with_cues_and_touch(results, "base", (0.49, 0.46, 0.48), [0.0, 0.0, 0.0])
+    variant = make_results(
+        fixation="base",
+        tilts=(0.49, 0.46, 0.48),
+        touched={"ling": [1.0] * 3, "noling": [0.0] * 3},
+        probe_labels=(2, 2, 2),
+        probe_rates=([0.1, 0.9, 0.0],) * 3,
+    )
     folder = tmp_path / course.VARIANT_DIR
     folder.mkdir()
-    (folder / "results.json").write_text(json.dumps({k: v for k, v in variant.items() if k != "dir"}))
+    (folder / "results.json").write_text(json.dumps(variant.to_json()))
     loaded = course.load_variant(default)
-    assert loaded["settings"]["world"]["fixation"] == "base"
+    assert loaded == variant
     rows = {
         line[:30].strip(): line[30:].split()
         for line in course.fixation_comparison_text(default, loaded).splitlines()
@@ -328,7 +305,7 @@ def test_static_cues_touch_and_variant_comparison(results, tmp_path):
     assert rows["tilt spread at t = 0"] == ["0.250", "0.030"]
     assert rows["NoLing: hand touched"] == ["50", "%", "0", "%"]
     assert rows["Fig. 7, no roundness, box"] == ["2" * 30, "2" * 30]
-    assert rows["Fig. 8, fixed box (paper 3)"][:3] == ["2", "(all:", "90"]
+    assert rows["Fig. 8, fixed box (paper 3)"] == "3 (all: 90 % label 2) 2 (all: 90 % label 2)".split()
 
 
 def test_map_run_and_widget(monkeypatch, controllers):

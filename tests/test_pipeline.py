@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from factories import make_results
 
-from icubwords_lib import pipeline
+from icubwords_lib import analysis, pipeline, report
 from icubwords_lib.pipeline import ReproduceSettings, Stages
+from icubwords_lib.plots_experiments import figure6
+from icubwords_lib.results import Results
 
 TINY = ReproduceSettings(replications=2, trials=1, probe_trials=1, max_epochs=30, quick=True)
 
@@ -102,99 +107,84 @@ def test_stage_key_change_and_force(tmp_path):
     assert len(calls) == 3
 
 
-def paper_like_results() -> dict:
-    reps = [{"epochs": e, "converged": True, "max_abs_error": 0.05} for e in (23000, 30000, 42000)]
-    probes = {"rolling-cylinder": 1, "sliding-cylinder": 2, "fixed-box": 3}
-    return {
-        "quick": False,
-        "training": {"replications": reps},
-        "generalization": {
-            "ling": [1, 1, 1],
-            "noling": [1, 1, 1],
-            "position": [0.97, 0.93, 0.9],
-            "size": [0.97, 0.95, 0.9],
-        },
-        "figure7": {
-            "with_roundness": {
-                "sphere": {
-                    "label_track": [1, 1, 2, 2, 1],
-                    "labels_after_contact": [2, 2, 1],
-                    "start_label": 1,
-                    "final_label": 1,
-                    "first_contact_s": 3.0,
-                    "roundness_prediction_before_contact": 0.87,
-                    "roundness_prediction_min_after_contact": 0.72,
-                }
-            }
-        },
-        "probes": {k: {"label": v} for k, v in probes.items()},
-        "probe_statistics": {
-            k: {"rates": np.eye(3)[v - 1].tolist(), "counts": (10 * np.eye(3)[v - 1]).astype(int).tolist()}
-            for k, v in probes.items()
-        },
-    }
-
-
 def test_compare_with_paper_verdicts():
-    rows = pipeline.compare_with_paper(paper_like_results())
-    assert all(r["verdict"] == "reproduced" for r in rows), [r for r in rows if r["verdict"] != "reproduced"]
-    bad = paper_like_results()
-    bad["generalization"]["noling"] = [0.0, 0.0, 0.0]
-    bad["probes"]["fixed-box"]["label"] = 1
-    bad["probe_statistics"]["fixed-box"]["rates"] = [1.0, 0.0, 0.0]
-    verdicts = {r["finding"]: r["verdict"] for r in pipeline.compare_with_paper(bad)}
+    rows = report.compare_with_paper(make_results())
+    assert all(r.verdict == "reproduced" for r in rows), [r for r in rows if r.verdict != "reproduced"]
+    paper_rates = make_results().generalization.rates
+    bad = make_results(
+        rates={**paper_rates, "noling": [0.0, 0.0, 0.0]},
+        probe_labels=(1, 2, 1),
+        probe_rates=([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]),
+    )
+    verdicts = {r.finding: r.verdict for r in report.compare_with_paper(bad)}
     assert verdicts["Ling and NoLing identical for all 10 replications"] == "not reproduced"
     assert verdicts["Figure 8, fixed-box: label 3"] == "not reproduced"
-    wide = paper_like_results()
-    wide["generalization"]["position"] = [0.8, 0.8, 0.8]  # 20 points below NoLing: not "slightly"
-    row = next(r for r in pipeline.compare_with_paper(wide) if r["finding"].startswith("position variation"))
-    assert row["verdict"] == "partly"
+    # 20 points below NoLing: not "slightly"
+    wide = make_results(rates={**paper_rates, "position": [0.8, 0.8, 0.8]})
+    row = report.finding_position_size(wide)
+    assert row.verdict == "partly"
     assert (
-        row["reason"]
+        row.reason
         == "the order is the paper's, but the gaps are 20 and 14 percentage points, more than slight"
     )
 
 
 def test_compare_with_paper_reports_the_reach_and_when_probes_are_named():
-    res = paper_like_results()
-    res["analysis_controller"] = 1
-    res["generalization"]["touched"] = {"noling": [1.0, 0.5, 0.0]}
-    res["generalization"]["touched_by_object"] = {
-        "noling": {"sphere": [1.0, 0.0, 0.0], "box": [1.0, 1.0, 0.0], "cylinder": [1.0, 0.5, 0.0]}
-    }
-    res["probes"]["fixed-box"] = {"label": 2, "label_track": [2] * 30, "first_contact_s": 3.0}
-    res["probe_statistics"]["fixed-box"]["rates"] = [0.0, 1.0, 0.0]
-    rows = {r["finding"]: r for r in pipeline.compare_with_paper(res)}
-    reach = rows["Figure 7 (no word input): the arm reaches and touches the object (at about 3 s)"]
-    assert reach["verdict"] == "partly"
-    assert "50 % of NoLing trials (sphere 33 %, box 67 %, cylinder 50 %)" in reach["ours"]
-    assert "analysis controller 1: sphere 0 %, box 100 %, cylinder 50 %" in reach["ours"]
-    probe = rows["Figure 8, fixed-box: label 3"]
-    assert probe["verdict"] == "not reproduced"
-    assert probe["reason"].startswith("label 2 from t = 0.0 s, before the first contact at 3.0 s")
-    late = pipeline._probe_reason({"label_track": [1] * 10 + [3] * 20, "first_contact_s": 3.0})
-    assert late == "label 3 from t = 5.0 s, after the first contact at 3.0 s"
-    assert "never touches" in pipeline._probe_reason({"label_track": [2] * 30, "first_contact_s": None})
+    res = make_results(
+        analysis_controller=1,
+        touched={"ling": [1.0, 1.0, 1.0], "noling": [1.0, 0.5, 0.0]},
+        touched_by_object={
+            "ling": {n: [1.0] * 3 for n in ("sphere", "box", "cylinder")},
+            "noling": {"sphere": [1.0, 0.0, 0.0], "box": [1.0, 1.0, 0.0], "cylinder": [1.0, 0.5, 0.0]},
+        },
+        probe_labels=(1, 2, 2),
+        probe_rates=([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]),
+        probe_tracks={"fixed-box": ([2] * 30, 3.0)},
+    )
+    reach = report.finding_reach(res)
+    assert reach.verdict == "partly"
+    assert "50 % of NoLing trials (sphere 33 %, box 67 %, cylinder 50 %)" in reach.ours
+    assert "analysis controller 1: sphere 0 %, box 100 %, cylinder 50 %" in reach.ours
+    probe = report.finding_probe(res, "fixed-box")
+    assert probe.verdict == "not reproduced"
+    assert probe.reason.startswith("label 2 from t = 0.0 s, before the first contact at 3.0 s")
+    late = res.meaning.probes["fixed-box"].__class__(3, (0.0, 0.0, 1.0), (1,) * 10 + (3,) * 20, 3.0)
+    assert report.probe_reason(late) == "label 3 from t = 5.0 s, after the first contact at 3.0 s"
+    never = late.__class__(2, (0.0, 1.0, 0.0), (2,) * 30, None)
+    assert "never touches" in report.probe_reason(never)
 
 
 def test_compare_with_paper_caveats_a_match_when_every_probe_gets_one_label():
-    res = paper_like_results()
-    for name in res["probes"]:
-        res["probes"][name]["label"] = 2
-        res["probe_statistics"][name]["rates"] = [0.0, 1.0, 0.0]
-    res["generalization"]["noling"] = [1, 0.5, 1]
-    res["generalization"]["by_object"] = {
-        "noling": {"sphere": [1, 0.0, 1], "box": [1, 1, 1], "cylinder": [1, 1, 1]}
-    }
-    rows = {r["finding"]: r for r in pipeline.compare_with_paper(res)}
+    paper_rates = make_results().generalization.rates
+    res = make_results(
+        probe_labels=(2, 2, 2),
+        probe_rates=([0.0, 1.0, 0.0],) * 3,
+        rates={**paper_rates, "noling": [1, 0.5, 1]},
+        by_object={"noling": {"sphere": [1, 0.0, 1], "box": [1, 1, 1], "cylinder": [1, 1, 1]}},
+    )
+    rows = {r.finding: r for r in report.compare_with_paper(res)}
     sliding = rows["Figure 8, sliding-cylinder: label 2"]
-    assert sliding["verdict"] == "partly"
-    assert sliding["reason"] == "every probe gets label 2, so this match says nothing about meaning"
+    assert sliding.verdict == "partly"
+    assert sliding.reason == "every probe gets label 2, so this match says nothing about meaning"
     ling = rows["Ling and NoLing identical for all 10 replications"]
-    assert ling["reason"] == (
+    assert ling.reason == (
         "without the word at t = 0, 1 controller fails in some trials "
         "(NoLing success: sphere 67 %, box 100 %, cylinder 100 %)"
     )
+
+
+def test_the_report_of_the_committed_run_is_the_committed_report():
+    """The typed results of figures/ give back its results.json and its REPRODUCTION.md."""
+    figures = Path(__file__).resolve().parents[1] / "figures"
+    for folder in (figures, figures / "base-fixation"):
+        data = json.loads((folder / "results.json").read_text())
+        results = Results.from_json(data)
+        assert json.loads(json.dumps(results.to_json())) == data
+        assert Results.from_json(results.to_json()) == results
+        text = report.reproduction_report(results)
+        committed = (folder / "REPRODUCTION.md").read_text()
+        table = committed.split("## Stage times")[0]
+        assert text.split("## Stage times")[0] == table
 
 
 def test_static_cues_are_the_first_readings_of_the_recorded_sequences():
@@ -202,22 +192,20 @@ def test_static_cues_are_the_first_readings_of_the_recorded_sequences():
     ts[:3, 0, 2] = [0.4, 0.3, 0.6]  # neck tilt at t = 0
     ts[:3, 0, 4] = [0.87, 0.73, 0.41]  # roundness
     ts[:3, 5, 2] = 1.0  # later readings do not count
-    cues = pipeline.static_cues(ts)
-    assert cues["neck_tilt"] == {"sphere": 0.4, "box": 0.3, "cylinder": 0.6}
-    assert cues["roundness"] == {"sphere": 0.87, "box": 0.73, "cylinder": 0.41}
-    assert cues["tilt_spread"] == pytest.approx(0.3)
+    cues = analysis.static_cues(ts)
+    assert cues.neck_tilt == {"sphere": 0.4, "box": 0.3, "cylinder": 0.6}
+    assert cues.roundness == {"sphere": 0.87, "box": 0.73, "cylinder": 0.41}
+    assert cues.tilt_spread == pytest.approx(0.3)
 
 
 def test_spearman():
-    assert pipeline._spearman(np.array([1, 2, 3]), np.array([10, 20, 30])) == pytest.approx(1.0)
-    assert pipeline._spearman(np.array([1, 2, 3]), np.array([3, 2, 1])) == pytest.approx(-1.0)
+    assert analysis.spearman(np.array([1, 2, 3]), np.array([10, 20, 30])) == pytest.approx(1.0)
+    assert analysis.spearman(np.array([1, 2, 3]), np.array([3, 2, 1])) == pytest.approx(-1.0)
+    assert analysis.spearman([1, 1, 2], [1, 2, 3]) == pytest.approx(np.sqrt(0.75))  # average ranks of ties
+    assert np.isnan(analysis.spearman([1, 1, 1], [1, 2, 3]))
 
 
 def test_figure6_draws_the_touch_bars_beside_the_success_bars(tmp_path):
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    from icubwords_lib.plots_experiments import figure6  # noqa: PLC0415
-
     rates = {"ling": [1.0, 0.8], "noling": [0.9, 0.7]}
     plain = figure6(rates)
     assert len(plain.axes[0].patches) == 2
