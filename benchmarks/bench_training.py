@@ -45,9 +45,7 @@ def reference(s_star: np.ndarray, n_rep: int, n_epochs: int, settings: TrainingS
         p = {k: v[r] for k, v in initial_params(n_rep, 0).items()}
         dw = {k: np.zeros_like(v) for k, v in p.items()}
         for _ in range(n_epochs):
-            _, g = bptt.loss_and_gradients(
-                p, s_star, feedback_gradient=settings.feedback_gradient, loss=settings.loss
-            )
+            _, g = bptt.loss_and_gradients(p, s_star, settings.closed_loop())
             if clip > 0:
                 norm = np.sqrt(sum(np.sum(v**2) for v in g.values()))
                 g = {k: v * min(1.0, clip / norm) for k, v in g.items()}

@@ -94,12 +94,7 @@ def replay_errors(controllers: list[dict], training_set: np.ndarray, settings: T
     """Largest |shoulder prediction - recorded| per controller: training mode, and fed the recording."""
     closed, replay = [], []
     for params in controllers:
-        fwd = forward_closed_loop(
-            params,
-            training_set,
-            word_after_start=settings.word_after_start,
-            mix_start_word=settings.mix_start_word,
-        )
+        fwd = forward_closed_loop(params, training_set, settings.closed_loop())
         closed.append(float(np.abs(fwd["y"][..., SHOULDER] - fwd["target"][..., SHOULDER]).max()))
         worst = 0.0
         for seq in training_set[:3]:  # the three sequences with roundness

@@ -23,7 +23,8 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from icubwords_lib.bptt import BatchedBPTT, fuse_params  # noqa: E402
+from icubwords_lib.bptt import ClosedLoopSpec  # noqa: E402
+from icubwords_lib.bptt_batched import BatchedBPTT, fuse_params  # noqa: E402
 from icubwords_lib.training import initial_params, load_training_set  # noqa: E402
 
 #: Rows of the table: (label, loss, feedback gradient, gradient rule, [(learning rate, momentum), ...]).
@@ -56,7 +57,15 @@ def run_group(s_star, label, loss, feedback, rule, configs, n_rep, n_epochs, tol
     w_h, w_y = np.tile(w_h, (n_c, 1, 1)), np.tile(w_y, (n_c, 1, 1))
     lr = np.repeat([c[0] for c in configs], n_rep)[:, None, None]
     mom = np.repeat([c[1] for c in configs], n_rep)[:, None, None]
-    engine = BatchedBPTT(s_star, n_c * n_rep, feedback_gradient=feedback, loss=loss)
+    # the loop of the search as it was run (docs/training_decisions.md): the word at every step
+    loop = ClosedLoopSpec(
+        normalisation="sum",
+        feedback_gradient=feedback,
+        word_after_start="recorded",
+        loss=loss,
+        mix_start_word=False,
+    )
+    engine = BatchedBPTT(s_star, n_c * n_rep, loop)
     v_h, v_y = np.zeros_like(w_h), np.zeros_like(w_y)
     first_fit = np.full(n_c * n_rep, -1)
     first_e = np.full(n_c * n_rep, -1)

@@ -23,7 +23,7 @@ def cmd_record(args: argparse.Namespace) -> int:
     training_set, trials = record_training_set(cycles=args.cycles)
     path = save_training_set(out / "training_set.npz", training_set)
     print(f"wrote {path}  shape {training_set.shape}")
-    from . import plots_world  # noqa: PLC0415 - matplotlib only when needed
+    from . import plots_world  # matplotlib only when needed
 
     if not args.no_figures:
         plots_world.figure4(trials, out / "fig4_sensors.png")

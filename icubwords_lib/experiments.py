@@ -18,8 +18,8 @@ that only the network's own word output m+ is fed back):
 * ``noling`` and the variation conditions: the external word is 0; the network's own
   word output of the previous cycle still flows back (0 at t = 0)
   (:attr:`BatterySettings.noling_word_feedback`). With ``noling_word_feedback=False``
-  (word input 0 at every cycle) NoLing succeeds in only 13 to 33 % of trials
-  (measured; the docs section above).
+  (word input 0 at every cycle) NoLing fails in most trials (measured in the docs
+  section above).
 
 Trial-to-trial variation (the paper: "given the variation of the initial
 condition"): every trial displaces the object by a uniform random offset of at
@@ -98,6 +98,13 @@ class BatterySettings:
                 raise InputError(f"{name} {v!r} is not allowed; give a finite number >= 0")
 
 
+def word_success(final_words: Sequence[float], correct_word: int, tolerance: float = 0.1) -> bool:
+    """The paper's success test: each of the three word outputs (activations in [0, 1]) within
+    ``tolerance`` of the one-hot word of ``correct_word`` (0, 1 or 2)."""
+    desired = np.eye(3)[int(correct_word)]
+    return bool(np.all(np.abs(np.asarray(final_words, dtype=float) - desired) <= tolerance))
+
+
 @dataclass
 class OpenLoopTrial:
     """One open-loop trial: the world's record plus the network's side.
@@ -131,8 +138,7 @@ class OpenLoopTrial:
 
     def success(self, correct_word: int, tolerance: float = 0.1) -> bool:
         """True when every word output at the last cycle is within ``tolerance`` of the one-hot word."""
-        desired = np.eye(3)[correct_word]
-        return bool(np.all(np.abs(self.outputs[-1, WORD_SLICE] - desired) <= tolerance))
+        return word_success(self.outputs[-1, WORD_SLICE], correct_word, tolerance)
 
     @property
     def final_prediction_error(self) -> float:

@@ -24,7 +24,7 @@ def progress_bar(total: int, desc: str, disable: bool = False, unit: str = "tria
     if disable:
         yield _NoBar()
         return
-    from tqdm.auto import tqdm  # noqa: PLC0415
+    from tqdm.auto import tqdm  # only when a bar is shown
 
     bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, dynamic_ncols=True, mininterval=0.5)
     try:

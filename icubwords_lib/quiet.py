@@ -59,6 +59,6 @@ def import_pybullet():  # noqa: ANN201 - returns the pybullet module
     if "pybullet" in sys.modules:
         return sys.modules["pybullet"]
     with silenced_fds():
-        import pybullet  # noqa: PLC0415
+        import pybullet  # inside silenced_fds: its banner goes nowhere
 
     return pybullet

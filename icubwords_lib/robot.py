@@ -16,7 +16,7 @@ copy of the official URDF in which
   wrist yaw, which is held still and only keeps the hand a link of its own so
   that the touch sensor can tell the hand from the forearm;
 * only the right wrist and hand keep their collision meshes, which makes loading
-  fast (about 10 ms). The forearm and elbow meshes were dropped after a measurement:
+  fast. The forearm and elbow meshes were dropped after a measurement:
   with the arm at shoulder height their hull hangs about 5 cm below the hand
   (closest-point queries against the desk), so with the hand 2 cm above the desk
   top the elbow met the desk's near edge, jammed, and the contact solver blew the
@@ -81,7 +81,7 @@ TINY_INERTIA = 1e-7
 
 def source_urdf() -> Path:
     """Path of the official iCub URDF installed by ``icub-models``."""
-    import icub_models  # noqa: PLC0415
+    import icub_models  # only when the URDF is built, not on every import
 
     return Path(icub_models.get_model_file(MODEL_NAME))
 
@@ -106,7 +106,7 @@ def reduced_urdf_text(src: Path | None = None, visuals: bool = False) -> str:
     """Return the text of the reduced iCub URDF (see the module docstring).
 
     With ``visuals=False`` (the default, used for every trial) the visual meshes
-    are dropped: loading then takes about 10 ms instead of about 250 ms, and the
+    are dropped: loading is then many times faster (``benchmarks/bench_world.py``), and the
     robot is invisible to the eye camera anyway. ``visuals=True`` keeps them for
     pictures of the scene.
     """

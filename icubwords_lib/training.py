@@ -16,7 +16,7 @@ the weights meet the stop rule: E < threshold (the paper's) or every output with
 ``fit_tolerance`` of its target (the default), evaluated on the weights before each
 update; a replication whose initial weights already met it would have 0 epochs.
 
-The R replications are trained together: one :class:`~icubwords_lib.bptt.BatchedBPTT`
+The R replications are trained together: one :class:`~icubwords_lib.bptt_batched.BatchedBPTT`
 pass computes all of them per epoch. A replication that meets the stop rule is
 frozen (its weights, epochs and errors recorded) and removed from the batch; the
 others go on, up to ``max_epochs``. Replication i's initial weights come from
@@ -27,13 +27,10 @@ it is trained alone or with nine others.
 The decisions where the paper is silent or garbled (E's normalisation, gradients
 through the feedback, the word after t = 0, h(-1)) are listed and measured in
 ``docs/training_decisions.md``; the defaults of :class:`TrainingSettings` are the
-decisions taken there. The recipe as printed does not fit the real training set (it
-stops on outputs saturated at the wrong value); :meth:`TrainingSettings.printed` keeps
-it available, and the defaults are the smallest measured change that makes all 10
-replications fit: cross-entropy output delta y* - y, learning rate 0.004, gradient
-norm clipped at 10, no gradient through the fed-back output, stop when every output is
-within 0.1 of its target. Optionally (``clip_norm > 0``) each replication's gradient is
-rescaled before Eq. 4 to norm at most ``clip_norm``::
+decisions taken there; how they differ from the recipe as printed
+(:meth:`TrainingSettings.printed`) is said once, in the docstring of
+:class:`TrainingSettings`. With ``clip_norm > 0`` each replication's gradient is rescaled
+before Eq. 4 to norm at most ``clip_norm``::
 
     g <- g min(1, clip_norm / ||g||)        (||g|| over all 278 weights and biases)
 """
@@ -49,7 +46,8 @@ from typing import Any
 
 import numpy as np
 
-from .bptt import LOSSES, NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
+from .bptt import DEFAULT_LOOP, LOSSES, NORMALISATIONS, WORD_MODES, ClosedLoopSpec
+from .bptt_batched import BatchedBPTT, fuse_params, split_params
 from .errors import InputError
 from .fileio import save_npz
 from .network import (
@@ -96,14 +94,13 @@ class TrainingSettings:
     threshold: float = 0.001  #: E threshold of the paper's stop rule (paper: 0.001)
     max_epochs: int = 100_000  #: cap; a replication not stopped by then is "not converged"
     init_scale: float = 0.01  #: initial weights uniform in [-init_scale, init_scale] (paper: 0.01)
-    normalisation: str = "sum"  #: factor c of L and E: "sum", "sequence" or "mean" (see bptt)
-    feedback_gradient: bool = False  #: BPTT through the fed-back 0.9 y(t) (printed recipe: True)
-    #: m* after t = 0: "zero" (the word is given only at the start; see docs) or "recorded"
-    word_after_start: str = "zero"
-    #: x(0) word = 0.1 m*(0), the paper's m = 0.1 m* + 0.9 m+ at t = 0 with nothing self-generated yet
-    mix_start_word: bool = True
+    # The five fields of the closed loop (bptt.ClosedLoopSpec, whose defaults these are; see closed_loop):
+    normalisation: str = DEFAULT_LOOP.normalisation  #: factor c of L and E: "sum", "sequence" or "mean"
+    feedback_gradient: bool = DEFAULT_LOOP.feedback_gradient  #: BPTT through the fed-back 0.9 y(t)
+    word_after_start: str = DEFAULT_LOOP.word_after_start  #: m* after t = 0: "zero" or "recorded"
+    mix_start_word: bool = DEFAULT_LOOP.mix_start_word  #: x(0) word = 0.1 m*(0)
     record_every: int = 10  #: record the error curves every this many epochs
-    loss: str = "cross_entropy"  #: minimised loss: "squared" (the paper's delta) or "cross_entropy"
+    loss: str = DEFAULT_LOOP.loss  #: minimised loss: "squared" (the paper's delta) or "cross_entropy"
     stop: str = "fit"  #: stop when "E" < threshold (paper) or when max |err| < fit_tolerance ("fit")
     fit_tolerance: float = 0.1  #: "fit": every output within this of its target (paper's test: 0.1)
     clip_norm: float = 10.0  #: rescale a replication's gradient to at most this norm (0: no clipping)
@@ -126,6 +123,16 @@ class TrainingSettings:
             "clip_norm": 0.0,
         }
         return cls(**{**base, **overrides})
+
+    def closed_loop(self) -> ClosedLoopSpec:
+        """The closed loop these controllers are trained in (and must be evaluated in)."""
+        return ClosedLoopSpec(
+            normalisation=self.normalisation,
+            feedback_gradient=self.feedback_gradient,
+            word_after_start=self.word_after_start,
+            loss=self.loss,
+            mix_start_word=self.mix_start_word,
+        )
 
     def validate(self) -> None:
         """Raise :class:`InputError` with one line if a setting is out of range."""
@@ -306,16 +313,7 @@ def train_replications(
     last_E = np.full(n_rep, np.nan)
 
     def make_engine(n: int) -> BatchedBPTT:
-        return BatchedBPTT(
-            s_star,
-            n,
-            normalisation=settings.normalisation,
-            feedback_gradient=settings.feedback_gradient,
-            word_after_start=settings.word_after_start,
-            loss=settings.loss,
-            mix_start_word=settings.mix_start_word,
-            n_hidden=settings.n_hidden,
-        )
+        return BatchedBPTT(s_star, n, settings.closed_loop(), n_hidden=settings.n_hidden)
 
     active = np.arange(n_rep)  # replications still training, in order
     w_h, w_y = w_h_all.copy(), w_y_all.copy()

@@ -5,8 +5,7 @@ A :class:`World` is one trial. :meth:`World.reset` makes a fresh pybullet client
 (:mod:`icubwords_lib.robot`), the desk and the object, points the eye at the
 object and returns the first reading. :meth:`World.step` takes a shoulder target
 (scaled to [0, 1] by the joint's range, like the encoder), simulates one 500 ms
-sensorimotor cycle and returns the next reading. The shape follows Gymnasium's
-``reset(seed=...)`` / ``step(action)``.
+sensorimotor cycle and returns the next reading.
 
 Each reading (:class:`Reading`) holds the paper's five sensory values:
 
@@ -27,7 +26,7 @@ World frame: x forward from the robot, y to its left, z up, metres.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -90,8 +89,8 @@ class Reading:
     """One sensorimotor reading at time ``t`` (s).
 
     ``sensors`` is a float array of shape (5,) in :data:`SENSOR_NAMES` order;
-    ``object_xyz`` (m) and ``object_quat`` (x, y, z, w) give the object's pose;
-    ``shoulder_rad``, ``pan_rad``, ``tilt_rad`` are the raw joint angles;
+    ``object_xyz`` (m) and ``object_quat`` (x, y, z, w) give the object's pose, with its
+    linear (m/s) and angular (rad/s) velocity;
     ``image_centre_offset_px`` is the fixated point's offset (column, row; pixels) from
     where fixation aims it (the image centre for centroid fixation), None when the
     object is out of view.
@@ -103,12 +102,7 @@ class Reading:
     object_quat: np.ndarray
     object_velocity: np.ndarray
     object_angular_velocity: np.ndarray
-    shoulder_rad: float
-    pan_rad: float
-    tilt_rad: float
-    hand_contact_steps: int
     image_centre_offset_px: tuple[float, float] | None
-    info: dict = field(default_factory=dict)
 
 
 def object_anchor(spec: ObjectSpec, settings: WorldSettings = DEFAULT_SETTINGS) -> np.ndarray:
@@ -235,9 +229,7 @@ class World:
         s, c = self.settings, self.client
         half = [s.desk_size[0] / 2, s.desk_size[1] / 2, 0.02]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
-        vis = p.createVisualShape(
-            p.GEOM_BOX, halfExtents=half, rgbaColor=[0.72, 0.6, 0.45, 1], physicsClientId=c
-        )
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(DESK_RGBA), physicsClientId=c)
         centre = [s.desk_near_edge + half[0], -0.15, s.desk_top - half[2]]
         self.desk = p.createMultiBody(0, col, vis, centre, physicsClientId=c)
         p.changeDynamics(self.desk, -1, lateralFriction=s.desk_friction, physicsClientId=c)
@@ -367,8 +359,8 @@ class World:
             d = target - eye
             d_pan = math.atan2(float(d @ left), float(d @ fwd))
             d_tilt = math.atan2(float(d @ up), float(math.hypot(d @ fwd, d @ left))) + below
-            pan = float(np.clip(self._angle(self.j_pan) + d_pan * PAN_SIGN, *self._limits[self.j_pan]))
-            tilt = float(np.clip(self._angle(self.j_tilt) + d_tilt * TILT_SIGN, *self._limits[self.j_tilt]))
+            pan = float(np.clip(self._angle(self.j_pan) + d_pan, *self._limits[self.j_pan]))
+            tilt = float(np.clip(self._angle(self.j_tilt) + d_tilt, *self._limits[self.j_tilt]))
             p.resetJointState(self.robot, self.j_pan, pan, physicsClientId=self.client)
             p.resetJointState(self.robot, self.j_tilt, tilt, physicsClientId=self.client)
         if base:
@@ -389,8 +381,8 @@ class World:
     def _fixation_targets(self, frame: vision.EyeFrame) -> tuple[float, float]:
         aim = vision.aim_px(self.settings.fixation)
         d_pan, d_tilt = vision.angular_error(self._fixated_point(frame), aim=aim)
-        pan = self._angle(self.j_pan) + vision.FIXATION_GAIN * d_pan * PAN_SIGN
-        tilt = self._angle(self.j_tilt) + vision.FIXATION_GAIN * d_tilt * TILT_SIGN
+        pan = self._angle(self.j_pan) + vision.FIXATION_GAIN * d_pan
+        tilt = self._angle(self.j_tilt) + vision.FIXATION_GAIN * d_tilt
         lo_p, hi_p = self._limits[self.j_pan]
         lo_t, hi_t = self._limits[self.j_tilt]
         return float(np.clip(pan, lo_p, hi_p)), float(np.clip(tilt, lo_t, hi_t))
@@ -488,10 +480,6 @@ class World:
             object_quat=np.array(orn),
             object_velocity=np.array(vel),
             object_angular_velocity=np.array(ang),
-            shoulder_rad=q_s,
-            pan_rad=q_p,
-            tilt_rad=q_t,
-            hand_contact_steps=self._contact_steps,
             image_centre_offset_px=off,
         )
 
@@ -540,8 +528,3 @@ class World:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-#: Signs mapping "turn the eye left / up" onto the neck yaw / pitch joints (measured on the model).
-PAN_SIGN = 1.0
-TILT_SIGN = 1.0

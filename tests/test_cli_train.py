@@ -1,11 +1,10 @@
 """Tests of the ``train`` command: a short run, and one-line errors with exit status 2."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_main
 
 from icubwords_lib import cli
 from icubwords_lib.training import load_controllers, synthetic_training_set
@@ -109,27 +108,12 @@ def test_bad_data_files(tmp_path, capsys):
     _one_line_error(capsys, ["train", "--data", str(tmp_path / "none.npz"), "--out", out])
 
 
-def test_subprocess_bad_data_has_no_traceback(tmp_path):
+def test_bad_data_values_one_line(tmp_path, capsys):
     np.savez(tmp_path / "bad.npz", training_set=np.full((6, 30, 8), 3.0))
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "icubwords_lib",
-            "train",
-            "--data",
-            str(tmp_path / "bad.npz"),
-            "--out",
-            str(tmp_path / "o"),
-        ],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=60,
+    code, lines = run_main(
+        capsys, ["train", "--data", str(tmp_path / "bad.npz"), "--out", str(tmp_path / "o")]
     )
-    assert proc.returncode == 2
-    assert "Traceback" not in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1
+    assert code == 2 and len(lines) == 1 and "bad.npz" in lines[0], lines
 
 
 def test_train_printed_recipe(tmp_path, data_file, capsys):

@@ -9,19 +9,18 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import run_main
 
 from icubwords_lib.cli import main
 
 
-def run_cli(*args: str) -> subprocess.CompletedProcess:
+def test_simulate_json_shape_and_silence():
+    """The one end-to-end run of ``python -m icubwords_lib``: pybullet writes to the file descriptors."""
     env = dict(os.environ, MPLBACKEND="Agg")
-    return subprocess.run(
+    args = ["simulate", "--object", "box", "--offset", "0.02", "-0.01", "--json"]
+    res = subprocess.run(
         [sys.executable, "-m", "icubwords_lib", *args], capture_output=True, text=True, env=env, timeout=300
     )
-
-
-def test_simulate_json_shape_and_silence():
-    res = run_cli("simulate", "--object", "box", "--offset", "0.02", "-0.01", "--json")
     assert res.returncode == 0, res.stderr
     data = json.loads(res.stdout)  # exactly one JSON object, nothing else on stdout
     assert len(data["cycles"]) == 30
@@ -48,12 +47,10 @@ def test_simulate_table(capsys):
         (["record", "--out", "/proc/icubwords-cannot-write"], "cannot be created"),
     ],
 )
-def test_bad_input_one_line_exit_2(args, fragment):
-    res = run_cli(*args)
-    assert res.returncode == 2
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1 and fragment in lines[0], res.stderr
-    assert "Traceback" not in res.stderr
+def test_bad_input_one_line_exit_2(args, fragment, capsys):
+    code, lines = run_main(capsys, args)
+    assert code == 2
+    assert len(lines) == 1 and fragment in lines[0], lines
 
 
 def test_record_writes_training_set_atomically(tmp_path):
@@ -69,7 +66,8 @@ def test_record_writes_training_set_atomically(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left behind
 
 
-def test_help_for_each_command():
-    for cmd in ("record", "simulate"):
-        res = run_cli(cmd, "--help")
-        assert res.returncode == 0 and "usage" in res.stdout
+def test_help_for_each_command(capsys):
+    for cmd in ("record", "simulate", "train", "test", "probe", "reproduce"):
+        with pytest.raises(SystemExit) as exc_info:
+            main([cmd, "--help"])
+        assert exc_info.value.code == 0 and capsys.readouterr().out.startswith("usage")

@@ -30,10 +30,10 @@ def test_training_trials_short():
 def test_displacement_and_touch(training):
     sphere, box, cylinder = training
     for t in training:
-        d = course.displacement(t)
+        d = t.displacement
         assert d.shape == t.t.shape and d[0] == 0.0
-    assert course.displacement(sphere)[-1] > course.displacement(box)[-1] > 0.1
-    assert course.displacement(cylinder)[-1] < 0.01
+    assert sphere.displacement[-1] > box.displacement[-1] > 0.1
+    assert cylinder.displacement[-1] < 0.01
     assert course.touch_cycles(box) == int(box.sensors[:, 3].sum())
 
 
@@ -98,18 +98,18 @@ def test_show_cycle_clamps_and_needs_frames(short_frames_trial, training):
 
 
 def test_explorer_view_and_callback(monkeypatch, short_frames_trial):
-    monkeypatch.setattr(course, "explore_trial", lambda *a, **k: short_frames_trial)
+    monkeypatch.setattr(course.ch01_recording, "explore_trial", lambda *a, **k: short_frames_trial)
     fig = course.explorer_view("box", 0.0, 0.0, 1.0, 2)
     assert isinstance(fig, plt.Figure)
     plt.close(fig)
     shown = []
     monkeypatch.setattr("IPython.display.display", shown.append)
-    course._explorer_callback("box", 0.0, 0.0, 1.0, 3)
+    course.ch01_recording._explorer_callback("box", 0.0, 0.0, 1.0, 3)
     assert len(shown) == 1 and isinstance(shown[0], plt.Figure)
 
 
 def test_make_explorer_builds_widgets(monkeypatch, short_frames_trial):
-    monkeypatch.setattr(course, "explore_trial", lambda *a, **k: short_frames_trial)
+    monkeypatch.setattr(course.ch01_recording, "explore_trial", lambda *a, **k: short_frames_trial)
     panel = course.make_explorer()
     play, inter = panel.children
     descriptions = [c.description for c in inter.children[:-1]]
@@ -135,8 +135,8 @@ def test_check_first_contact(training, capsys):
     assert course.check_first_contact(0.0, box) is False
     out = capsys.readouterr().out
     assert out.count("not yet") == 3 and out.count("right") == 1
-    assert course.first_contact_time(box) == pytest.approx(3.0)
-    assert course.first_contact_time(course.training_trials(cycles=2)[0]) is None
+    assert box.first_contact_s == pytest.approx(3.0)
+    assert course.training_trials(cycles=2)[0].first_contact_s is None
 
 
 def test_check_touch_counter(training, capsys):

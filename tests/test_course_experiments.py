@@ -11,9 +11,15 @@ import pytest
 from factories import make_results
 
 from icubwords_lib import course, pipeline, solutions
+from icubwords_lib.experiments import word_success
 from icubwords_lib.network import init_params
 from icubwords_lib.objects import get_object
-from icubwords_lib.training import save_controllers, synthetic_training_set, train_replications
+from icubwords_lib.training import (
+    TrainingSettings,
+    save_controllers,
+    synthetic_training_set,
+    train_replications,
+)
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
 
 
@@ -141,8 +147,11 @@ def test_training_log_and_fit_tables(small_training, results):
 
 
 def test_saturation_report(controllers):
-    text = course.saturation_report(controllers[0], synthetic_training_set())
+    ts = synthetic_training_set()
+    text = course.saturation_report(controllers[0], ts, TrainingSettings().closed_loop())
     assert text.startswith("outputs: 1392, saturated: ")
+    printed = course.saturation_report(controllers[0], ts, TrainingSettings.printed().closed_loop())
+    assert printed.startswith("outputs: 1392, saturated: ")
 
 
 def test_check_parameter_count(capsys):
@@ -193,7 +202,8 @@ def test_plot_and_success_report(controllers):
     plt.close(fig)
     text = course.success_report(run, 0)
     assert text.splitlines()[-1].endswith(str(run.success(0)))
-    assert course.paper_success(run.word_outputs[-1], 0) == run.success(0)
+    assert word_success(run.word_outputs[-1], 0) == run.success(0)
+    assert word_success([0.95, 0.05, 0.1], 0) and not word_success([0.95, 0.05, 0.11], 0)
 
 
 def test_conditions_table():

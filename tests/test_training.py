@@ -1,5 +1,6 @@
 """Tests of training: error decreases, freezing at threshold, 1 vs 10 replications, files."""
 
+import dataclasses
 import json
 import zipfile
 
@@ -7,7 +8,11 @@ import numpy as np
 import pytest
 
 from icubwords_lib import training as tr
+from icubwords_lib.bptt import ClosedLoopSpec, forward_closed_loop, gradient_check, loss_and_gradients
+from icubwords_lib.bptt_batched import batched_loss_and_gradients
 from icubwords_lib.errors import InputError
+from icubwords_lib.experiments import open_loop_trial
+from icubwords_lib.network import init_params, stack_params
 
 
 @pytest.fixture(scope="module")
@@ -80,15 +85,12 @@ def test_replication_freezes_at_its_threshold_epoch(s_star):
 
 
 def test_momentum_update_matches_eq4(s_star):
-    from icubwords_lib import bptt
-
     printed = tr.TrainingSettings.printed()
     res = tr.train_replications(s_star, 1, seed=3, settings=printed, max_epochs=2)
-    word = {"word_after_start": printed.word_after_start, "mix_start_word": printed.mix_start_word}
     p0 = tr.initial_params(1, 3)
-    _, g0 = bptt.batched_loss_and_gradients(p0, s_star, **word)
+    _, g0 = batched_loss_and_gradients(p0, s_star, printed.closed_loop())
     p1 = {k: p0[k] - 0.2 * g0[k] for k in p0}
-    _, g1 = bptt.batched_loss_and_gradients(p1, s_star, **word)
+    _, g1 = batched_loss_and_gradients(p1, s_star, printed.closed_loop())
     p2 = {k: p1[k] + (-0.2 * g1[k] + 0.3 * (-0.2 * g0[k])) for k in p0}
     for k in p0:
         np.testing.assert_allclose(res.params[k], p2[k], rtol=1e-12, atol=1e-15)
@@ -223,22 +225,20 @@ def test_gradient_clipping_bounds_the_step(s_star):
 
 def test_mix_start_word_option(s_star):
     """mix_start_word: x(0) word = 0.1 m*(0), sensors in full; gradients still exact; the default."""
-    from icubwords_lib import bptt
-    from icubwords_lib.network import init_params, stack_params
-
     assert tr.TrainingSettings().mix_start_word is True  # the decision (docs/training_decisions.md)
     p = init_params(np.random.default_rng(3), scale=1.0)
     short = s_star[:, :10]
-    fwd = bptt.forward_closed_loop(p, short, mix_start_word=True)
+    mixed = ClosedLoopSpec(feedback_gradient=True, word_after_start="recorded", loss="squared")
+    unmixed = dataclasses.replace(mixed, mix_start_word=False)
+    fwd = forward_closed_loop(p, short, mixed)
     np.testing.assert_array_equal(fwd["x"][:, 0, :5], short[:, 0, :5])
     np.testing.assert_allclose(fwd["x"][:, 0, 5:], 0.1 * short[:, 0, 5:])
-    np.testing.assert_array_equal(bptt.forward_closed_loop(p, short)["x"][:, 0], short[:, 0])
-    assert bptt.gradient_check(p, short, mix_start_word=True) < 1e-6
+    np.testing.assert_array_equal(forward_closed_loop(p, short, unmixed)["x"][:, 0], short[:, 0])
+    assert gradient_check(p, short, mixed) < 1e-6
     ps = [p, init_params(np.random.default_rng(4), scale=0.01)]
-    kw = {"feedback_gradient": True, "mix_start_word": True}
-    losses, grads = bptt.batched_loss_and_gradients(stack_params(ps), short, **kw)
+    losses, grads = batched_loss_and_gradients(stack_params(ps), short, mixed)
     for r, pr in enumerate(ps):
-        loss, g = bptt.loss_and_gradients(pr, short, **kw)
+        loss, g = loss_and_gradients(pr, short, mixed)
         assert losses[r] == pytest.approx(loss, rel=1e-12)
         for k in pr:
             np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-10, atol=1e-13 * np.abs(g[k]).max())
@@ -249,8 +249,6 @@ def test_mix_start_word_option(s_star):
 
 
 def test_another_network_size_trains_saves_and_runs_open_loop(tmp_path, s_star):
-    from icubwords_lib.experiments import open_loop_trial  # noqa: PLC0415
-
     result = tr.train_replications(s_star, 2, seed=0, max_epochs=50, n_hidden=4)
     assert result.params["w_hh"].shape == (2, 4, 4) and result.settings.n_hidden == 4
     assert result.curve_E[-1, 0] < result.curve_E[0, 0]  # it learns

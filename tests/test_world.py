@@ -13,11 +13,6 @@ from icubwords_lib.recording import run_trial, scripted_targets
 from icubwords_lib.world import World, WorldSettings, p
 
 
-def displacement(trial) -> np.ndarray:
-    """Horizontal distance (m) of the object from where it started, per cycle."""
-    return np.linalg.norm(trial.object_xyz[:, :2] - trial.object_xyz[0, :2], axis=1)
-
-
 def rolling_ratio(trial) -> np.ndarray:
     """Per reading, how much of a lying cylinder's motion is rolling: |w . axis| r / |v| (1 = pure roll)."""
     radius = get_object(trial.object_name).size[0] / 2
@@ -65,7 +60,7 @@ def test_sphere_rolls_away_after_brief_contact(trials):
     assert k is not None and 4 <= k <= 8  # contact about 3 s into the reach, as in the paper
     assert touch.sum() <= 3  # brief
     assert touch[k + 3 :].sum() == 0  # then no contact...
-    d = displacement(t)
+    d = t.displacement
     assert d[-1] > 0.3  # ...while it rolls away from the hand
     assert np.all(np.diff(d[k : k + 8]) > 0)  # moving away, cycle after cycle
 
@@ -75,7 +70,7 @@ def test_box_slides_with_continuous_contact(trials):
     k = t.first_contact
     assert k is not None
     assert t.sensors[k:, 3].min() == 1.0  # continuous contact from first touch to the end
-    d = displacement(t)
+    d = t.displacement
     moving = np.flatnonzero(np.diff(d) > 0.005)
     assert d[-1] > 0.1 and moving.size >= 3
     assert np.all(t.sensors[moving + 1, 3] == 1.0)  # it moves only while pushed
@@ -85,7 +80,7 @@ def test_box_slides_with_continuous_contact(trials):
 @pytest.mark.parametrize("name", ["cylinder", "fixed-box"])
 def test_fixed_objects_stop_the_arm(trials, name):
     t = trials[name]
-    assert displacement(t).max() < 1e-6  # never moves
+    assert t.displacement.max() < 1e-6  # never moves
     k = t.first_contact
     assert k is not None and t.sensors[k:, 3].min() == 1.0  # continuous contact
     final = t.sensors[-1, 0]
@@ -98,7 +93,7 @@ def test_rolling_cylinder_turns_about_its_axis(trials):
     t = trials["rolling-cylinder"]
     k = t.first_contact
     assert k is not None
-    assert displacement(t)[-1] > 0.1
+    assert t.displacement[-1] > 0.1
     ratio = rolling_ratio(t)
     assert np.nanmedian(ratio[k : k + 4]) > 0.7  # it rolls as it moves away
 
@@ -107,7 +102,7 @@ def test_sliding_cylinder_translates_without_turning(trials):
     t = trials["sliding-cylinder"]
     k = t.first_contact
     assert k is not None
-    assert displacement(t)[-1] > 0.05
+    assert t.displacement[-1] > 0.05
     pushed = (t.sensors[:, 3] == 1) & ~np.isnan(rolling_ratio(t))
     assert pushed.sum() >= 3
     ratio = rolling_ratio(t)[pushed]

@@ -1,0 +1,177 @@
+"""Helpers behind the course notebooks, one module per chapter.
+
+The notebooks stay thin: every computation or picture they show is one call here (or
+in the library), and each function has a unit test (``tests/test_course*.py``).
+``from icubwords_lib import course`` gives every helper as ``course.NAME``:
+
+* :mod:`.display`: the figure backend, text tables, exercise verdicts (shared);
+* :mod:`.ch00_question` and :mod:`.ch01_recording`: notebooks 00 and 01, the world;
+* :mod:`.runs`: the results folder notebooks 02-05 read (:class:`CourseRun`);
+* :mod:`.ch02_network`, :mod:`.ch03_open_loop`, :mod:`.ch04_meaning`,
+  :mod:`.ch05_questions`: notebooks 02 to 05.
+
+Exercise checks (``check_*``) never raise: they print ``right: ...`` or ``not yet: ...``
+with a hint and return True or False, so a notebook with a blank answer still runs.
+"""
+
+from .ch00_question import (
+    TOUCH,
+    check_farthest,
+    check_first_contact,
+    farthest_object,
+    plot_displacement,
+    show_cycle,
+    summarise,
+    summary_table,
+    touch_cycles,
+    training_trials,
+)
+from .ch01_recording import (
+    check_disc_mask,
+    check_touch_counter,
+    explore_trial,
+    explorer_view,
+    eye_at_start,
+    fixation_trace,
+    make_explorer,
+    plot_eye,
+    plot_fixation,
+    plot_reach,
+    roundness_report,
+)
+from .ch02_network import (
+    check_closed_loop_input,
+    check_output_delta,
+    check_parameter_count,
+    count_parameters,
+    fit_table,
+    parameter_table,
+    replication_summary,
+    saturation_report,
+    training_log,
+)
+from .ch03_open_loop import (
+    check_lowest_condition,
+    check_success_fn,
+    conditions_table,
+    lowest_condition,
+    make_open_loop_widget,
+    open_loop_run,
+    open_loop_view,
+    plot_open_loop,
+    replication_table,
+    speed_vs_success,
+    success_report,
+)
+from .ch04_meaning import (
+    check_label_track,
+    check_probe_label,
+    fixation_comparison_text,
+    hidden_report,
+    label_tracks_text,
+    make_map_widget,
+    map_run,
+    map_view,
+    meaning_map_text,
+    static_cues_text,
+    touch_table,
+)
+from .ch05_questions import (
+    check_relabel,
+    check_zero_unit,
+    relabel,
+    train_variant,
+    try_object,
+    unit_errors,
+    zero_unit,
+)
+from .display import (
+    FRAME_SIZE,
+    text_table,
+)
+from .runs import (
+    QUICK_ENV,
+    RESULTS_ENV,
+    VARIANT_DIR,
+    CourseRun,
+    load_course_training_set,
+    load_results,
+    load_variant,
+    results_banner,
+    results_dir,
+    show_result_image,
+)
+
+__all__ = [
+    "CourseRun",
+    "FRAME_SIZE",
+    "QUICK_ENV",
+    "RESULTS_ENV",
+    "TOUCH",
+    "VARIANT_DIR",
+    "check_closed_loop_input",
+    "check_disc_mask",
+    "check_farthest",
+    "check_first_contact",
+    "check_label_track",
+    "check_lowest_condition",
+    "check_output_delta",
+    "check_parameter_count",
+    "check_probe_label",
+    "check_relabel",
+    "check_success_fn",
+    "check_touch_counter",
+    "check_zero_unit",
+    "conditions_table",
+    "count_parameters",
+    "explore_trial",
+    "explorer_view",
+    "eye_at_start",
+    "farthest_object",
+    "fit_table",
+    "fixation_comparison_text",
+    "fixation_trace",
+    "hidden_report",
+    "label_tracks_text",
+    "load_course_training_set",
+    "load_results",
+    "load_variant",
+    "lowest_condition",
+    "make_explorer",
+    "make_map_widget",
+    "make_open_loop_widget",
+    "map_run",
+    "map_view",
+    "meaning_map_text",
+    "open_loop_run",
+    "open_loop_view",
+    "parameter_table",
+    "plot_displacement",
+    "plot_eye",
+    "plot_fixation",
+    "plot_open_loop",
+    "plot_reach",
+    "relabel",
+    "replication_summary",
+    "replication_table",
+    "results_banner",
+    "results_dir",
+    "roundness_report",
+    "saturation_report",
+    "show_cycle",
+    "show_result_image",
+    "speed_vs_success",
+    "static_cues_text",
+    "success_report",
+    "summarise",
+    "summary_table",
+    "text_table",
+    "touch_cycles",
+    "touch_table",
+    "train_variant",
+    "training_log",
+    "training_trials",
+    "try_object",
+    "unit_errors",
+    "zero_unit",
+]

@@ -1,0 +1,189 @@
+"""Notebook 01, recording: the reach, the eye, fixation, roundness, and the trial explorer widget."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from functools import lru_cache
+
+import ipywidgets as widgets
+import numpy as np
+from IPython import display as ipython_display
+
+from .. import plots_world, vision
+from ..objects import OBJECT_NAMES
+from ..recording import N_CYCLES, Trial, run_trial, scripted_targets
+from ..world import DEFAULT_SETTINGS, World
+from .ch00_question import show_cycle, touch_cycles
+from .display import FRAME_SIZE, plt, verdict
+
+
+def plot_reach(cycles: int = N_CYCLES) -> plt.Figure:
+    """The scripted reach: shoulder target (rad) applied after each reading."""
+    targets = scripted_targets(cycles)
+    t = DEFAULT_SETTINGS.cycle * np.arange(cycles)
+    fig, ax = plt.subplots(figsize=(5, 3))
+    ax.step(t, targets, where="post")
+    ax.set_xlabel("time of reading (s)")
+    ax.set_ylabel("shoulder roll target (rad)")
+    ax.set_title("Scripted reach: side (1.4 rad) to front (0 rad)")
+    fig.tight_layout()
+    return fig
+
+
+def eye_at_start(
+    object_name: str = "sphere", offset: tuple[float, float] = (0.0, 0.0), scale: float = 1.0
+) -> vision.EyeFrame:
+    """The left eye's 64 x 48 frame at t = 0 (RGB, object mask, centroid, roundness)."""
+    with World(object_name, offset=offset, scale=scale) as world:
+        world.reset()
+        return world.eye_frame()
+
+
+def plot_eye(frame: vision.EyeFrame, title: str = "") -> plt.Figure:
+    """An eye frame next to its object mask, titled with the mask's roundness."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(6, 2.4))
+    a.imshow(frame.rgb)
+    a.set_title(f"{title} eye image (64 x 48)".strip(), fontsize=9)
+    b.imshow(frame.mask, cmap="gray")
+    b.set_title(f"mask, roundness {vision.roundness(frame.mask):.3f}", fontsize=9)
+    for x in (a, b):
+        x.set_xticks([])
+        x.set_yticks([])
+    fig.tight_layout()
+    return fig
+
+
+def fixation_trace(object_name: str = "sphere", cycles: int = N_CYCLES) -> tuple[np.ndarray, np.ndarray]:
+    """Run the scripted reach and return (t (T,) s, offset (T, 2) px): the silhouette centroid's
+    offset from the eye image's centre (columns right, rows down) at every reading; NaN when
+    the object is out of sight."""
+    script = scripted_targets(cycles)
+    t = np.zeros(cycles)
+    off = np.full((cycles, 2), np.nan)
+    with World(object_name) as world:
+        reading = world.reset()
+        lo, hi = world.shoulder_limits
+        for k in range(cycles):
+            t[k] = reading.t
+            if reading.image_centre_offset_px is not None:
+                off[k] = reading.image_centre_offset_px
+            if k < cycles - 1:
+                reading = world.step((script[k] - lo) / (hi - lo))
+    return t, off
+
+
+def plot_fixation(traces: dict[str, tuple[np.ndarray, np.ndarray]]) -> plt.Figure:
+    """Distance (px) of the silhouette from the image centre over time, one line per object."""
+    fig, ax = plt.subplots(figsize=(6, 3))
+    for name, (t, off) in traces.items():
+        ax.plot(t, np.hypot(off[:, 0], off[:, 1]), label=name)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("offset from centre (px)")
+    ax.set_title("Fixation: how far the object is from the eye's image centre")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def roundness_report(trials: Sequence[Trial]) -> str:
+    """Plain-text table: roundness at t = 0 measured here and in the paper, per object."""
+    lines = [f"{'object':<10}{'measured':>10}{'paper':>8}"]
+    for name, measured, paper in plots_world.roundness_table(trials):
+        lines.append(f"{name:<10}{measured:>10.3f}{'' if paper is None else f'{paper:.2f}':>8}")
+    return "\n".join(lines)
+
+
+@lru_cache(maxsize=8)
+def explore_trial(
+    object_name: str = "sphere", dx: float = 0.0, dy: float = 0.0, scale: float = 1.0, cycles: int = N_CYCLES
+) -> Trial:
+    """A trial with pictures at every cycle (viewer :data:`FRAME_SIZE` and eye), for the explorer.
+
+    ``dx``, ``dy``: object offset on the desk (m, within +-0.15); ``scale``: size factor.
+    Cached, so moving the cycle slider never re-runs the simulation (a new trial takes seconds).
+    """
+    return run_trial(
+        object_name, offset=(dx, dy), scale=scale, cycles=cycles, frames=True, frame_size=FRAME_SIZE
+    )
+
+
+def explorer_view(
+    object_name: str = "sphere", dx: float = 0.0, dy: float = 0.0, scale: float = 1.0, k: int = 6
+) -> plt.Figure:
+    """The explorer's picture: cycle ``k`` of the (cached) trial for these settings."""
+    return show_cycle(explore_trial(object_name, float(dx), float(dy), float(scale)), k)
+
+
+def _explorer_callback(object_name: str, dx: float, dy: float, scale: float, k: int) -> None:
+    """Widget callback: draw :func:`explorer_view` into the widget's output and close the figure."""
+
+    fig = explorer_view(object_name, dx, dy, scale, k)
+    ipython_display.display(fig)
+    plt.close(fig)
+
+
+def make_explorer():
+    """An ipywidgets panel: object, offset (m), scale, and a Play button / slider over the cycles.
+
+    Changing the object, offset or scale runs one new trial with pictures (a few seconds);
+    moving the cycle slider only redraws a precomputed frame.
+    """
+
+    style = {"description_width": "70px"}
+    controls = {
+        "object_name": widgets.Dropdown(
+            options=list(OBJECT_NAMES), value="sphere", description="object", style=style
+        ),
+        "dx": widgets.FloatSlider(
+            0.0, min=-0.1, max=0.1, step=0.02, description="dx (m)", continuous_update=False
+        ),
+        "dy": widgets.FloatSlider(
+            0.0, min=-0.1, max=0.1, step=0.02, description="dy (m)", continuous_update=False
+        ),
+        "scale": widgets.FloatSlider(
+            1.0, min=0.8, max=1.2, step=0.1, description="scale", continuous_update=False
+        ),
+        "k": widgets.IntSlider(6, min=0, max=N_CYCLES - 1, description="cycle", continuous_update=True),
+    }
+    play = widgets.Play(value=6, min=0, max=N_CYCLES - 1, interval=400, description="play")
+    widgets.jslink((play, "value"), (controls["k"], "value"))
+    panel = widgets.interactive(_explorer_callback, **controls)
+    return widgets.VBox([play, panel])
+
+
+def check_touch_counter(fn: Callable[[Trial], object] | None, trials: Sequence[Trial]) -> bool:
+    """Exercise 1.1: ``fn(trial)`` must return the number of readings with touch = 1."""
+    if not callable(fn):
+        return verdict(False, "", "define a function touch_counter(trial) that returns an int")
+    for trial in trials:
+        try:
+            got = fn(trial)
+        except Exception as exc:  # a student's function may fail in any way: report, never raise
+            return verdict(False, "", f"your function raised {type(exc).__name__}: {exc}")
+        if got is None or isinstance(got, bool) or not np.isscalar(got) or got != touch_cycles(trial):
+            return verdict(
+                False, "", f"for the {trial.object_name} it returned {got!r}; count sensors[:, 3] == 1"
+            )
+    counts = ", ".join(f"{t.object_name} {touch_cycles(t)}" for t in trials)
+    return verdict(True, f"touch readings: {counts}", "")
+
+
+def check_disc_mask(mask: object, radius: float = 15.0) -> bool:
+    """Exercise 1.2: a (48, 64) boolean mask holding one disc of ``radius`` px; its roundness is shown."""
+    if mask is None:
+        return verdict(False, "", "set `mask` to a (48, 64) boolean array holding a disc of radius 15 px")
+    arr = np.asarray(mask)
+    if arr.shape != (vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH):
+        return verdict(False, "", f"the mask has shape {arr.shape}; it must be (48, 64) like the eye image")
+    area = int(arr.astype(bool).sum())
+    expected = np.pi * radius**2
+    if abs(area - expected) > 0.1 * expected:
+        return verdict(
+            False, "", f"the mask has {area} pixels; a disc of radius {radius:g} has about {expected:.0f}"
+        )
+    r = vision.roundness(arr.astype(bool))
+    return verdict(
+        r > 0.8,
+        f"roundness of your disc: {r:.3f} (a perfect circle would give 1)",
+        f"roundness {r:.3f} is too low for a disc",
+    )

@@ -1,0 +1,200 @@
+"""Notebook 03, the open-loop tests: runs of one controller, the battery's tables, the widget."""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Sequence
+
+import ipywidgets as widgets
+import numpy as np
+
+from ..analysis import spearman
+from ..experiments import (
+    CONDITIONS,
+    BatterySettings,
+    open_loop_trial,
+    trial_conditions,
+    word_success,
+)
+from ..objects import OBJECT_NAMES, get_object
+from ..plots_experiments import plot_word_outputs
+from ..results import Results
+from .display import call_safely, plt, show_and_close, verdict
+
+_RUN_CACHE: dict[tuple, object] = {}
+
+
+def _params_key(params: dict[str, np.ndarray]) -> str:
+    h = hashlib.sha1()
+    for k in sorted(params):
+        h.update(np.ascontiguousarray(params[k], dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+def open_loop_run(
+    params: dict[str, np.ndarray], obj="sphere", word_on: bool = True, roundness_on: bool = True
+):
+    """One open-loop trial (cached): ``word_on`` gives the object's own word at t = 0 (Ling).
+
+    ``obj`` is a preset name or an :class:`~icubwords_lib.objects.ObjectSpec`; a probe has no word,
+    so it always runs without word input.
+    """
+
+    spec = get_object(obj)
+    word = spec.word if word_on else None
+    key = (_params_key(params), spec, word, bool(roundness_on))
+    if key not in _RUN_CACHE:
+        if len(_RUN_CACHE) > 64:
+            _RUN_CACHE.clear()
+        _RUN_CACHE[key] = open_loop_trial(params, spec, word=word, roundness_input=bool(roundness_on))
+    return _RUN_CACHE[key]
+
+
+def plot_open_loop(run, title: str = "") -> plt.Figure:
+    """Left: word outputs and roundness prediction (``plot_word_outputs``). Right: shoulder and touch."""
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.2))
+    plot_word_outputs(run, a, title or run.trial.object_name)
+    a.legend(fontsize=7, loc="center right")
+    t = run.trial.t
+    b.plot(t, run.inputs[:, 0], color="k", lw=1.8, label="shoulder read")
+    b.plot(t, run.outputs[:, 0], color="tab:orange", ls="--", lw=1.5, label="shoulder output (next target)")
+    b.step(t, run.inputs[:, 3], where="mid", color="tab:purple", lw=1.2, label="touch read")
+    b.set_ylim(-0.05, 1.05)
+    b.set_xlabel("time (s)")
+    b.set_title("the network drives the arm", fontsize=9)
+    b.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def success_report(run, correct_word: int, tolerance: float = 0.1) -> str:
+    """The success test on one run: word outputs at the last cycle next to the desired one-hot word."""
+    final = run.word_outputs[-1]
+    desired = np.eye(3)[correct_word]
+    lines = [f"{'unit':<8}{'output':>8}{'desired':>9}{'|diff|':>8}"]
+    for i in range(3):
+        lines.append(f"word{i + 1:<4}{final[i]:>8.3f}{desired[i]:>9.0f}{abs(final[i] - desired[i]):>8.3f}")
+    ok = run.success(correct_word, tolerance)
+    lines.append(f"label {run.label}; success (every |diff| <= {tolerance:g}): {ok}")
+    return "\n".join(lines)
+
+
+def conditions_table(condition: str, controller: int = 0, n: int = 6, test=None) -> str:
+    """Object, offset (mm) and scale of the first ``n`` trials of a battery condition for one controller."""
+
+    test = test or BatterySettings()
+    lines = [f"{'trial':>5}  {'object':<9}{'dx (mm)':>9}{'dy (mm)':>9}{'scale':>7}"]
+    for i in range(n):
+        name, (dx, dy), scale = trial_conditions(condition, controller, i, test)
+        lines.append(f"{i:>5}  {name:<9}{1000 * dx:>9.1f}{1000 * dy:>9.1f}{scale:>7.3f}")
+    return "\n".join(lines)
+
+
+def replication_table(results: Results) -> str:
+    """Success (%) per replication and condition, with the epochs of training."""
+    g = results.generalization.rates
+    lines = [f"{'rep':>3}{'epochs':>8}" + "".join(f"{c:>10}" for c in CONDITIONS)]
+    for r, rep in enumerate(results.training.replications):
+        lines.append(f"{r:>3}{rep.epochs:>8d}" + "".join(f"{100 * g[c][r]:>9.0f}%" for c in CONDITIONS))
+    lines.append(f"{'mean':>11}" + "".join(f"{100 * np.mean(g[c]):>9.1f}%" for c in CONDITIONS))
+    lines.append(f"{'sd':>11}" + "".join(f"{100 * np.std(g[c]):>9.1f}%" for c in CONDITIONS))
+    return "\n".join(lines)
+
+
+def speed_vs_success(results: Results, condition: str = "position") -> str:
+    """Are the worst and best replications in ``condition`` the slowest and fastest to train?"""
+    epochs = results.training.epochs.astype(float)
+    rates = np.array(results.generalization.rates[condition], dtype=float)
+    worst = np.flatnonzero(rates == rates.min()).tolist()
+    best = np.flatnonzero(rates == rates.max()).tolist()
+    slow = np.flatnonzero(epochs == epochs.max()).tolist()
+    fast = np.flatnonzero(epochs == epochs.min()).tolist()
+    rho = spearman(epochs, rates)
+    return "\n".join(
+        [
+            f"slowest to train: {slow} ({int(epochs.max())} epochs); "
+            f"fastest: {fast} ({int(epochs.min())} epochs)",
+            f"worst in the {condition} test: {worst} ({100 * rates.min():.0f} %); "
+            f"best: {best} ({100 * rates.max():.0f} %)",
+            f"a worst one is a slowest one: {bool(set(slow) & set(worst))}; "
+            f"a best one is a fastest one: {bool(set(fast) & set(best))}",
+            f"Spearman rank correlation (epochs, {condition} success): {rho:.2f}",
+        ]
+    )
+
+
+def open_loop_view(
+    controllers: Sequence[dict],
+    controller: int = 0,
+    obj: str = "sphere",
+    word_on: bool = True,
+    roundness_on: bool = True,
+) -> plt.Figure:
+    """The open-loop widget's picture: :func:`plot_open_loop` of the (cached) run for these settings."""
+    run = open_loop_run(controllers[int(controller)], obj, word_on, roundness_on)
+    word = "Ling" if run.word is not None else "NoLing"
+    rnd = "roundness on" if roundness_on else "roundness off"
+    return plot_open_loop(run, f"controller {controller}, {run.trial.object_name}, {word}, {rnd}")
+
+
+def make_open_loop_widget(controllers: Sequence[dict]):
+    """An ipywidgets panel: controller, object, word on/off, roundness on/off -> one open-loop trial."""
+
+    def callback(controller: int, obj: str, word_on: bool, roundness_on: bool) -> None:
+        show_and_close(open_loop_view(controllers, controller, obj, word_on, roundness_on))
+
+    return widgets.interactive(
+        callback,
+        controller=widgets.Dropdown(options=list(range(len(controllers))), value=0, description="controller"),
+        obj=widgets.Dropdown(options=list(OBJECT_NAMES), value="sphere", description="object"),
+        word_on=widgets.Checkbox(value=True, description="word at t = 0"),
+        roundness_on=widgets.Checkbox(value=True, description="roundness input"),
+    )
+
+
+def check_success_fn(fn: object) -> bool:
+    """Exercise 3.1: ``fn(final_words, correct_word)`` must apply the paper's success test."""
+    if not callable(fn):
+        return verdict(False, "", "define a function is_success(final_words, correct_word) returning a bool")
+    cases = [
+        ((0.95, 0.05, 0.0), 0),
+        ((0.95, 0.05, 0.0), 1),
+        ((0.85, 0.05, 0.05), 0),
+        ((0.1, 0.9, 0.1), 1),
+        ((0.0, 0.12, 0.95), 2),
+        ((0.0, 0.0, 1.0), 2),
+        ((0.6, 0.4, 0.0), 0),
+    ]
+    for words, correct in cases:
+        ok, got = call_safely(fn, np.array(words), correct)
+        if not ok:
+            return verdict(False, "", str(got))
+        if not isinstance(got, bool | np.bool_) or bool(got) != word_success(words, correct):
+            return verdict(
+                False,
+                "",
+                f"for outputs {words} and word {correct + 1} it returned {got!r}; "
+                "every output must be within 0.1 of the one-hot word",
+            )
+    return verdict(True, "a label alone is not enough: all three outputs must be within 0.1", "")
+
+
+def lowest_condition(results: Results) -> list[str]:
+    """The condition(s) with the lowest mean success over the controllers."""
+    means = {c: results.generalization.mean(c) for c in CONDITIONS}
+    low = min(means.values())
+    return [c for c, v in means.items() if v == low]
+
+
+def check_lowest_condition(answer: object, results: Results) -> bool:
+    """Exercise 3.2: which condition has the lowest mean success rate over the controllers?"""
+    truth = lowest_condition(results)
+    if not isinstance(answer, str) or answer.strip().lower() not in CONDITIONS:
+        return verdict(False, "", f"set `answer` to one of {', '.join(map(repr, CONDITIONS))}")
+    mean = 100 * results.generalization.mean(truth[0])
+    return verdict(
+        answer.strip().lower() in truth,
+        f"{' and '.join(truth)}: {mean:.1f} % on average",
+        "average results.generalization.rates[condition] over the controllers, for each condition",
+    )

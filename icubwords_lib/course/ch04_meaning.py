@@ -1,0 +1,203 @@
+"""Notebook 04, what the words mean: label tracks, static cues, the variant run, the meaning map."""
+
+from __future__ import annotations
+
+import ipywidgets as widgets
+import numpy as np
+
+from ..analysis import label_name, map_object
+from ..experiments import CONDITIONS
+from ..objects import TRAINING_OBJECTS
+from ..results import MeaningMap, Results
+from .ch03_open_loop import open_loop_run, plot_open_loop
+from .display import call_safely, plt, show_and_close, verdict
+from .runs import VARIANT_DIR, CourseRun
+
+
+def label_tracks_text(runs: dict) -> str:
+    """Per run: first contact (s), the label at every cycle as a string of digits, the final label."""
+    lines = []
+    for name, run in runs.items():
+        k = run.trial.first_contact
+        fc = "never" if k is None else f"{run.trial.t[k]:.1f} s"
+        track = "".join(map(str, run.label_track))
+        lines.append(f"{name:<17} contact {fc:>6}  labels {track}  final {run.label}")
+    return "\n".join(lines)
+
+
+def hidden_report(results: Results) -> str:
+    """The hidden-state numbers of the results: explained variance and separation before/after contact."""
+    h = results.meaning.hidden_states
+    ev = h.explained_variance
+    return "\n".join(
+        [
+            f"variance explained by PC1, PC2: {100 * ev[0]:.0f} %, {100 * ev[1]:.0f} %",
+            f"first contact (cycle) sphere, box, cylinder: {list(h.first_contact)}",
+            f"largest smallest-distance between objects before first contact: "
+            f"{h.separation_before_contact:.3f}",
+            f"largest smallest-distance between objects from first contact on:  "
+            f"{h.separation_after_contact:.3f}",
+        ]
+    )
+
+
+def static_cues_text(results: Results) -> str:
+    """What tells the training objects apart at t = 0, before the arm moves: neck tilt and roundness."""
+    cues, fixation = results.static_cues, results.settings.world.fixation
+    lines = [f"{'object':<9} {'neck tilt':>9} {'roundness':>9}   (t = 0, {fixation} fixation)"]
+    for name in TRAINING_OBJECTS:
+        lines.append(f"{name:<9} {cues.neck_tilt[name]:9.3f} {cues.roundness[name]:9.3f}")
+    lines.append(f"spread of the tilt (max - min): {cues.tilt_spread:.3f}")
+    return "\n".join(lines)
+
+
+def touch_table(results: Results) -> str:
+    """How often the hand touched the object in the open-loop battery (%), per condition and object.
+
+    The mean over the controllers, and the analysis controller's own rate.
+    """
+    g = results.generalization
+    a = results.meaning.analysis_controller
+    lines = [
+        f"{'condition':<9} {'all':>5} " + " ".join(f"{n:>9}" for n in TRAINING_OBJECTS) + f"   controller {a}"
+    ]
+    for c, rates in g.touched.items():
+        by = g.touched_by_object[c]
+        row = f"{c:<9} {100 * np.mean(rates):4.0f}% " + " ".join(
+            f"{100 * np.mean(by[n]):8.0f}%" for n in TRAINING_OBJECTS
+        )
+        row += "   " + " ".join(f"{n} {100 * by[n][a]:.0f}%" for n in TRAINING_OBJECTS)
+        lines.append(row)
+    return "\n".join(lines)
+
+
+def fixation_comparison_text(run: CourseRun, variant: Results | None) -> str:
+    """The default run next to a variant run (e.g. base fixation): training, battery, reach, labels."""
+    if variant is None:
+        return (
+            f"no variant run found in {run.folder / VARIANT_DIR}; make it with\n"
+            f"  python -m icubwords_lib reproduce --fixation base --out {run.folder / VARIANT_DIR}"
+        )
+
+    def column(r: Results) -> list[str]:
+        eps, conv = r.training.epochs, r.training.converged
+        g, m = r.generalization, r.meaning
+        stats = m.probe_statistics
+        return [
+            r.settings.world.fixation,
+            f"{r.static_cues.tilt_spread:.3f}",
+            f"{int(conv.sum())}/{len(eps)}, {eps.min()}-{eps.max()}",
+            *(f"{100 * g.mean(c):.1f} %" for c in CONDITIONS),
+            f"{100 * np.mean(g.touched['noling']):.0f} %",
+            str(m.analysis_controller),
+            *("".join(map(str, m.figure7.without_roundness[n].label_track)) for n in TRAINING_OBJECTS),
+            *(
+                f"{m.probes[n].label} (all: {100 * max(stats[n].rates):.0f} % label "
+                f"{int(np.argmax(stats[n].rates)) + 1})"
+                for n in ("rolling-cylinder", "sliding-cylinder", "fixed-box")
+            ),
+        ]
+
+    names = [
+        "fixation",
+        "tilt spread at t = 0",
+        "training: fit, epochs",
+        "Ling",
+        "NoLing",
+        "position",
+        "size",
+        "NoLing: hand touched",
+        "analysis controller",
+        *(f"Fig. 7, no roundness, {n}" for n in TRAINING_OBJECTS),
+        *(f"Fig. 8, {n} (paper {v})" for n, v in (("rolling", 1), ("sliding", 2), ("fixed box", 3))),
+    ]
+    a, b = column(run.results), column(variant)
+    w = max(len(x) for x in a) + 2
+    return "\n".join(f"{n:<30} {x:<{w}} {y}" for n, x, y in zip(names, a, b, strict=True))
+
+
+def meaning_map_text(result: MeaningMap) -> str:
+    """The meaning map as text grids (rows: mass, heaviest first; columns: axis angle).
+
+    The labels, and how far the object moved (cm): a label can only follow the object's
+    behaviour where the object was pushed at all.
+    """
+    head = f"{'mass (kg)':>10} | " + " ".join(f"{a:>4g}" for a in result.angles_deg) + "  <- angle (deg)"
+    lines = ["labels:", head]
+    for m, row in reversed(list(zip(result.masses_kg, result.labels, strict=True))):
+        lines.append(f"{m:>10g} | " + " ".join(f"{v:>4d}" for v in row))
+    lines += ["moved (cm):", head]
+    for m, row in reversed(list(zip(result.masses_kg, result.moved_m, strict=True))):
+        lines.append(f"{m:>10g} | " + " ".join(f"{100 * v:>4.1f}" for v in row))
+    return "\n".join(lines)
+
+
+def map_run(params: dict[str, np.ndarray], angle_deg: float = 0.0, mass: float = 0.2):
+    """The lying cylinder at ``angle_deg`` and ``mass`` kg, no word input (cached open-loop run)."""
+
+    return open_loop_run(params, map_object(float(angle_deg), float(mass)), word_on=False)
+
+
+def map_view(params: dict[str, np.ndarray], angle_deg: float = 0.0, mass: float = 0.2) -> plt.Figure:
+    """The meaning-map widget's picture: word outputs over time, title with label and distance moved."""
+
+    run = map_run(params, angle_deg, mass)
+    moved = float(run.trial.displacement[-1])
+    title = f"lying cylinder, axis {angle_deg:g} deg, {mass:g} kg, moved {moved:.2f} m"
+    fig = plot_open_loop(run, title)
+    fig.suptitle(label_name(run.label), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def make_map_widget(params: dict[str, np.ndarray]):
+    """An ipywidgets panel sweeping the lying cylinder's axis angle and mass; shows the label."""
+
+    def callback(angle_deg: float, mass: float) -> None:
+        show_and_close(map_view(params, angle_deg, mass))
+
+    return widgets.interactive(
+        callback,
+        angle_deg=widgets.FloatSlider(
+            0.0, min=0.0, max=90.0, step=15.0, description="angle (deg)", continuous_update=False
+        ),
+        mass=widgets.SelectionSlider(
+            options=[0.05, 0.2, 0.8, 3.0, 10.0, 40.0],
+            value=0.2,
+            description="mass (kg)",
+            continuous_update=False,
+        ),
+    )
+
+
+def check_probe_label(answer: object, results: Results, probe: str = "fixed-box") -> bool:
+    """Exercise 4.1: which label (1, 2 or 3) does the analysis controller give ``probe``?"""
+    truth = results.meaning.probes[probe].label
+    if isinstance(answer, bool) or not isinstance(answer, int | np.integer) or answer not in (1, 2, 3):
+        return verdict(False, "", "set `answer` to 1, 2 or 3")
+
+    return verdict(
+        int(answer) == truth,
+        f"the {probe} gets {label_name(truth)} from controller {results.meaning.analysis_controller}",
+        f"read results.meaning.probes[{probe!r}] or the title of its panel in Figure 8",
+    )
+
+
+def check_label_track(fn: object, runs: dict) -> bool:
+    """Exercise 4.2: ``fn(run)`` must return the label (1-3) at every cycle, as a list of ints."""
+    if not callable(fn):
+        return verdict(False, "", "define a function labels_over_time(run) returning a list of ints")
+    for name, run in runs.items():
+        ok, got = call_safely(fn, run)
+        if not ok:
+            return verdict(False, "", str(got))
+        try:
+            good = [int(v) for v in got] == run.label_track
+        except (TypeError, ValueError):
+            good = False
+        if not good:
+            return verdict(
+                False, "", f"for the {name} it returned {got!r}; use argmax of run.word_outputs + 1"
+            )
+    first = next(iter(runs))
+    return verdict(True, f"{first}: {''.join(map(str, runs[first].label_track))}", "")

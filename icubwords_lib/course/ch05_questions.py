@@ -1,0 +1,131 @@
+"""Notebook 05, open questions: changed training sets, retraining, new objects."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..analysis import label_name
+from ..bptt import forward_closed_loop
+from ..network import UNIT_NAMES, unstack_params
+from ..training import (
+    TrainingResult,
+    TrainingSettings,
+    train_replications,
+)
+from .ch00_question import summarise
+from .ch03_open_loop import open_loop_run
+from .display import call_safely, verdict
+
+
+def zero_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
+    """A copy of the training set with one input unit (by name, e.g. ``"touch"``) set to 0 everywhere."""
+
+    out = np.array(training_set, dtype=float)
+    out[..., UNIT_NAMES.index(unit)] = 0.0
+    return out
+
+
+def relabel(training_set: np.ndarray, words: Sequence[int]) -> np.ndarray:
+    """A copy of the training set in which training object i (and its no-roundness copy i + 3) has
+    word ``words[i]`` (0, 1 or 2): e.g. ``(0, 0, 2)`` gives the sphere and the box the same word."""
+    out = np.array(training_set, dtype=float)
+    n_obj = out.shape[0] // 2
+    for i in range(out.shape[0]):
+        out[i, :, 5:8] = 0.0
+        out[i, :, 5 + int(words[i % n_obj])] = 1.0
+    return out
+
+
+def train_variant(
+    training_set: np.ndarray,
+    replications: int = 2,
+    max_epochs: int = 10_000,
+    settings=None,
+    n_hidden: int | None = None,
+):
+    """Train a few replications on a (changed) training set with the default recipe and an epoch cap.
+
+    ``n_hidden``: the number of hidden units (None: the recipe's, 10 as in the paper).
+    """
+
+    settings = settings or TrainingSettings()
+    overrides: dict[str, object] = {"max_epochs": max_epochs}
+    if n_hidden is not None:
+        overrides["n_hidden"] = n_hidden
+    return train_replications(training_set, replications, 0, settings, **overrides)
+
+
+def unit_errors(result: TrainingResult, training_set: np.ndarray) -> str:
+    """Largest |y* - y| of each output unit, per replication, in the closed loop it was trained in."""
+
+    lines = ["rep " + "".join(f"{n[:9]:>10}" for n in UNIT_NAMES)]
+    for r in range(result.n_replications):
+        fwd = forward_closed_loop(
+            unstack_params(result.params, r), training_set, result.settings.closed_loop()
+        )
+        err = np.abs(fwd["target"] - fwd["y"]).max(axis=(0, 1))
+        lines.append(f"{r:>3} " + "".join(f"{e:>10.3f}" for e in err))
+    return "\n".join(lines)
+
+
+def try_object(params: dict[str, np.ndarray], spec, word_on: bool = False) -> str:
+    """Run a (new) object open loop and say what happened and which label the controller gives."""
+
+    run = open_loop_run(params, spec, word_on=word_on)
+    s = summarise(run.trial)
+    fc = "never" if s["first_contact_s"] is None else f"{s['first_contact_s']:.1f} s"
+    return (
+        f"{spec.name}: first contact {fc}, touch readings {s['touch_readings']}, moved {s['moved_m']:.3f} m, "
+        f"roundness at t = 0 {run.inputs[0, 4]:.2f} -> {label_name(run.label)}"
+    )
+
+
+def check_zero_unit(fn: object, training_set: np.ndarray) -> bool:
+    """Exercise 5.1: ``fn(training_set, "touch")``: a copy with the touch unit 0, the rest unchanged."""
+    if not callable(fn):
+        return verdict(False, "", "define a function without_unit(training_set, unit) returning a new array")
+    original = np.array(training_set, copy=True)
+    ok, got = call_safely(fn, training_set, "touch")
+    if not ok:
+        return verdict(False, "", str(got))
+    if not np.array_equal(training_set, original):
+        training_set[...] = original
+        return verdict(
+            False, "", "your function changed the training set itself; work on a copy (np.array(...))"
+        )
+    try:
+        good = np.array_equal(np.asarray(got, dtype=float), zero_unit(training_set, "touch"))
+    except (TypeError, ValueError):
+        good = False
+    return verdict(
+        good,
+        "column 3 (touch) is 0 everywhere, the other seven columns are untouched",
+        "set column UNIT_NAMES.index(unit) of the last axis to 0, nothing else",
+    )
+
+
+def check_relabel(fn: object, training_set: np.ndarray) -> bool:
+    """Exercise 5.2: ``fn(training_set, words)``: object i (and its copy i + 3) gets one-hot word words[i]."""
+    if not callable(fn):
+        return verdict(False, "", "define a function with_words(training_set, words) returning a new array")
+    original = np.array(training_set, copy=True)
+    for words in ((0, 0, 2), (2, 1, 0)):
+        ok, got = call_safely(fn, training_set, words)
+        if not ok:
+            return verdict(False, "", str(got))
+        if not np.array_equal(training_set, original):
+            training_set[...] = original
+            return verdict(False, "", "your function changed the training set itself; work on a copy")
+        try:
+            good = np.array_equal(np.asarray(got, dtype=float), relabel(training_set, words))
+        except (TypeError, ValueError):
+            good = False
+        if not good:
+            return verdict(
+                False,
+                "",
+                f"with words {words}: sequence i and i + 3 must hold one-hot word words[i] in columns 5-7",
+            )
+    return verdict(True, "the sensors are unchanged; only the word columns 5-7 are rewritten", "")
