@@ -32,10 +32,10 @@ from icubwords_lib import bptt  # noqa: E402
 from icubwords_lib.training import (  # noqa: E402
     TrainingSettings,
     initial_params,
-    load_training_set,
     synthetic_training_set,
     train_replications,
 )
+from icubwords_lib.training_files import load_training_set  # noqa: E402
 
 
 def reference(s_star: np.ndarray, n_rep: int, n_epochs: int, settings: TrainingSettings) -> None:

@@ -39,12 +39,8 @@ from icubwords_lib.bptt import forward_closed_loop
 from icubwords_lib.experiments import open_loop_trial
 from icubwords_lib.network import initial_hidden, step, unstack_params
 from icubwords_lib.objects import PROBE_OBJECTS, TRAINING_OBJECTS, get_object
-from icubwords_lib.training import (
-    TrainingSettings,
-    load_controller_list,
-    load_training_set,
-    train_replications,
-)
+from icubwords_lib.training import TrainingSettings, train_replications
+from icubwords_lib.training_files import load_controller_list, load_training_set
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
 
 SHOULDER = 0

@@ -14,7 +14,7 @@ from .fileio import ensure_writable_dir, save_json
 from .plots_experiments import battery_table, figure6_of, probe_table_text
 from .progress import progress_bar
 from .results import Generalization
-from .training import load_controller_list
+from .training_files import load_controller_list
 
 
 def cmd_test(args: argparse.Namespace) -> int:

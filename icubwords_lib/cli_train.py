@@ -1,7 +1,7 @@
 """The ``train`` command: train R controllers on a recorded training set.
 
 ``python -m icubwords_lib train --data FILE [--replications N] [--seed S] [--recipe printed] --out DIR``
-writes ``DIR/controllers.npz`` (see :func:`icubwords_lib.training.save_controllers`)
+writes ``DIR/controllers.npz`` (see :func:`icubwords_lib.training_files.save_controllers`)
 and ``DIR/fig5_training.png`` (the paper's Figure 5 for this run), shows a tqdm
 progress bar on stderr and prints one summary line per replication on stdout.
 """
@@ -81,7 +81,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Train, save, plot and print the summary; return 0."""
     from .plots_training import plot_figure5
-    from .training import TrainingSettings, load_training_set, save_controllers, train_replications
+    from .training import TrainingSettings, train_replications
+    from .training_files import load_training_set, save_controllers
 
     s_star = load_training_set(args.data)
     out = ensure_writable_dir(args.out)

@@ -49,14 +49,8 @@ from .results import (
     Results,
     TrainingSummary,
 )
-from .training import (
-    TrainingResult,
-    TrainingSettings,
-    load_controller_list,
-    load_training_set,
-    save_controllers,
-    train_replications,
-)
+from .training import TrainingResult, TrainingSettings, train_replications
+from .training_files import load_controller_list, load_training_set, save_controllers
 from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
 from .world import WorldSettings
 

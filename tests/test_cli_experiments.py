@@ -34,7 +34,8 @@ def test_probe_needs_a_controller_choice(tmp_path, capsys):
     import numpy as np
 
     from icubwords_lib.network import init_params, stack_params
-    from icubwords_lib.training import save_controllers, synthetic_training_set, train_replications
+    from icubwords_lib.training import synthetic_training_set, train_replications
+    from icubwords_lib.training_files import save_controllers
 
     result = train_replications(synthetic_training_set(), 2, seed=0, max_epochs=2)
     save_controllers(tmp_path / "c.npz", result)

@@ -7,7 +7,8 @@ import pytest
 from conftest import run_main
 
 from icubwords_lib import cli
-from icubwords_lib.training import load_controllers, synthetic_training_set
+from icubwords_lib.training import synthetic_training_set
+from icubwords_lib.training_files import load_controllers
 
 ROOT = Path(__file__).resolve().parents[1]
 

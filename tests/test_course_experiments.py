@@ -14,12 +14,8 @@ from icubwords_lib import course, pipeline, solutions
 from icubwords_lib.experiments import word_success
 from icubwords_lib.network import init_params
 from icubwords_lib.objects import get_object
-from icubwords_lib.training import (
-    TrainingSettings,
-    save_controllers,
-    synthetic_training_set,
-    train_replications,
-)
+from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
+from icubwords_lib.training_files import save_controllers
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
 
 

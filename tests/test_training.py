@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from icubwords_lib import training as tr
+from icubwords_lib import training_files as tf
 from icubwords_lib.bptt import ClosedLoopSpec, forward_closed_loop, gradient_check, loss_and_gradients
 from icubwords_lib.bptt_batched import batched_loss_and_gradients
 from icubwords_lib.errors import InputError
@@ -98,10 +99,10 @@ def test_momentum_update_matches_eq4(s_star):
 
 def test_save_load_roundtrip(tmp_path, short_run):
     path = tmp_path / "c.npz"
-    tr.save_controllers(path, short_run)
+    tf.save_controllers(path, short_run)
     with np.load(path, allow_pickle=False) as d:
         assert "settings_json" in d.files
-    back = tr.load_controllers(path)
+    back = tf.load_controllers(path)
     for k in short_run.params:
         assert np.array_equal(back.params[k], short_run.params[k])
     assert np.array_equal(back.epochs, short_run.epochs)
@@ -118,49 +119,49 @@ def _resave(src, dst, **changes):
 
 def test_load_errors(tmp_path, short_run):
     good = tmp_path / "good.npz"
-    tr.save_controllers(good, short_run)
+    tf.save_controllers(good, short_run)
     raw = good.read_bytes()
     (tmp_path / "trunc.npz").write_bytes(raw[: len(raw) // 2])
     with pytest.raises(InputError, match="truncated or corrupt"):
-        tr.load_controllers(tmp_path / "trunc.npz")
+        tf.load_controllers(tmp_path / "trunc.npz")
     bad = short_run.params["w_hx"].copy()
     bad[0, 0, 0] = np.nan
     _resave(good, tmp_path / "nan.npz", param_w_hx=bad)
     with pytest.raises(InputError, match="NaN"):
-        tr.load_controllers(tmp_path / "nan.npz")
+        tf.load_controllers(tmp_path / "nan.npz")
     _resave(good, tmp_path / "shape.npz", param_w_hh=np.zeros((3, 10, 9)))
     with pytest.raises(InputError, match="w_hh has shape"):
-        tr.load_controllers(tmp_path / "shape.npz")
+        tf.load_controllers(tmp_path / "shape.npz")
     with pytest.raises(InputError, match="does not exist"):
-        tr.load_controllers(tmp_path / "missing.npz")
+        tf.load_controllers(tmp_path / "missing.npz")
     np.savez(tmp_path / "other.npz", a=np.zeros(3))
     with pytest.raises(InputError, match="lacks"):
-        tr.load_controllers(tmp_path / "other.npz")
+        tf.load_controllers(tmp_path / "other.npz")
     _resave(good, tmp_path / "settings.npz", settings_json=np.asarray(json.dumps({"momentum": 5.0})))
     with pytest.raises(InputError, match="settings"):
-        tr.load_controllers(tmp_path / "settings.npz")
+        tf.load_controllers(tmp_path / "settings.npz")
     assert zipfile.is_zipfile(good)
 
 
 def test_load_training_set(tmp_path, s_star):
     np.savez(tmp_path / "ok.npz", training_set=s_star)
-    np.testing.assert_array_equal(tr.load_training_set(tmp_path / "ok.npz"), s_star)
+    np.testing.assert_array_equal(tf.load_training_set(tmp_path / "ok.npz"), s_star)
     np.savez(tmp_path / "shape.npz", training_set=s_star[:, :, :7])
     with pytest.raises(InputError, match="shape"):
-        tr.load_training_set(tmp_path / "shape.npz")
+        tf.load_training_set(tmp_path / "shape.npz")
     high = s_star.copy()
     high[0, 0, 0] = 1.5
     np.savez(tmp_path / "high.npz", training_set=high)
     with pytest.raises(InputError, match=r"\[0, 1\]"):
-        tr.load_training_set(tmp_path / "high.npz")
+        tf.load_training_set(tmp_path / "high.npz")
     nan = s_star.copy()
     nan[1, 2, 3] = np.nan
     np.savez(tmp_path / "nan.npz", training_set=nan)
     with pytest.raises(InputError, match="NaN"):
-        tr.load_training_set(tmp_path / "nan.npz")
+        tf.load_training_set(tmp_path / "nan.npz")
     np.savez(tmp_path / "key.npz", data=s_star)
     with pytest.raises(InputError, match="no array 'training_set'"):
-        tr.load_training_set(tmp_path / "key.npz")
+        tf.load_training_set(tmp_path / "key.npz")
 
 
 def test_bad_settings_raise(s_star):
@@ -252,8 +253,8 @@ def test_another_network_size_trains_saves_and_runs_open_loop(tmp_path, s_star):
     result = tr.train_replications(s_star, 2, seed=0, max_epochs=50, n_hidden=4)
     assert result.params["w_hh"].shape == (2, 4, 4) and result.settings.n_hidden == 4
     assert result.curve_E[-1, 0] < result.curve_E[0, 0]  # it learns
-    tr.save_controllers(tmp_path / "c.npz", result)
-    back = tr.load_controllers(tmp_path / "c.npz")
+    tf.save_controllers(tmp_path / "c.npz", result)
+    back = tf.load_controllers(tmp_path / "c.npz")
     assert back.settings.n_hidden == 4
     assert all(np.array_equal(back.params[k], result.params[k]) for k in result.params)
     params = {k: v[0] for k, v in back.params.items()}
@@ -266,14 +267,14 @@ def test_another_network_size_trains_saves_and_runs_open_loop(tmp_path, s_star):
 def test_default_network_size_is_the_papers_and_old_files_load(tmp_path, short_run):
     assert tr.TrainingSettings().n_hidden == 10 == short_run.params["w_hh"].shape[-1]
     # A file written before n_hidden existed (version 0.1.0) loads as 10 hidden units.
-    tr.save_controllers(tmp_path / "c.npz", short_run)
+    tf.save_controllers(tmp_path / "c.npz", short_run)
     with np.load(tmp_path / "c.npz", allow_pickle=False) as data:
         arrays = {k: data[k] for k in data.files}
     settings = json.loads(str(arrays["settings_json"]))
     del settings["n_hidden"]
     arrays["settings_json"] = np.asarray(json.dumps(settings))
     np.savez(tmp_path / "old.npz", **arrays)
-    assert tr.load_controllers(tmp_path / "old.npz").settings.n_hidden == 10
+    assert tf.load_controllers(tmp_path / "old.npz").settings.n_hidden == 10
 
 
 def test_input_noise_is_seeded_per_replication_and_changes_training(s_star):

@@ -12,11 +12,8 @@ from IPython import display as ipython_display
 
 from .. import pipeline
 from ..results import ReproduceSettings, Results
-from ..training import (
-    TrainingResult,
-    load_controller_list,
-    load_training_set,
-)
+from ..training import TrainingResult
+from ..training_files import load_controller_list, load_training_set
 
 #: Environment variable naming the results folder (default: the repository's ``figures/``).
 RESULTS_ENV = "ICUBWORDS_RESULTS"

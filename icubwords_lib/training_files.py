@@ -1,0 +1,148 @@
+"""What training writes and reads: ``controllers.npz`` and the training set (``training_set.npz``).
+
+Files are written atomically (:func:`icubwords_lib.fileio.save_npz`) and load with
+``allow_pickle=False``; a file that cannot be used gets one :class:`InputError` line
+naming it and what is wrong.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from dataclasses import asdict, fields
+
+import numpy as np
+
+from .errors import InputError
+from .fileio import save_npz
+from .network import param_shapes, unstack_params
+from .training import TrainingResult, TrainingSettings, check_training_set
+
+#: Format version written into controller files.
+CONTROLLERS_FORMAT = 1
+
+_PER_REP = ("epochs", "converged", "E", "sse", "mse", "max_abs", "replication_ids")
+_CURVES = ("curve_E", "curve_sse", "curve_max_abs")
+
+
+def save_controllers(path: str | os.PathLike[str], result: TrainingResult) -> None:
+    """Save trained controllers, settings, seed, epochs and errors to ``path`` (.npz, atomic).
+
+    The file loads with ``numpy.load(path, allow_pickle=False)``; settings are stored as
+    a JSON string.
+    """
+    arrays: dict[str, np.ndarray] = {
+        f"param_{k}": np.asarray(v, dtype=np.float64) for k, v in result.params.items()
+    }
+    for name in _PER_REP:
+        arrays[name] = np.asarray(getattr(result, name))
+    arrays["curve_epochs"] = np.asarray(result.curve_epochs, dtype=np.int64)
+    for name in _CURVES:
+        arrays[name] = np.asarray(getattr(result, name), dtype=np.float64)
+    arrays["seed"] = np.asarray(result.seed, dtype=np.int64)
+    arrays["settings_json"] = np.asarray(json.dumps(asdict(result.settings), sort_keys=True))
+    arrays["format_version"] = np.asarray(CONTROLLERS_FORMAT, dtype=np.int64)
+    save_npz(path, **arrays)
+
+
+def _read_npz(path: str | os.PathLike[str], what: str) -> dict[str, np.ndarray]:
+    """Read every array of an .npz eagerly; one InputError for any unreadable file."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except FileNotFoundError:
+        raise InputError(f"{what} file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise InputError(f"{what} file {str(path)!r} is a folder, not an .npz file") from None
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(
+            f"{what} file {str(path)!r} is not a readable .npz (truncated or corrupt? {reason})"
+        ) from None
+
+
+def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
+    """Load controllers saved by :func:`save_controllers`, checking everything at once.
+
+    Raises :class:`InputError` (one line) for a missing, truncated or corrupt file,
+    missing keys, wrong shapes or dtypes, and NaN or infinite values.
+    """
+    data = _read_npz(path, "controllers")
+    where = f"controllers file {str(path)!r}"
+    needed = (
+        [f"param_{k}" for k in param_shapes()]
+        + list(_PER_REP)
+        + ["curve_epochs", *_CURVES, "seed", "settings_json"]
+    )
+    missing = [k for k in needed if k not in data]
+    if missing:
+        raise InputError(f"{where} lacks {', '.join(missing)}; is it a file written by 'train'?")
+    n_rep = data["epochs"].shape[0] if data["epochs"].ndim == 1 else -1
+    if n_rep < 1:
+        raise InputError(f"{where}: 'epochs' must be a 1-d array with one entry per replication")
+    try:
+        raw = json.loads(str(data["settings_json"]))
+        known = {f.name for f in fields(TrainingSettings)}
+        settings = TrainingSettings(**{k: v for k, v in raw.items() if k in known})
+        settings.validate()
+    except (ValueError, TypeError, InputError) as exc:
+        raise InputError(f"{where}: settings are unreadable ({exc})") from None
+    params = {}
+    for k, shape in param_shapes(settings.n_hidden).items():
+        a = data[f"param_{k}"]
+        if a.shape != (n_rep, *shape) or a.dtype.kind != "f":
+            raise InputError(
+                f"{where}: {k} has shape {a.shape} ({a.dtype}), expected {(n_rep, *shape)} floats"
+            )
+        if not np.all(np.isfinite(a)):
+            raise InputError(f"{where}: {k} contains NaN or infinite values")
+        params[k] = a.astype(np.float64)
+    for name in _PER_REP:
+        if data[name].shape != (n_rep,):
+            raise InputError(f"{where}: {name} has shape {data[name].shape}, expected ({n_rep},)")
+    for name in ("E", "sse", "mse", "max_abs"):
+        if not np.all(np.isfinite(data[name])):
+            raise InputError(f"{where}: {name} contains NaN or infinite values")
+    n_k = data["curve_epochs"].shape[0] if data["curve_epochs"].ndim == 1 else -1
+    for name in _CURVES:
+        if data[name].shape != (n_k, n_rep):
+            raise InputError(f"{where}: {name} has shape {data[name].shape}, expected ({n_k}, {n_rep})")
+    return TrainingResult(
+        params=params,
+        epochs=data["epochs"].astype(np.int64),
+        converged=data["converged"].astype(bool),
+        E=data["E"].astype(float),
+        sse=data["sse"].astype(float),
+        mse=data["mse"].astype(float),
+        max_abs=data["max_abs"].astype(float),
+        curve_epochs=data["curve_epochs"].astype(np.int64),
+        curve_E=data["curve_E"].astype(float),
+        curve_sse=data["curve_sse"].astype(float),
+        curve_max_abs=data["curve_max_abs"].astype(float),
+        settings=settings,
+        seed=int(data["seed"]),
+        replication_ids=data["replication_ids"].astype(np.int64),
+    )
+
+
+def load_controller_list(path: str | os.PathLike[str]) -> tuple[list[dict[str, np.ndarray]], TrainingResult]:
+    """Load a controllers file: one parameter dict per controller (``w_hx`` (H, 8), ...), and the result."""
+    result = load_controllers(path)
+    return [unstack_params(result.params, r) for r in range(result.n_replications)], result
+
+
+def load_training_set(path: str | os.PathLike[str]) -> np.ndarray:
+    """Load and check a training set .npz (key ``"training_set"``); return float64 (S, T, 8)."""
+    data = _read_npz(path, "training-set")
+    where = f"training set in {str(path)!r}"
+    if "training_set" not in data:
+        raise InputError(
+            f"{str(path)!r} has no array 'training_set' (it has: {', '.join(sorted(data)) or 'none'})"
+        )
+    a = data["training_set"]
+    if a.dtype.kind not in "fiub":
+        raise InputError(f"{where} has dtype {a.dtype}; expected numbers")
+    a = a.astype(np.float64)
+    check_training_set(a, where)
+    return a
