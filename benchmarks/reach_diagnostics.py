@@ -36,11 +36,11 @@ import numpy as np
 
 from icubwords_lib.analysis import probe_runs, word_runs
 from icubwords_lib.bptt import forward_closed_loop
-from icubwords_lib.cli_experiments import load_controller_list
 from icubwords_lib.experiments import open_loop_trial
 from icubwords_lib.network import initial_hidden, step, unstack_params
 from icubwords_lib.objects import PROBE_OBJECTS, TRAINING_OBJECTS, get_object
-from icubwords_lib.training import TrainingSettings, load_training_set, train_replications
+from icubwords_lib.training import TrainingSettings, train_replications
+from icubwords_lib.training_files import load_controller_list, load_training_set
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
 
 SHOULDER = 0
@@ -90,12 +90,7 @@ def replay_errors(controllers: list[dict], training_set: np.ndarray, settings: T
     """Largest |shoulder prediction - recorded| per controller: training mode, and fed the recording."""
     closed, replay = [], []
     for params in controllers:
-        fwd = forward_closed_loop(
-            params,
-            training_set,
-            word_after_start=settings.word_after_start,
-            mix_start_word=settings.mix_start_word,
-        )
+        fwd = forward_closed_loop(params, training_set, settings.closed_loop())
         closed.append(float(np.abs(fwd["y"][..., SHOULDER] - fwd["target"][..., SHOULDER]).max()))
         worst = 0.0
         for seq in training_set[:3]:  # the three sequences with roundness

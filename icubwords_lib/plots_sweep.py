@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -14,17 +13,13 @@ import numpy as np  # noqa: E402
 
 from .fileio import atomic_path  # noqa: E402
 from .scores import distances, overall_distance  # noqa: E402
-
-if TYPE_CHECKING:
-    from .sweep import SweepResult
+from .sweep import FINDING_TITLES, SweepResult, choose_default  # noqa: E402
 
 
 def sweep_map_figure(result: SweepResult) -> plt.Figure:
     """Readings (rows, closest to the paper first) x findings (columns): each cell shows the score and
     is coloured by its distance from the paper's value (green: as in the paper, red: as far as can be);
     the last column is the overall distance."""
-    from .sweep import FINDING_TITLES, choose_default
-
     cells = sorted(result.cells, key=lambda c: overall_distance(c.scores))
     keys = list(FINDING_TITLES)
     dist = np.array([[distances(c.scores)[k] for k in keys] + [overall_distance(c.scores)] for c in cells])
@@ -46,7 +41,8 @@ def sweep_map_figure(result: SweepResult) -> plt.Figure:
         range(len(keys) + 1), [*FINDING_TITLES.values(), "distance"], rotation=30, ha="right", fontsize=8
     )
     ax.set_title(
-        "Readings of the protocol x the paper's findings (colour: distance from the paper; * goes past the paper)",
+        "Readings of the protocol x the paper's findings "
+        "(colour: distance from the paper; * goes past the paper)",
         fontsize=9,
     )
     fig.tight_layout()

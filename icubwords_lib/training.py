@@ -16,7 +16,7 @@ the weights meet the stop rule: E < threshold (the paper's) or every output with
 ``fit_tolerance`` of its target (the default), evaluated on the weights before each
 update; a replication whose initial weights already met it would have 0 epochs.
 
-The R replications are trained together: one :class:`~icubwords_lib.bptt.BatchedBPTT`
+The R replications are trained together: one :class:`~icubwords_lib.bptt_batched.BatchedBPTT`
 pass computes all of them per epoch. A replication that meets the stop rule is
 frozen (its weights, epochs and errors recorded) and removed from the batch; the
 others go on, up to ``max_epochs``. Replication i's initial weights come from
@@ -27,43 +27,34 @@ it is trained alone or with nine others.
 The decisions where the paper is silent or garbled (E's normalisation, gradients
 through the feedback, the word after t = 0, h(-1)) are listed and measured in
 ``docs/training_decisions.md``; the defaults of :class:`TrainingSettings` are the
-decisions taken there. The recipe as printed does not fit the real training set (it
-stops on outputs saturated at the wrong value); :meth:`TrainingSettings.printed` keeps
-it available, and the defaults are the smallest measured change that makes all 10
-replications fit: cross-entropy output delta y* - y, learning rate 0.004, gradient
-norm clipped at 10, no gradient through the fed-back output, stop when every output is
-within 0.1 of its target. Optionally (``clip_norm > 0``) each replication's gradient is
-rescaled before Eq. 4 to norm at most ``clip_norm``::
+decisions taken there; how they differ from the recipe as printed
+(:meth:`TrainingSettings.printed`) is said once, in the docstring of
+:class:`TrainingSettings`. With ``clip_norm > 0`` each replication's gradient is rescaled
+before Eq. 4 to norm at most ``clip_norm``::
 
     g <- g min(1, clip_norm / ||g||)        (||g|| over all 278 weights and biases)
 """
 
 from __future__ import annotations
 
-import json
-import os
-import zipfile
-from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, fields
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
-from .bptt import LOSSES, NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
+from .bptt import DEFAULT_LOOP, LOSSES, NORMALISATIONS, WORD_MODES, ClosedLoopSpec
+from .bptt_batched import BatchedBPTT, fuse_params, split_params
 from .errors import InputError
-from .fileio import save_npz
 from .network import (
     N_HIDDEN,
     N_INPUT,
     WORD_UNITS,
     check_hidden,
     init_params,
-    param_shapes,
     stack_params,
     unstack_params,
 )
-
-#: Format version written into controller files.
-CONTROLLERS_FORMAT = 1
 
 #: Epochs to threshold reported by the paper (fastest, slowest, "most below by").
 PAPER_EPOCHS_FASTEST = 22_695
@@ -96,14 +87,13 @@ class TrainingSettings:
     threshold: float = 0.001  #: E threshold of the paper's stop rule (paper: 0.001)
     max_epochs: int = 100_000  #: cap; a replication not stopped by then is "not converged"
     init_scale: float = 0.01  #: initial weights uniform in [-init_scale, init_scale] (paper: 0.01)
-    normalisation: str = "sum"  #: factor c of L and E: "sum", "sequence" or "mean" (see bptt)
-    feedback_gradient: bool = False  #: BPTT through the fed-back 0.9 y(t) (printed recipe: True)
-    #: m* after t = 0: "zero" (the word is given only at the start; see docs) or "recorded"
-    word_after_start: str = "zero"
-    #: x(0) word = 0.1 m*(0), the paper's m = 0.1 m* + 0.9 m+ at t = 0 with nothing self-generated yet
-    mix_start_word: bool = True
+    # The five fields of the closed loop (bptt.ClosedLoopSpec, whose defaults these are; see closed_loop):
+    normalisation: str = DEFAULT_LOOP.normalisation  #: factor c of L and E: "sum", "sequence" or "mean"
+    feedback_gradient: bool = DEFAULT_LOOP.feedback_gradient  #: BPTT through the fed-back 0.9 y(t)
+    word_after_start: str = DEFAULT_LOOP.word_after_start  #: m* after t = 0: "zero" or "recorded"
+    mix_start_word: bool = DEFAULT_LOOP.mix_start_word  #: x(0) word = 0.1 m*(0)
     record_every: int = 10  #: record the error curves every this many epochs
-    loss: str = "cross_entropy"  #: minimised loss: "squared" (the paper's delta) or "cross_entropy"
+    loss: str = DEFAULT_LOOP.loss  #: minimised loss: "squared" (the paper's delta) or "cross_entropy"
     stop: str = "fit"  #: stop when "E" < threshold (paper) or when max |err| < fit_tolerance ("fit")
     fit_tolerance: float = 0.1  #: "fit": every output within this of its target (paper's test: 0.1)
     clip_norm: float = 10.0  #: rescale a replication's gradient to at most this norm (0: no clipping)
@@ -130,6 +120,16 @@ class TrainingSettings:
             "clip_norm": 0.0,
         }
         return cls(**{**base, **overrides})
+
+    def closed_loop(self) -> ClosedLoopSpec:
+        """The closed loop these controllers are trained in (and must be evaluated in)."""
+        return ClosedLoopSpec(
+            normalisation=self.normalisation,
+            feedback_gradient=self.feedback_gradient,
+            word_after_start=self.word_after_start,
+            loss=self.loss,
+            mix_start_word=self.mix_start_word,
+        )
 
     def validate(self) -> None:
         """Raise :class:`InputError` with one line if a setting is out of range."""
@@ -166,6 +166,40 @@ class TrainingSettings:
             raise InputError(f"input noise must be a number >= 0 (0: none), not {self.input_noise}")
 
 
+@dataclass(frozen=True)
+class Replication:
+    """How one replication's training ended (E, SSE and MSE as in :mod:`icubwords_lib.bptt`)."""
+
+    index: int  #: replication id (its seed word)
+    epochs: int  #: updates until the stop rule was met, or the cap
+    converged: bool  #: the stop rule was met
+    E: float  #: final E (Eq. 3 as interpreted)
+    sse: float  #: final plain sum of squared output errors
+    mse: float  #: final mean squared output error
+    max_abs_error: float  #: final largest |y* - y| over every output (activation units)
+
+    def fits(self, tolerance: float = 0.1) -> bool:
+        """Every output within ``tolerance`` of its target."""
+        return self.max_abs_error <= tolerance
+
+    def to_json(self) -> dict:
+        """Plain JSON."""
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> Replication:
+        """Inverse of :meth:`to_json`."""
+        return cls(
+            index=int(data["index"]),
+            epochs=int(data["epochs"]),
+            converged=bool(data["converged"]),
+            E=float(data["E"]),
+            sse=float(data["sse"]),
+            mse=float(data["mse"]),
+            max_abs_error=float(data["max_abs_error"]),
+        )
+
+
 @dataclass
 class TrainingResult:
     """R trained controllers with their history.
@@ -199,18 +233,18 @@ class TrainingResult:
         """One parameter dict per replication (unstacked), in replication order."""
         return [unstack_params(self.params, r) for r in range(self.n_replications)]
 
-    def summary_rows(self) -> list[dict[str, float | int | bool]]:
-        """One dict per replication: id, epochs, converged, E, sse, mse, max_abs."""
+    def summary_rows(self) -> list[Replication]:
+        """How each replication's training ended, one :class:`Replication` per replication."""
         return [
-            {
-                "replication": int(self.replication_ids[r]),
-                "epochs": int(self.epochs[r]),
-                "converged": bool(self.converged[r]),
-                "E": float(self.E[r]),
-                "sse": float(self.sse[r]),
-                "mse": float(self.mse[r]),
-                "max_abs": float(self.max_abs[r]),
-            }
+            Replication(
+                index=int(self.replication_ids[r]),
+                epochs=int(self.epochs[r]),
+                converged=bool(self.converged[r]),
+                E=float(self.E[r]),
+                sse=float(self.sse[r]),
+                mse=float(self.mse[r]),
+                max_abs_error=float(self.max_abs[r]),
+            )
             for r in range(self.n_replications)
         ]
 
@@ -314,16 +348,7 @@ def train_replications(
     last_E = np.full(n_rep, np.nan)
 
     def make_engine(n: int) -> BatchedBPTT:
-        return BatchedBPTT(
-            s_star,
-            n,
-            normalisation=settings.normalisation,
-            feedback_gradient=settings.feedback_gradient,
-            word_after_start=settings.word_after_start,
-            loss=settings.loss,
-            mix_start_word=settings.mix_start_word,
-            n_hidden=settings.n_hidden,
-        )
+        return BatchedBPTT(s_star, n, settings.closed_loop(), n_hidden=settings.n_hidden)
 
     active = np.arange(n_rep)  # replications still training, in order
     w_h, w_y = w_h_all.copy(), w_y_all.copy()
@@ -427,114 +452,6 @@ def train_replications(
     )
 
 
-# ----------------------------------------------------------------------------------
-# Files
-# ----------------------------------------------------------------------------------
-
-_PER_REP = ("epochs", "converged", "E", "sse", "mse", "max_abs", "replication_ids")
-_CURVES = ("curve_E", "curve_sse", "curve_max_abs")
-
-
-def save_controllers(path: str | os.PathLike[str], result: TrainingResult) -> None:
-    """Save trained controllers, settings, seed, epochs and errors to ``path`` (.npz, atomic).
-
-    The file loads with ``numpy.load(path, allow_pickle=False)``; settings are stored as
-    a JSON string.
-    """
-    arrays: dict[str, np.ndarray] = {
-        f"param_{k}": np.asarray(v, dtype=np.float64) for k, v in result.params.items()
-    }
-    for name in _PER_REP:
-        arrays[name] = np.asarray(getattr(result, name))
-    arrays["curve_epochs"] = np.asarray(result.curve_epochs, dtype=np.int64)
-    for name in _CURVES:
-        arrays[name] = np.asarray(getattr(result, name), dtype=np.float64)
-    arrays["seed"] = np.asarray(result.seed, dtype=np.int64)
-    arrays["settings_json"] = np.asarray(json.dumps(asdict(result.settings), sort_keys=True))
-    arrays["format_version"] = np.asarray(CONTROLLERS_FORMAT, dtype=np.int64)
-    save_npz(path, **arrays)
-
-
-def _read_npz(path: str | os.PathLike[str], what: str) -> dict[str, np.ndarray]:
-    """Read every array of an .npz eagerly; one InputError for any unreadable file."""
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            return {k: data[k] for k in data.files}
-    except FileNotFoundError:
-        raise InputError(f"{what} file {str(path)!r} does not exist") from None
-    except IsADirectoryError:
-        raise InputError(f"{what} file {str(path)!r} is a folder, not an .npz file") from None
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(
-            f"{what} file {str(path)!r} is not a readable .npz (truncated or corrupt? {reason})"
-        ) from None
-
-
-def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
-    """Load controllers saved by :func:`save_controllers`, checking everything at once.
-
-    Raises :class:`InputError` (one line) for a missing, truncated or corrupt file,
-    missing keys, wrong shapes or dtypes, and NaN or infinite values.
-    """
-    data = _read_npz(path, "controllers")
-    where = f"controllers file {str(path)!r}"
-    needed = (
-        [f"param_{k}" for k in param_shapes()]
-        + list(_PER_REP)
-        + ["curve_epochs", *_CURVES, "seed", "settings_json"]
-    )
-    missing = [k for k in needed if k not in data]
-    if missing:
-        raise InputError(f"{where} lacks {', '.join(missing)}; is it a file written by 'train'?")
-    n_rep = data["epochs"].shape[0] if data["epochs"].ndim == 1 else -1
-    if n_rep < 1:
-        raise InputError(f"{where}: 'epochs' must be a 1-d array with one entry per replication")
-    try:
-        raw = json.loads(str(data["settings_json"]))
-        known = {f.name for f in fields(TrainingSettings)}
-        settings = TrainingSettings(**{k: v for k, v in raw.items() if k in known})
-        settings.validate()
-    except (ValueError, TypeError, InputError) as exc:
-        raise InputError(f"{where}: settings are unreadable ({exc})") from None
-    params = {}
-    for k, shape in param_shapes(settings.n_hidden).items():
-        a = data[f"param_{k}"]
-        if a.shape != (n_rep, *shape) or a.dtype.kind != "f":
-            raise InputError(
-                f"{where}: {k} has shape {a.shape} ({a.dtype}), expected {(n_rep, *shape)} floats"
-            )
-        if not np.all(np.isfinite(a)):
-            raise InputError(f"{where}: {k} contains NaN or infinite values")
-        params[k] = a.astype(np.float64)
-    for name in _PER_REP:
-        if data[name].shape != (n_rep,):
-            raise InputError(f"{where}: {name} has shape {data[name].shape}, expected ({n_rep},)")
-    for name in ("E", "sse", "mse", "max_abs"):
-        if not np.all(np.isfinite(data[name])):
-            raise InputError(f"{where}: {name} contains NaN or infinite values")
-    n_k = data["curve_epochs"].shape[0] if data["curve_epochs"].ndim == 1 else -1
-    for name in _CURVES:
-        if data[name].shape != (n_k, n_rep):
-            raise InputError(f"{where}: {name} has shape {data[name].shape}, expected ({n_k}, {n_rep})")
-    return TrainingResult(
-        params=params,
-        epochs=data["epochs"].astype(np.int64),
-        converged=data["converged"].astype(bool),
-        E=data["E"].astype(float),
-        sse=data["sse"].astype(float),
-        mse=data["mse"].astype(float),
-        max_abs=data["max_abs"].astype(float),
-        curve_epochs=data["curve_epochs"].astype(np.int64),
-        curve_E=data["curve_E"].astype(float),
-        curve_sse=data["curve_sse"].astype(float),
-        curve_max_abs=data["curve_max_abs"].astype(float),
-        settings=settings,
-        seed=int(data["seed"]),
-        replication_ids=data["replication_ids"].astype(np.int64),
-    )
-
-
 def check_training_set(s_star: np.ndarray, where: str = "training set") -> None:
     """Raise :class:`InputError` unless ``s_star`` is a finite float array (S>=1, T>=2, 8) in [0, 1]."""
     if s_star.ndim != 3 or s_star.shape[0] < 1 or s_star.shape[1] < 2 or s_star.shape[2] != N_INPUT:
@@ -548,22 +465,6 @@ def check_training_set(s_star: np.ndarray, where: str = "training set") -> None:
         raise InputError(
             f"{where} has values in [{s_star.min():.3g}, {s_star.max():.3g}]; all must be in [0, 1]"
         )
-
-
-def load_training_set(path: str | os.PathLike[str]) -> np.ndarray:
-    """Load and check a training set .npz (key ``"training_set"``); return float64 (S, T, 8)."""
-    data = _read_npz(path, "training-set")
-    where = f"training set in {str(path)!r}"
-    if "training_set" not in data:
-        raise InputError(
-            f"{str(path)!r} has no array 'training_set' (it has: {', '.join(sorted(data)) or 'none'})"
-        )
-    a = data["training_set"]
-    if a.dtype.kind not in "fiub":
-        raise InputError(f"{where} has dtype {a.dtype}; expected numbers")
-    a = a.astype(np.float64)
-    check_training_set(a, where)
-    return a
 
 
 def synthetic_training_set(n_steps: int = 30) -> np.ndarray:

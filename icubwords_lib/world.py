@@ -5,8 +5,7 @@ A :class:`World` is one trial. :meth:`World.reset` makes a fresh pybullet client
 (:mod:`icubwords_lib.robot`), the desk and the object, points the eye at the
 object and returns the first reading. :meth:`World.step` takes a shoulder target
 (scaled to [0, 1] by the joint's range, like the encoder), simulates one 500 ms
-sensorimotor cycle and returns the next reading. The shape follows Gymnasium's
-``reset(seed=...)`` / ``step(action)``.
+sensorimotor cycle and returns the next reading.
 
 Each reading (:class:`Reading`) holds the paper's five sensory values:
 
@@ -27,7 +26,7 @@ World frame: x forward from the robot, y to its left, z up, metres.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -101,8 +100,8 @@ class Reading:
     """One sensorimotor reading at time ``t`` (s).
 
     ``sensors`` is a float array of shape (5,) in :data:`SENSOR_NAMES` order;
-    ``object_xyz`` (m) and ``object_quat`` (x, y, z, w) give the object's pose;
-    ``shoulder_rad``, ``pan_rad``, ``tilt_rad`` are the raw joint angles;
+    ``object_xyz`` (m) and ``object_quat`` (x, y, z, w) give the object's pose, with its
+    linear (m/s) and angular (rad/s) velocity;
     ``image_centre_offset_px`` is the fixated point's offset (column, row; pixels) from
     where fixation aims it (the image centre for centroid fixation), None when the
     object is out of view.
@@ -114,14 +113,9 @@ class Reading:
     object_quat: np.ndarray
     object_velocity: np.ndarray
     object_angular_velocity: np.ndarray
-    shoulder_rad: float
-    pan_rad: float
-    tilt_rad: float
-    hand_contact_steps: int
     image_centre_offset_px: tuple[float, float] | None
     #: the object's silhouette is in the eye image and not cut by its border
     object_whole: bool = False
-    info: dict = field(default_factory=dict)
 
 
 def object_anchor(spec: ObjectSpec, settings: WorldSettings = DEFAULT_SETTINGS) -> np.ndarray:
@@ -547,10 +541,6 @@ class World:
             object_quat=np.array(orn),
             object_velocity=np.array(vel),
             object_angular_velocity=np.array(ang),
-            shoulder_rad=q_s,
-            pan_rad=q_p,
-            tilt_rad=q_t,
-            hand_contact_steps=self._contact_steps,
             image_centre_offset_px=off,
             object_whole=frame.whole,
         )

@@ -78,7 +78,12 @@ def test_rates_and_counts():
 
 
 def test_probe_agreement_uses_the_paper_labels():
-    assert probe_agreement({"rolling-cylinder": (4, 0, 0), "sliding-cylinder": (0, 4, 0), "fixed-box": (0, 0, 4)}) == 1
+    assert (
+        probe_agreement(
+            {"rolling-cylinder": (4, 0, 0), "sliding-cylinder": (0, 4, 0), "fixed-box": (0, 0, 4)}
+        )
+        == 1
+    )
     # everything label 2 (version 0.2's result): only the sliding cylinder agrees
     all2 = {"rolling-cylinder": (0, 4, 0), "sliding-cylinder": (0, 4, 0), "fixed-box": (0, 4, 0)}
     assert probe_agreement(all2) == pytest.approx(1 / 3)
@@ -143,5 +148,12 @@ def test_distances_are_scaled_to_the_largest_possible():
 def test_scores_json_round_trip():
     scores = score_runs(paper_like_runs())
     data = scores.to_json()
-    assert set(data) >= {"ling", "noling", "touch_noling", "named_before_contact", "switch_after_contact", "probes"}
+    assert set(data) >= {
+        "ling",
+        "noling",
+        "touch_noling",
+        "named_before_contact",
+        "switch_after_contact",
+        "probes",
+    }
     assert Scores.from_json(data) == scores

@@ -18,8 +18,8 @@ from icubwords_lib.sweep import (
     grid,
     load_sweep,
     rank,
-    run_sweep,
 )
+from icubwords_lib.sweep_run import run_sweep
 
 #: Tiny but complete: one controller, 20 epochs, 3 runs per condition of 8 cycles (contact at 6).
 TINY = SweepSettings(trials=3, replications=1, max_epochs=20, cycles=8)
@@ -111,7 +111,9 @@ def test_a_dask_cluster_gives_the_same_cells(local_run, tmp_path):
     with distributed.LocalCluster(
         n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
     ) as cluster:
-        run_sweep(tmp_path, CELLS, TINY, scheduler=cluster.scheduler_address, progress=False, log=lambda s: None)
+        run_sweep(
+            tmp_path, CELLS, TINY, scheduler=cluster.scheduler_address, progress=False, log=lambda s: None
+        )
     data = json.loads((tmp_path / "sweep.json").read_text())
     assert data["workers"].startswith("Dask scheduler tcp://")
     assert _cells(tmp_path) == _cells_of(out)

@@ -1,0 +1,424 @@
+"""Running the sweep of readings (:mod:`icubwords_lib.sweep`): the tasks, the stored files, the workers.
+
+:func:`run_sweep` records a training set per fixation, trains the controllers of each training
+and runs the open-loop runs of each cell, on local worker processes or a Dask cluster; every
+stage file is written atomically and reused on a restart when it matches (see
+:mod:`icubwords_lib.sweep` for what is stored where).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import multiprocessing
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, as_completed, wait
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from .analysis import probe_offset
+from .errors import InputError
+from .experiments import check_workers, open_loop_trial, trial_conditions
+from .fileio import ensure_writable_dir, save_json, save_npz, save_text
+from .objects import PROBE_OBJECTS, get_object
+from .plots_sweep import draw_sweep_map
+from .progress import progress_bar
+from .recording import record_training_set
+from .scores import RunRecord, score_runs
+from .sweep import (
+    CELL_FORMAT,
+    FIXATIONS,
+    ROUNDNESS,
+    Cell,
+    PaperReading,
+    SweepResult,
+    SweepSettings,
+    grid,
+    sweep_table,
+)
+from .training import TrainingResult, train_replications
+from .training_files import _read_npz, load_controllers, save_controllers
+from .world import WorldSettings
+
+
+# --------------------------------------------------------------------------- tasks
+def _record_task(world: WorldSettings) -> np.ndarray:
+    return record_training_set(world)[0]
+
+
+def _train_task(task: tuple) -> tuple[TrainingResult, float]:
+    training_set, settings, replications, seed = task
+    t0 = time.perf_counter()
+    result = train_replications(training_set, replications, seed, settings)
+    return result, time.perf_counter() - t0
+
+
+def _run_task(task: tuple) -> tuple[RunRecord, float]:
+    """Worker entry point: one open-loop run of a sweep cell."""
+    kind, controller, index, name, offset, word, roundness_input, params, world, feedback, cycles = task
+    t0 = time.perf_counter()
+    run = open_loop_trial(
+        params,
+        name,
+        word=word,
+        offset=offset,
+        roundness_input=roundness_input,
+        cycles=cycles,
+        settings=world,
+        word_feedback=feedback,
+    )
+    words = run.word_outputs
+    record = RunRecord(
+        kind=kind,
+        controller=controller,
+        index=index,
+        object_name=run.trial.object_name,
+        word=get_object(name).word,
+        labels=tuple(int(v) + 1 for v in np.argmax(words, axis=1)),
+        first_contact=run.trial.first_contact,
+        success=run.success(get_object(name).word) if get_object(name).word is not None else False,
+        roundness_prediction=tuple(float(v) for v in run.outputs[:, ROUNDNESS]),
+    )
+    return record, time.perf_counter() - t0
+
+
+def unit_tasks(
+    reading: PaperReading, part: str, controllers: Sequence[dict[str, np.ndarray]], settings: SweepSettings
+) -> list[tuple]:
+    """The open-loop runs of one part of a cell, as task tuples for :func:`_run_task`.
+
+    ``part="ling"``: the Ling runs (the same for both ``noling_word`` values, so shared by the two
+    cells of a training); ``part="noword"``: the NoLing runs, the runs without word and roundness,
+    and the probes with and without roundness (see the module docstring).
+    """
+    test = reading.battery(settings.trials, settings.seed)
+    world = reading.world()
+    tasks = []
+
+    def add(kind: str, r: int, i: int, name: str, offset: tuple[float, float], roundness: bool) -> None:
+        word = get_object(name).word if kind == "ling" else None
+        fb = test.noling_word_feedback
+        tasks.append((kind, r, i, name, offset, word, roundness, controllers[r], world, fb, settings.cycles))
+
+    for r in range(len(controllers)):
+        if part == "ling":
+            for i in range(settings.trials):
+                name, offset, _ = trial_conditions("ling", r, i, test, world)
+                add("ling", r, i, name, offset, True)
+            continue
+        for i in range(settings.trials):
+            name, offset, _ = trial_conditions("noling", r, i, test, world)
+            add("noling", r, i, name, offset, True)
+            add("noround", r, i, name, offset, False)
+        for name in PROBE_OBJECTS:
+            for i in range(settings.probe_trials):
+                offset = probe_offset(test, name, r, i)
+                add("probe", r, i, name, offset, True)
+                add("probe-noround", r, i, name, offset, False)
+    return tasks
+
+
+def cell_units(reading: PaperReading) -> tuple[tuple[str, str], tuple[str, str]]:
+    """The two stored parts of a cell: (file id, part) for its Ling runs and its no-word runs."""
+    return (f"{reading.training_id}-ling", "ling"), (reading.cell_id, "noword")
+
+
+# --------------------------------------------------------------------------- files
+def _key(obj: object) -> str:
+    return json.dumps(obj, sort_keys=True, default=str)
+
+
+def _load_matching(path: Path, key: str) -> dict[str, np.ndarray] | None:
+    """The arrays of ``path`` if it exists, is readable and was made with ``key``; else None."""
+    if not path.is_file():
+        return None
+    try:
+        data = _read_npz(path, "sweep")
+    except InputError:
+        return None
+    if "sweep_key" not in data or str(data["sweep_key"]) != key:
+        return None
+    return data
+
+
+def save_cell_runs(path: Path, key: str, runs: Sequence[RunRecord], seconds: float) -> None:
+    """Write a cell's runs (arrays, no pickles) atomically."""
+    t = len(runs[0].labels)
+    save_npz(
+        path,
+        sweep_key=np.array(key),
+        format_version=np.array(CELL_FORMAT),
+        kind=np.array([r.kind for r in runs]),
+        controller=np.array([r.controller for r in runs], dtype=np.int64),
+        index=np.array([r.index for r in runs], dtype=np.int64),
+        object_name=np.array([r.object_name for r in runs]),
+        word=np.array([-1 if r.word is None else r.word for r in runs], dtype=np.int64),
+        labels=np.array([r.labels for r in runs], dtype=np.int8).reshape(len(runs), t),
+        first_contact=np.array([-1 if r.first_contact is None else r.first_contact for r in runs]),
+        success=np.array([r.success for r in runs], dtype=bool),
+        roundness_prediction=np.array([r.roundness_prediction for r in runs], dtype=np.float64),
+        seconds=np.array(seconds),
+    )
+
+
+def load_cell_runs(data: dict[str, np.ndarray]) -> tuple[list[RunRecord], float]:
+    """The runs and CPU seconds stored by :func:`save_cell_runs`."""
+    runs = [
+        RunRecord(
+            kind=str(data["kind"][j]),
+            controller=int(data["controller"][j]),
+            index=int(data["index"][j]),
+            object_name=str(data["object_name"][j]),
+            word=None if data["word"][j] < 0 else int(data["word"][j]),
+            labels=tuple(int(v) for v in data["labels"][j]),
+            first_contact=None if data["first_contact"][j] < 0 else int(data["first_contact"][j]),
+            success=bool(data["success"][j]),
+            roundness_prediction=tuple(float(v) for v in data["roundness_prediction"][j]),
+        )
+        for j in range(len(data["kind"]))
+    ]
+    return runs, float(data["seconds"])
+
+
+# --------------------------------------------------------------------------- running
+@contextlib.contextmanager
+def executor(workers: int = 1, scheduler: str | None = None) -> Iterator[Executor | None]:
+    """Where the tasks run: None (this process) for one worker, else a process pool, or the Dask
+    cluster at ``scheduler`` (``dask.distributed``: ``Client(address).get_executor()``)."""
+    if scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise InputError(
+                "--scheduler needs the dask.distributed package (pip install distributed)"
+            ) from None
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(f"cannot reach the Dask scheduler at {scheduler!r} ({exc})") from None
+        try:
+            yield client.get_executor()
+        finally:
+            client.close()
+        return
+    workers = check_workers(workers)
+    if workers == 1:
+        yield None
+        return
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        yield pool
+
+
+class _Jobs:
+    """Tasks on a pool (or run here, in order, without one), tagged; results as they finish.
+
+    Open-loop runs belong to units (a stored part of a cell): :meth:`record_run` collects them and
+    returns the whole unit when its last run arrives.
+    """
+
+    def __init__(self, pool: Executor | None) -> None:
+        self.pool = pool
+        self.queue: list[tuple[Callable, object, tuple]] = []  # without a pool
+        self.futures: dict[Future, tuple] = {}
+        self.units: dict[str, list] = {}  # uid -> [key, runs, left, cpu seconds]
+        self.n_runs = 0
+
+    def submit(self, fn: Callable, task: object, tag: tuple) -> None:
+        if self.pool is None:
+            self.queue.append((fn, task, tag))
+        else:
+            self.futures[self.pool.submit(fn, task)] = tag
+
+    def has_unit(self, uid: str) -> bool:
+        return uid in self.units
+
+    def add_unit(self, uid: str, key: str, tasks: list[tuple]) -> None:
+        self.units[uid] = [key, [None] * len(tasks), len(tasks), 0.0]
+        self.n_runs += len(tasks)
+        for j, t in enumerate(tasks):
+            self.submit(_run_task, t, ("run", uid, j))
+
+    def record_run(self, tag: tuple, value: tuple[RunRecord, float]) -> tuple | None:
+        _, uid, j = tag
+        unit = self.units[uid]
+        unit[1][j], seconds = value
+        unit[2] -= 1
+        unit[3] += seconds
+        return (uid, unit[0], unit[1], unit[3]) if unit[2] == 0 else None
+
+    def results(self) -> Iterator[tuple[tuple, object]]:
+        """(tag, result) of every task, including those submitted while iterating."""
+        while True:
+            if self.pool is None:
+                if not self.queue:
+                    return
+                fn, task, tag = self.queue.pop(0)
+                yield tag, fn(task)
+                continue
+            if not self.futures:
+                return
+            done, _ = wait(list(self.futures), return_when=FIRST_COMPLETED)
+            for f in done:
+                tag = self.futures.pop(f)
+                yield tag, f.result()
+
+
+def _each(pool: Executor | None, fn: Callable, tasks: Sequence) -> Iterator[tuple[int, object]]:
+    """(task index, result) of ``fn`` over ``tasks``, as they finish (in order without a pool)."""
+    if pool is None:
+        for i, t in enumerate(tasks):
+            yield i, fn(t)
+        return
+    futures: dict[Future, int] = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
+    for f in as_completed(futures):
+        yield futures[f], f.result()
+
+
+def run_sweep(
+    out: str | Path,
+    readings: Sequence[PaperReading] | None = None,
+    settings: SweepSettings | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+) -> SweepResult:
+    """Run (or finish) the sweep into ``out``; write ``sweep.json``, ``sweep.md`` and ``sweep_map.png``.
+
+    ``readings`` defaults to the full :func:`grid`. Finished stage files that match are reused.
+    """
+    readings = list(grid() if readings is None else readings)
+    if not readings:
+        raise InputError("no readings to run")
+    settings = settings or SweepSettings()
+    out = ensure_writable_dir(out)
+    for sub in ("record", "train", "cells"):
+        ensure_writable_dir(out / sub)
+    t_start = time.perf_counter()
+    with executor(workers, scheduler) as pool:
+        # 1. the training set of each fixation
+        fixations = sorted({r.fixation for r in readings}, key=FIXATIONS.index)
+        sets: dict[str, np.ndarray] = {}
+        todo = []
+        for fix in fixations:
+            world = PaperReading(fixation=fix).world()
+            data = _load_matching(out / "record" / f"{fix}.npz", _key(asdict(world)))
+            if data is not None and "training_set" in data:
+                sets[fix] = data["training_set"]
+            else:
+                todo.append((fix, world))
+        for i, ts in _each(pool, _record_task, [w for _, w in todo]):
+            fix, world = todo[i]
+            save_npz(out / "record" / f"{fix}.npz", training_set=ts, sweep_key=np.array(_key(asdict(world))))
+            sets[fix] = ts
+            log(f"recorded the training set with {fix} fixation")
+        # 2. the controllers of each training, and 3. the open-loop runs of each cell: a training's
+        # runs are submitted as soon as it is saved, so that no worker waits for the last training
+        trainings: dict[str, PaperReading] = {}
+        for r in readings:
+            trainings.setdefault(r.training_id, r)
+        controllers: dict[str, tuple[TrainingResult, float]] = {}
+        units: dict[str, tuple[list[RunRecord], float]] = {}
+        jobs = _Jobs(pool)
+
+        def submit_units(tid: str) -> None:
+            params = controllers[tid][0].controller_list()
+            for r in readings:
+                if r.training_id != tid:
+                    continue
+                for uid, part in cell_units(r):
+                    if uid in units or jobs.has_unit(uid):
+                        continue
+                    key = _key(
+                        [r.to_json() if part == "noword" else r.training_id, asdict(settings), CELL_FORMAT]
+                    )
+                    data = _load_matching(out / "cells" / f"{uid}.npz", key)
+                    if data is not None:
+                        try:
+                            units[uid] = load_cell_runs(data)
+                            continue
+                        except (KeyError, ValueError, IndexError):
+                            pass
+                    jobs.add_unit(uid, key, unit_tasks(r, part, params, settings))
+
+        to_train = []
+        for tid, r in trainings.items():
+            tsettings = r.training(settings.max_epochs)
+            key = _key([asdict(tsettings), settings.replications, settings.seed, r.fixation])
+            path = out / "train" / f"{tid}.npz"
+            data = _load_matching(path, key)
+            if data is not None:
+                try:
+                    controllers[tid] = (load_controllers(path), float(data["train_seconds"]))
+                    submit_units(tid)
+                    continue
+                except (InputError, KeyError):
+                    pass
+            to_train.append(tid)
+            jobs.submit(
+                _train_task,
+                (sets[r.fixation], tsettings, settings.replications, settings.seed),
+                ("train", tid, key),
+            )
+        if to_train:
+            log(f"training {len(to_train)} sets of {settings.replications} controllers")
+        with (
+            progress_bar(len(to_train), "train", disable=not progress, unit="training") as t_bar,
+            progress_bar(0, "runs", disable=not progress) as r_bar,
+        ):
+            for tag, value in jobs.results():
+                if tag[0] == "train":
+                    _, tid, key = tag
+                    result, seconds = value
+                    path = out / "train" / f"{tid}.npz"
+                    save_controllers(path, result)
+                    _add_key(path, key, seconds)
+                    controllers[tid] = (result, seconds)
+                    t_bar.update(1)
+                    fit = f"{int(result.converged.sum())}/{len(result.converged)}"
+                    log(f"trained {tid}: {fit} fit, {seconds:.0f} s")
+                    submit_units(tid)
+                    r_bar.total = jobs.n_runs
+                    r_bar.refresh()
+                else:
+                    r_bar.update(1)
+                    done = jobs.record_run(tag, value)
+                    if done is not None:
+                        uid, key, runs, cpu = done
+                        save_cell_runs(out / "cells" / f"{uid}.npz", key, runs, cpu)
+                        units[uid] = (runs, cpu)
+    cells = []
+    for r in readings:
+        parts = [units[uid] for uid, _ in cell_units(r)]
+        runs = [run for p in parts for run in p[0]]
+        test_seconds = sum(p[1] for p in parts)
+        trained, train_seconds = controllers[r.training_id]
+        cells.append(
+            Cell(
+                reading=r,
+                scores=score_runs(runs),
+                epochs=tuple(int(e) for e in trained.epochs),
+                converged=tuple(bool(c) for c in trained.converged),
+                train_seconds=train_seconds,
+                test_seconds=test_seconds,
+            )
+        )
+    where = f"Dask scheduler {scheduler}" if scheduler else f"{check_workers(workers)} local worker(s)"
+    result = SweepResult(
+        settings=settings, cells=tuple(cells), wall_seconds=time.perf_counter() - t_start, workers=where
+    )
+    save_json(out / "sweep.json", result.to_json())
+    save_text(out / "sweep.md", sweep_table(result))
+    draw_sweep_map(result, out / "sweep_map.png")
+    return result
+
+
+def _add_key(path: Path, key: str, seconds: float) -> None:
+    """Add the sweep key and the training time to a controllers file (rewritten atomically)."""
+    data = _read_npz(path, "controllers")
+    save_npz(path, **data, sweep_key=np.array(key), train_seconds=np.array(seconds))
