@@ -1,0 +1,50 @@
+"""Benchmark: one sweep cell from scratch (record, train 10 controllers, every open-loop run), timed.
+
+Runs ``sweep`` for one reading into a fresh temporary folder (default: the paper's reading with
+desk fixation, ``desk-given-noise0-zero``) and prints the wall time of the whole cell and the CPU
+seconds of its training and of its runs. Target (issue 10): at most 3 minutes on this 2-core
+machine. It also prints how a sweep of many cells spreads over a cluster: the CPU per cell and
+the wall time for N cells on W workers when the work divides evenly.
+
+    python benchmarks/bench_sweep_cell.py [--cell ID] [--trials N] [--workers N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from icubwords_lib.experiments import check_workers  # noqa: E402
+from icubwords_lib.sweep import SweepSettings, grid  # noqa: E402
+from icubwords_lib.sweep_run import run_sweep  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cell", default="desk-given-noise0-zero")
+    parser.add_argument("--trials", type=int, default=SweepSettings().trials)
+    parser.add_argument("--workers", type=int, default=None)
+    args = parser.parse_args()
+    workers = check_workers(args.workers)
+    reading = {r.cell_id: r for r in grid()}[args.cell]
+    settings = SweepSettings(trials=args.trials)
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        result = run_sweep(out, [reading], settings, workers=workers, progress=False, log=lambda s: None)
+        wall = time.perf_counter() - t0
+    cell = result.cells[0]
+    cpu = cell.train_seconds + cell.test_seconds
+    print(f"cell {args.cell}: {settings.trials} runs per condition per controller, {workers} workers")
+    print(f"  wall time           {wall:7.1f} s  ({wall / 60:.2f} min; target 3 min)")
+    print(f"  training (CPU)      {cell.train_seconds:7.1f} s  ({sum(cell.converged)}/10 fit)")
+    print(f"  open-loop runs (CPU){cell.test_seconds:7.1f} s")
+    for n, w in ((24, 2), (200, 2), (200, 32), (200, 128)):
+        print(f"  {n} cells on {w:3d} workers: about {n * cpu / w / 60:6.1f} min (evenly divided)")
+
+
+if __name__ == "__main__":
+    main()
