@@ -19,7 +19,8 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from icubwords_lib.experiments import check_workers  # noqa: E402
-from icubwords_lib.sweep import SweepSettings, grid  # noqa: E402
+from icubwords_lib.readings import PaperReading  # noqa: E402
+from icubwords_lib.sweep import SweepSettings  # noqa: E402
 from icubwords_lib.sweep_run import run_sweep  # noqa: E402
 
 
@@ -30,7 +31,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=None)
     args = parser.parse_args()
     workers = check_workers(args.workers)
-    reading = {r.cell_id: r for r in grid()}[args.cell]
+    reading = PaperReading.from_id(args.cell)
     settings = SweepSettings(trials=args.trials)
     with tempfile.TemporaryDirectory() as out:
         t0 = time.perf_counter()

@@ -131,10 +131,22 @@ def word_runs(
     objects: Sequence[str] = TRAINING_OBJECTS,
     roundness_input: bool = True,
     settings: WorldSettings = DEFAULT_SETTINGS,
+    word_feedback: bool = True,
 ) -> dict[str, OpenLoopTrial]:
-    """Open-loop trials without word input for each object (Figure 7 and 8 runs)."""
+    """Open-loop trials without word input for each object (Figure 7 and 8 runs).
+
+    ``word_feedback``: the net's own word output is fed back after t = 0 (False: word input 0
+    at every cycle; see :class:`~icubwords_lib.experiments.BatterySettings`).
+    """
     return {
-        name: open_loop_trial(params, name, word=None, roundness_input=roundness_input, settings=settings)
+        name: open_loop_trial(
+            params,
+            name,
+            word=None,
+            roundness_input=roundness_input,
+            settings=settings,
+            word_feedback=word_feedback,
+        )
         for name in objects
     }
 
@@ -215,8 +227,10 @@ def map_object(angle_deg: float, mass: float) -> ObjectSpec:
 
 
 def _map_task(task: tuple) -> tuple[int, int, int, float]:
-    i, j, angle, mass, params, settings = task
-    trial = open_loop_trial(params, map_object(angle, mass), word=None, settings=settings)
+    i, j, angle, mass, params, settings, word_feedback = task
+    trial = open_loop_trial(
+        params, map_object(angle, mass), word=None, settings=settings, word_feedback=word_feedback
+    )
     return i, j, trial.label, float(trial.trial.displacement[-1])
 
 
@@ -227,10 +241,14 @@ def meaning_map(
     workers: int = 1,
     settings: WorldSettings = DEFAULT_SETTINGS,
     progress: Callable[[int], None] | None = None,
+    word_feedback: bool = True,
 ) -> dict:
-    """Labels (1-3) on the (mass, angle) grid; also how far the object moved (m)."""
+    """Labels (1-3) on the (mass, angle) grid; also how far the object moved (m). No word input;
+    ``word_feedback`` as in :func:`word_runs`."""
     tasks = [
-        (i, j, a, m, params, settings) for i, m in enumerate(masses_kg) for j, a in enumerate(angles_deg)
+        (i, j, a, m, params, settings, word_feedback)
+        for i, m in enumerate(masses_kg)
+        for j, a in enumerate(angles_deg)
     ]
     labels = np.zeros((len(masses_kg), len(angles_deg)), dtype=int)
     moved = np.zeros_like(labels, dtype=float)
@@ -268,10 +286,13 @@ def category_separation(hidden: Sequence[np.ndarray]) -> np.ndarray:
 
 
 def hidden_trajectories(
-    params: dict[str, np.ndarray], roundness_input: bool = True, settings: WorldSettings = DEFAULT_SETTINGS
+    params: dict[str, np.ndarray],
+    roundness_input: bool = True,
+    settings: WorldSettings = DEFAULT_SETTINGS,
+    word_feedback: bool = True,
 ) -> dict:
     """Hidden states of the three training objects (no word input), PCA and separation over time."""
-    runs = word_runs(params, TRAINING_OBJECTS, roundness_input=roundness_input, settings=settings)
+    runs = word_runs(params, TRAINING_OBJECTS, roundness_input, settings, word_feedback)
     hidden = [runs[n].hidden for n in TRAINING_OBJECTS]
     projected, ratio = pca_project(hidden)
     sep = category_separation(hidden)
@@ -298,6 +319,8 @@ def label_name(label: int) -> str:
     }[int(label)]
 
 
-def probe_runs(params: dict[str, np.ndarray], settings: WorldSettings = DEFAULT_SETTINGS) -> dict:
+def probe_runs(
+    params: dict[str, np.ndarray], settings: WorldSettings = DEFAULT_SETTINGS, word_feedback: bool = True
+) -> dict:
     """Figure 8 runs: each probe once with the given controller, no word input."""
-    return word_runs(params, PROBE_OBJECTS, roundness_input=True, settings=settings)
+    return word_runs(params, PROBE_OBJECTS, True, settings, word_feedback)

@@ -13,7 +13,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Run every reading of the protocol (fixation x NoLing word input x word-less training x
     training noise: 24 cells) with 10 controllers each, score each cell against the paper's findings,
     and write sweep.json, sweep.md and sweep_map.png. Finished stages are reused (restartable)."""
-    from .sweep import SweepSettings, cell_cost, grid
+    from .readings import grid
+    from .sweep import SweepSettings, cell_cost
     from .sweep_run import run_sweep
 
     readings = grid()

@@ -22,7 +22,6 @@ runs a reduced version (fewer trials, capped epochs) and says so in every output
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import sys
@@ -117,10 +116,11 @@ def meaning_stage(
     """
     test = test or experiments.BatterySettings()
     params = controllers[analysis_controller]
-    with_r = analysis.word_runs(params, TRAINING_OBJECTS, roundness_input=True, settings=world)
-    without_r = analysis.word_runs(params, TRAINING_OBJECTS, roundness_input=False, settings=world)
+    fb = test.noling_word_feedback  # the word input of every no-word run
+    with_r = analysis.word_runs(params, TRAINING_OBJECTS, True, world, fb)
+    without_r = analysis.word_runs(params, TRAINING_OBJECTS, False, world, fb)
     plots_experiments.figure7(with_r, without_r, out / "fig7_word_outputs.png", analysis_controller)
-    probes = analysis.probe_runs(params, settings=world)
+    probes = analysis.probe_runs(params, settings=world, word_feedback=fb)
     plots_experiments.figure8(probes, out / "fig8_probes.png", analysis_controller)
     total = len(PROBE_OBJECTS) * len(controllers) * trials
     with progress_bar(total, "probe trials", disable=not show_progress) as bar:
@@ -131,10 +131,12 @@ def meaning_stage(
     angles, masses = map_grid or (quick_grid if quick else (analysis.MAP_ANGLES_DEG, analysis.MAP_MASSES_KG))
     with progress_bar(len(angles) * len(masses), "meaning map", disable=not show_progress) as bar:
         mmap = MeaningMap.from_json(
-            analysis.meaning_map(params, angles, masses, workers=workers, settings=world, progress=bar.update)
+            analysis.meaning_map(
+                params, angles, masses, workers=workers, settings=world, progress=bar.update, word_feedback=fb
+            )
         )
     plots_experiments.meaning_map_figure(mmap, out / "fig_meaning_map.png")
-    hidden = analysis.hidden_trajectories(params, settings=world)
+    hidden = analysis.hidden_trajectories(params, settings=world, word_feedback=fb)
     plots_experiments.hidden_figure(hidden, out / "fig_hidden_pca.png")
     return Meaning(
         analysis_controller=analysis_controller,
@@ -186,15 +188,13 @@ class Run:
 
     @property
     def train_settings(self) -> TrainingSettings:
-        """The training recipe: the default, with the run's epoch cap if it has one."""
-        if self.settings.max_epochs is None:
-            return TrainingSettings()
-        return dataclasses.replace(TrainingSettings(), max_epochs=self.settings.max_epochs)
+        """The training recipe of the run's settings."""
+        return self.settings.training
 
     @property
     def test(self) -> experiments.BatterySettings:
         """The battery's settings."""
-        return experiments.BatterySettings(trials=self.settings.trials, seed=self.settings.seed)
+        return self.settings.battery
 
     @cached_property
     def controllers(self) -> tuple[list[dict], TrainingResult]:

@@ -27,6 +27,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from .experiments import CONDITIONS, BatterySettings
+from .readings import PaperReading
 from .training import Replication, TrainingSettings
 from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
 from .world import WorldSettings
@@ -63,6 +64,37 @@ class ReproduceSettings:
     quick: bool = False
     #: The simulated world of every stage (the default: the library's default world).
     world: WorldSettings = DEFAULT_WORLD
+    #: The word input of every run without a word (NoLing, the variations, Figures 7 and 8, the
+    #: probes): "feedback" or "zero" (:data:`icubwords_lib.readings.NOLING_WORDS`).
+    noling_word: str = "feedback"
+    #: Train also on word-less copies of the sequences (goes past the paper; docs/sweep.md).
+    wordless_training: bool = False
+    #: sd of the noise on the sensory inputs in training (0: the paper).
+    input_noise: float = 0.0
+
+    @classmethod
+    def of_reading(cls, reading: PaperReading, **overrides: Any) -> ReproduceSettings:
+        """A full run in ``reading``'s world and protocol (``overrides`` replace other fields)."""
+        return cls(
+            world=reading.world(),
+            noling_word=reading.noling_word,
+            wordless_training=reading.wordless_training,
+            input_noise=reading.input_noise,
+            **overrides,
+        )
+
+    @property
+    def training(self) -> TrainingSettings:
+        """The training recipe: the default one, with this run's epoch cap, copies and noise."""
+        extra = {} if self.max_epochs is None else {"max_epochs": self.max_epochs}
+        return TrainingSettings(wordless_copies=self.wordless_training, input_noise=self.input_noise, **extra)
+
+    @property
+    def battery(self) -> BatterySettings:
+        """The open-loop settings: this run's trials, seed and word input of the no-word runs."""
+        return BatterySettings(
+            trials=self.trials, seed=self.seed, noling_word_feedback=self.noling_word == "feedback"
+        )
 
     @staticmethod
     def quick_settings(world: WorldSettings = DEFAULT_WORLD) -> ReproduceSettings:

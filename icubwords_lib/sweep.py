@@ -1,16 +1,9 @@
 """The sweep of readings: every open point of the protocol as a named setting, run the same way.
 
-A :class:`PaperReading` fixes one way of reading the paper's protocol (``docs/sweep.md``
-quotes the sentence each setting reads):
-
-* ``fixation``: the point the eye fixates (``"centroid"``, ``"base"``, ``"desk"``;
-  :mod:`icubwords_lib.vision`);
-* ``noling_word``: the word input of the runs without a word (NoLing and the probes):
-  ``"feedback"`` (0 at t = 0, then the net's own word output of the previous cycle) or
-  ``"zero"`` (0 at every cycle: the paper's words);
-* ``wordless_training``: also train on word-less copies of the six sequences (goes past
-  the paper; :func:`icubwords_lib.training.with_wordless_copies`);
-* ``input_noise``: sd of the Gaussian noise on the sensory inputs in training (0: the paper).
+The readings are :class:`~icubwords_lib.readings.PaperReading` objects (:mod:`icubwords_lib.readings`
+lists the four settings and ``docs/sweep.md`` quotes the sentence each one reads); this module
+holds the sweep's settings, its cells and their scores, the rule that picks the default, and
+the report; :mod:`icubwords_lib.sweep_run` runs it.
 
 Every cell uses the same eye camera, :data:`icubwords_lib.world.WHOLE_VIEW_EYE`, which
 keeps every object and probe whole in the image. A sweep has three stages, each
@@ -43,107 +36,15 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .experiments import BatterySettings
 from .objects import PROBE_OBJECTS
+from .readings import PaperReading
 from .recording import N_CYCLES
 from .scores import Scores, distances, overall_distance
-from .training import (
-    TrainingSettings,
-)
-from .world import SENSOR_NAMES, WHOLE_VIEW_EYE, WorldSettings
+from .world import SENSOR_NAMES, WHOLE_VIEW_EYE
 
-FIXATIONS: tuple[str, ...] = ("centroid", "base", "desk")
-NOLING_WORDS: tuple[str, ...] = ("feedback", "zero")
-WORDLESS: tuple[bool, ...] = (False, True)
-NOISES: tuple[float, ...] = (0.0, 0.1)
 #: Format version of the cell files.
 CELL_FORMAT = 1
 ROUNDNESS = SENSOR_NAMES.index("roundness")
-
-
-@dataclass(frozen=True)
-class PaperReading:
-    """One reading of the paper's protocol (see the module docstring)."""
-
-    fixation: str = "desk"
-    noling_word: str = "zero"
-    wordless_training: bool = False
-    input_noise: float = 0.0
-
-    def __post_init__(self) -> None:
-        if self.fixation not in FIXATIONS:
-            raise InputError(f"fixation {self.fixation!r} is not allowed; allowed: {', '.join(FIXATIONS)}")
-        if self.noling_word not in NOLING_WORDS:
-            raise InputError(
-                f"noling_word {self.noling_word!r} is not allowed; allowed: {', '.join(NOLING_WORDS)}"
-            )
-        if not isinstance(self.wordless_training, bool):
-            raise InputError(
-                f"wordless_training {self.wordless_training!r} is not allowed; give true or false"
-            )
-        noise = self.input_noise
-        if isinstance(noise, bool) or not isinstance(noise, int | float) or not (0 <= noise <= 1):
-            raise InputError(f"input_noise {noise!r} is not allowed; give a number in [0, 1]")
-
-    @property
-    def training_id(self) -> str:
-        """Name of the controllers this reading trains (shared by both ``noling_word`` values)."""
-        words = "wordless" if self.wordless_training else "given"
-        return f"{self.fixation}-{words}-noise{self.input_noise:g}"
-
-    @property
-    def cell_id(self) -> str:
-        """Name of this reading's cell: the training id and the word input of no-word runs."""
-        return f"{self.training_id}-{self.noling_word}"
-
-    @property
-    def beyond_paper(self) -> bool:
-        """True when the reading adds something the paper does not describe (word-less copies, noise)."""
-        return self.wordless_training or self.input_noise > 0
-
-    def world(self) -> WorldSettings:
-        """The world of this reading: its fixation, with the whole-view eye camera."""
-        return WorldSettings(fixation=self.fixation, **WHOLE_VIEW_EYE)
-
-    def training(self, max_epochs: int | None = None) -> TrainingSettings:
-        """The training recipe: the default one, with this reading's copies and noise."""
-        extra = {} if max_epochs is None else {"max_epochs": max_epochs}
-        return TrainingSettings(
-            wordless_copies=self.wordless_training, input_noise=float(self.input_noise), **extra
-        )
-
-    def battery(self, trials: int, seed: int = 0) -> BatterySettings:
-        """The open-loop settings: ``trials`` runs per condition, this reading's word input."""
-        return BatterySettings(trials=trials, seed=seed, noling_word_feedback=self.noling_word == "feedback")
-
-    def to_json(self) -> dict:
-        """Plain JSON (the keys of ``sweep.json``'s ``reading``)."""
-        return asdict(self)
-
-    @classmethod
-    def from_json(cls, data: dict) -> PaperReading:
-        """Inverse of :meth:`to_json`; InputError (one line) for anything else."""
-        if not isinstance(data, dict) or set(data) != {f for f in cls.__dataclass_fields__}:
-            raise InputError(
-                f"reading {data!r} must be an object with keys {sorted(cls.__dataclass_fields__)}"
-            )
-        return cls(**data)
-
-
-def grid(
-    fixations: Sequence[str] = FIXATIONS,
-    noling_words: Sequence[str] = NOLING_WORDS,
-    wordless: Sequence[bool] = WORDLESS,
-    noises: Sequence[float] = NOISES,
-) -> list[PaperReading]:
-    """Every combination of the given values, in a fixed order (24 readings by default)."""
-    return [
-        PaperReading(f, w, bool(wl), float(n))
-        for f in fixations
-        for wl in wordless
-        for n in noises
-        for w in noling_words
-    ]
 
 
 @dataclass(frozen=True)

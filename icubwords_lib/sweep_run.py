@@ -26,17 +26,15 @@ from .fileio import ensure_writable_dir, save_json, save_npz, save_text
 from .objects import PROBE_OBJECTS, get_object
 from .plots_sweep import draw_sweep_map
 from .progress import progress_bar
+from .readings import FIXATIONS, PaperReading, grid
 from .recording import record_training_set
 from .scores import RunRecord, score_runs
 from .sweep import (
     CELL_FORMAT,
-    FIXATIONS,
     ROUNDNESS,
     Cell,
-    PaperReading,
     SweepResult,
     SweepSettings,
-    grid,
     sweep_table,
 )
 from .training import TrainingResult, train_replications
@@ -319,8 +317,9 @@ def run_sweep(
             log(f"recorded the training set with {fix} fixation")
         # 2. the controllers of each training, and 3. the open-loop runs of each cell: a training's
         # runs are submitted as soon as it is saved, so that no worker waits for the last training
+        # (the readings the paper's text supports first: the default is chosen among them)
         trainings: dict[str, PaperReading] = {}
-        for r in readings:
+        for r in sorted(readings, key=lambda r: r.beyond_paper):
             trainings.setdefault(r.training_id, r)
         controllers: dict[str, tuple[TrainingResult, float]] = {}
         units: dict[str, tuple[list[RunRecord], float]] = {}

@@ -9,16 +9,9 @@ import pytest
 
 from icubwords_lib.cli import main
 from icubwords_lib.errors import InputError
+from icubwords_lib.readings import PaperReading, grid, reading_ids
 from icubwords_lib.scores import Scores
-from icubwords_lib.sweep import (
-    Cell,
-    PaperReading,
-    SweepSettings,
-    choose_default,
-    grid,
-    load_sweep,
-    rank,
-)
+from icubwords_lib.sweep import Cell, SweepSettings, choose_default, load_sweep, rank
 from icubwords_lib.sweep_run import run_sweep
 
 #: Tiny but complete: one controller, 20 epochs, 3 runs per condition of 8 cycles (contact at 6).
@@ -155,6 +148,13 @@ def test_the_rule_prefers_the_text_in_a_tie_and_keeps_readings_beyond_the_paper_
 def test_bad_readings_are_refused(kwargs):
     with pytest.raises(InputError):
         PaperReading(**kwargs)
+
+
+def test_readings_are_named_and_made_back_from_their_names():
+    for cell_id in reading_ids():
+        assert PaperReading.from_id(cell_id).cell_id == cell_id
+    with pytest.raises(InputError, match="unknown reading"):
+        PaperReading.from_id("desk-given-noise0")
 
 
 @pytest.mark.parametrize(

@@ -43,4 +43,6 @@ def test_training_with_copies_reports_the_checked_error_and_round_trips(tmp_path
     # more sequences, different fit
     assert not np.allclose(copies.sse, plain.sse)
     save_controllers(tmp_path / "c.npz", copies)
-    assert load_controllers(tmp_path / "c.npz").settings == TrainingSettings(max_epochs=30, wordless_copies=True)
+    assert load_controllers(tmp_path / "c.npz").settings == TrainingSettings(
+        max_epochs=30, wordless_copies=True
+    )

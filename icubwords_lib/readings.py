@@ -1,0 +1,130 @@
+"""The readings of the paper's protocol: each open point as a named setting (``docs/sweep.md``).
+
+A :class:`PaperReading` fixes one way of reading the protocol of Marocco et al. (2010):
+
+* ``fixation``: the point the eye fixates (``"centroid"``, ``"base"``, ``"desk"``;
+  :mod:`icubwords_lib.vision`), with the whole-view eye camera
+  (:data:`icubwords_lib.world.WHOLE_VIEW_EYE`);
+* ``noling_word``: the word input of the runs without a word (NoLing and the probes):
+  ``"feedback"`` (0 at t = 0, then the net's own word output of the previous cycle) or
+  ``"zero"`` (0 at every cycle: the paper's words);
+* ``wordless_training``: also train on word-less copies of the six sequences (goes past
+  the paper; :func:`icubwords_lib.training.with_wordless_copies`);
+* ``input_noise``: sd of the Gaussian noise on the sensory inputs in training (0: the paper).
+
+:func:`grid` is the sweep's 24 readings; a reading is named by its :attr:`PaperReading.cell_id`
+(e.g. ``desk-given-noise0-zero``) and can be made back from it (:meth:`PaperReading.from_id`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+from .errors import InputError
+from .experiments import BatterySettings
+from .training import TrainingSettings
+from .world import WHOLE_VIEW_EYE, WorldSettings
+
+FIXATIONS: tuple[str, ...] = ("centroid", "base", "desk")
+NOLING_WORDS: tuple[str, ...] = ("feedback", "zero")
+WORDLESS: tuple[bool, ...] = (False, True)
+NOISES: tuple[float, ...] = (0.0, 0.1)
+
+
+@dataclass(frozen=True)
+class PaperReading:
+    """One reading of the paper's protocol (see the module docstring)."""
+
+    fixation: str = "desk"
+    noling_word: str = "zero"
+    wordless_training: bool = False
+    input_noise: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.fixation not in FIXATIONS:
+            raise InputError(f"fixation {self.fixation!r} is not allowed; allowed: {', '.join(FIXATIONS)}")
+        if self.noling_word not in NOLING_WORDS:
+            raise InputError(
+                f"noling_word {self.noling_word!r} is not allowed; allowed: {', '.join(NOLING_WORDS)}"
+            )
+        if not isinstance(self.wordless_training, bool):
+            raise InputError(
+                f"wordless_training {self.wordless_training!r} is not allowed; give true or false"
+            )
+        noise = self.input_noise
+        if isinstance(noise, bool) or not isinstance(noise, int | float) or not (0 <= noise <= 1):
+            raise InputError(f"input_noise {noise!r} is not allowed; give a number in [0, 1]")
+
+    @property
+    def training_id(self) -> str:
+        """Name of the controllers this reading trains (shared by both ``noling_word`` values)."""
+        words = "wordless" if self.wordless_training else "given"
+        return f"{self.fixation}-{words}-noise{self.input_noise:g}"
+
+    @property
+    def cell_id(self) -> str:
+        """Name of this reading's cell: the training id and the word input of no-word runs."""
+        return f"{self.training_id}-{self.noling_word}"
+
+    @property
+    def beyond_paper(self) -> bool:
+        """True when the reading adds something the paper does not describe (word-less copies, noise)."""
+        return self.wordless_training or self.input_noise > 0
+
+    def world(self) -> WorldSettings:
+        """The world of this reading: its fixation, with the whole-view eye camera."""
+        return WorldSettings(fixation=self.fixation, **WHOLE_VIEW_EYE)
+
+    def training(self, max_epochs: int | None = None) -> TrainingSettings:
+        """The training recipe: the default one, with this reading's copies and noise."""
+        extra = {} if max_epochs is None else {"max_epochs": max_epochs}
+        return TrainingSettings(
+            wordless_copies=self.wordless_training, input_noise=float(self.input_noise), **extra
+        )
+
+    def battery(self, trials: int, seed: int = 0) -> BatterySettings:
+        """The open-loop settings: ``trials`` runs per condition, this reading's word input."""
+        return BatterySettings(trials=trials, seed=seed, noling_word_feedback=self.noling_word == "feedback")
+
+    def to_json(self) -> dict:
+        """Plain JSON (the keys of ``sweep.json``'s ``reading``)."""
+        return asdict(self)
+
+    @classmethod
+    def from_id(cls, cell_id: str) -> PaperReading:
+        """The reading named ``cell_id`` (one of :func:`reading_ids`); InputError otherwise."""
+        for r in grid():
+            if r.cell_id == cell_id:
+                return r
+        raise InputError(f"unknown reading {cell_id!r}; allowed: {', '.join(reading_ids())}")
+
+    @classmethod
+    def from_json(cls, data: dict) -> PaperReading:
+        """Inverse of :meth:`to_json`; InputError (one line) for anything else."""
+        if not isinstance(data, dict) or set(data) != {f for f in cls.__dataclass_fields__}:
+            raise InputError(
+                f"reading {data!r} must be an object with keys {sorted(cls.__dataclass_fields__)}"
+            )
+        return cls(**data)
+
+
+def grid(
+    fixations: Sequence[str] = FIXATIONS,
+    noling_words: Sequence[str] = NOLING_WORDS,
+    wordless: Sequence[bool] = WORDLESS,
+    noises: Sequence[float] = NOISES,
+) -> list[PaperReading]:
+    """Every combination of the given values, in a fixed order (24 readings by default)."""
+    return [
+        PaperReading(f, w, bool(wl), float(n))
+        for f in fixations
+        for wl in wordless
+        for n in noises
+        for w in noling_words
+    ]
+
+
+def reading_ids() -> list[str]:
+    """The ids of every reading of the grid."""
+    return [r.cell_id for r in grid()]
