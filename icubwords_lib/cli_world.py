@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -12,7 +13,8 @@ from .errors import InputError
 from .fileio import ensure_writable_dir
 from .objects import OBJECT_NAMES, TRAINING_OBJECTS, check_scale, get_object
 from .recording import N_CYCLES, check_cycles, record_training_set, run_trial, save_training_set
-from .world import check_offset
+from .vision import FIXATION_MODES
+from .world import DEFAULT_SETTINGS, WHOLE_VIEW_EYE, WorldSettings, check_offset
 
 
 def cmd_record(args: argparse.Namespace) -> int:
@@ -42,11 +44,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     offset = check_offset(args.offset)
     scale = check_scale(args.scale)
     cycles = check_cycles(args.cycles)
-    trial = run_trial(spec, offset=(offset[0], offset[1]), scale=scale, cycles=cycles, gui=args.gui)
+    world = simulated_world(args.fixation, args.camera)
+    trial = run_trial(
+        spec, offset=(offset[0], offset[1]), scale=scale, cycles=cycles, gui=args.gui, settings=world
+    )
     if args.json:
         print(json.dumps(trial.to_json()))
         return 0
-    print(f"object {spec.name}  offset {offset.tolist()} m  scale {scale:g}")
+    print(f"object {spec.name}  offset {offset.tolist()} m  scale {scale:g}  {world.fixation} fixation")
     print("   t(s)  shoulder  neck_pan  neck_tilt  touch  roundness   object x, y, z (m)")
     for k in range(cycles):
         s, xyz = trial.sensors[k], trial.object_xyz[k]
@@ -55,6 +60,27 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             f"{xyz[0]:.3f}, {xyz[1]:.3f}, {xyz[2]:.3f}"
         )
     return 0
+
+
+#: The eye cameras ``simulate --camera`` offers: version 0.2's, and the one that sees every object whole.
+CAMERAS = {
+    "narrow": {
+        "eye_fov_deg": DEFAULT_SETTINGS.eye_fov_deg,
+        "eye_width": DEFAULT_SETTINGS.eye_width,
+        "eye_height": DEFAULT_SETTINGS.eye_height,
+    },
+    "whole": dict(WHOLE_VIEW_EYE),
+}
+
+
+def simulated_world(fixation: str | None, camera: str | None) -> WorldSettings:
+    """The default world with ``fixation`` and ``camera`` (a key of :data:`CAMERAS`) where given."""
+    changes: dict = {}
+    if fixation is not None:
+        changes["fixation"] = fixation
+    if camera is not None:
+        changes.update(CAMERAS[camera])
+    return dataclasses.replace(DEFAULT_SETTINGS, **changes)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -80,6 +106,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim.add_argument("--scale", type=finite_float, default=1.0, help="size factor of the object (0.5 to 1.5)")
     sim.add_argument(
         "--cycles", type=positive_int, default=N_CYCLES, help="number of 500 ms cycles (default 30)"
+    )
+    sim.add_argument(
+        "--fixation",
+        choices=FIXATION_MODES,
+        default=None,
+        help=f"the point the eye fixates (default {DEFAULT_SETTINGS.fixation}; see icubwords_lib.vision)",
+    )
+    sim.add_argument(
+        "--camera",
+        choices=tuple(CAMERAS),
+        default=None,
+        help="the eye camera: narrow (40 deg, 64 x 48, version 0.2) or whole (70 deg, 128 x 96: every "
+        "object whole in view; docs/sweep.md)",
     )
     sim.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     sim.add_argument("--gui", action="store_true", help="show pybullet's GUI window (needs a display)")

@@ -19,6 +19,7 @@ from ..experiments import (
 from ..objects import OBJECT_NAMES, get_object
 from ..plots_experiments import plot_word_outputs
 from ..results import Results
+from ..world import DEFAULT_SETTINGS, WorldSettings
 from .display import call_safely, plt, show_and_close, verdict
 
 _RUN_CACHE: dict[tuple, object] = {}
@@ -32,21 +33,34 @@ def _params_key(params: dict[str, np.ndarray]) -> str:
 
 
 def open_loop_run(
-    params: dict[str, np.ndarray], obj="sphere", word_on: bool = True, roundness_on: bool = True
+    params: dict[str, np.ndarray],
+    obj="sphere",
+    word_on: bool = True,
+    roundness_on: bool = True,
+    world: WorldSettings = DEFAULT_SETTINGS,
+    word_feedback: bool = True,
 ):
     """One open-loop trial (cached): ``word_on`` gives the object's own word at t = 0 (Ling).
 
     ``obj`` is a preset name or an :class:`~icubwords_lib.objects.ObjectSpec`; a probe has no word,
-    so it always runs without word input.
+    so it always runs without word input. ``world`` and ``word_feedback`` (the word input of a
+    run without a word) as in the results the controller comes from (:attr:`CourseRun.world`).
     """
 
     spec = get_object(obj)
     word = spec.word if word_on else None
-    key = (_params_key(params), spec, word, bool(roundness_on))
+    key = (_params_key(params), spec, word, bool(roundness_on), world, bool(word_feedback))
     if key not in _RUN_CACHE:
         if len(_RUN_CACHE) > 64:
             _RUN_CACHE.clear()
-        _RUN_CACHE[key] = open_loop_trial(params, spec, word=word, roundness_input=bool(roundness_on))
+        _RUN_CACHE[key] = open_loop_trial(
+            params,
+            spec,
+            word=word,
+            roundness_input=bool(roundness_on),
+            settings=world,
+            word_feedback=bool(word_feedback),
+        )
     return _RUN_CACHE[key]
 
 

@@ -9,6 +9,7 @@ from ..analysis import label_name, map_object
 from ..experiments import CONDITIONS
 from ..objects import TRAINING_OBJECTS
 from ..results import MeaningMap, Results
+from ..world import DEFAULT_SETTINGS, WorldSettings
 from .ch03_open_loop import open_loop_run, plot_open_loop
 from .display import call_safely, plt, show_and_close, verdict
 from .runs import VARIANT_DIR, CourseRun
@@ -132,16 +133,29 @@ def meaning_map_text(result: MeaningMap) -> str:
     return "\n".join(lines)
 
 
-def map_run(params: dict[str, np.ndarray], angle_deg: float = 0.0, mass: float = 0.2):
+def map_run(
+    params: dict[str, np.ndarray],
+    angle_deg: float = 0.0,
+    mass: float = 0.2,
+    world: WorldSettings = DEFAULT_SETTINGS,
+    word_feedback: bool = True,
+):
     """The lying cylinder at ``angle_deg`` and ``mass`` kg, no word input (cached open-loop run)."""
 
-    return open_loop_run(params, map_object(float(angle_deg), float(mass)), word_on=False)
+    obj = map_object(float(angle_deg), float(mass))
+    return open_loop_run(params, obj, word_on=False, world=world, word_feedback=word_feedback)
 
 
-def map_view(params: dict[str, np.ndarray], angle_deg: float = 0.0, mass: float = 0.2) -> plt.Figure:
+def map_view(
+    params: dict[str, np.ndarray],
+    angle_deg: float = 0.0,
+    mass: float = 0.2,
+    world: WorldSettings = DEFAULT_SETTINGS,
+    word_feedback: bool = True,
+) -> plt.Figure:
     """The meaning-map widget's picture: word outputs over time, title with label and distance moved."""
 
-    run = map_run(params, angle_deg, mass)
+    run = map_run(params, angle_deg, mass, world, word_feedback)
     moved = float(run.trial.displacement[-1])
     title = f"lying cylinder, axis {angle_deg:g} deg, {mass:g} kg, moved {moved:.2f} m"
     fig = plot_open_loop(run, title)
@@ -150,11 +164,13 @@ def map_view(params: dict[str, np.ndarray], angle_deg: float = 0.0, mass: float 
     return fig
 
 
-def make_map_widget(params: dict[str, np.ndarray]):
+def make_map_widget(
+    params: dict[str, np.ndarray], world: WorldSettings = DEFAULT_SETTINGS, word_feedback: bool = True
+):
     """An ipywidgets panel sweeping the lying cylinder's axis angle and mass; shows the label."""
 
     def callback(angle_deg: float, mass: float) -> None:
-        show_and_close(map_view(params, angle_deg, mass))
+        show_and_close(map_view(params, angle_deg, mass, world, word_feedback))
 
     return widgets.interactive(
         callback,

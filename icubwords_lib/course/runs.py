@@ -14,6 +14,7 @@ from .. import pipeline
 from ..results import ReproduceSettings, Results
 from ..training import TrainingResult
 from ..training_files import load_controller_list, load_training_set
+from ..world import WorldSettings
 
 #: Environment variable naming the results folder (default: the repository's ``figures/``).
 RESULTS_ENV = "ICUBWORDS_RESULTS"
@@ -44,6 +45,16 @@ class CourseRun:
     controllers: list[dict[str, np.ndarray]]  #: one parameter dict per replication
     training: TrainingResult
     folder: Path
+
+    @property
+    def world(self) -> WorldSettings:
+        """The simulated world the run was made in."""
+        return self.results.settings.world
+
+    @property
+    def word_feedback(self) -> bool:
+        """The word input of the run's no-word runs: the net's own word fed back (else 0 every cycle)."""
+        return self.results.settings.noling_word == "feedback"
 
     @property
     def analysis_params(self) -> dict[str, np.ndarray]:
