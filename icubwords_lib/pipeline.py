@@ -349,6 +349,18 @@ def build_results(run: Run, timings: dict[str, float]) -> Results:
     )
 
 
+def _sweep_of(out: Path) -> dict | None:
+    """The sweep stored beside a run (``out/sweep/sweep.json``); None when absent or unreadable."""
+    path = out / "sweep" / "sweep.json"
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
 def reproduce(
     out: str | Path = "figures",
     settings: ReproduceSettings | None = None,
@@ -372,6 +384,6 @@ def reproduce(
         stages.run(stage.name, stage.key(run), list(stage.outputs), lambda stage=stage: stage.run(run))
     results = build_results(run, stages.timings)
     save_json(out / "results.json", results.to_json())
-    save_text(out / "REPRODUCTION.md", reproduction_report(results))
+    save_text(out / "REPRODUCTION.md", reproduction_report(results, _sweep_of(out)))
     log(f"wrote {out / 'results.json'} and {out / 'REPRODUCTION.md'}")
     return results

@@ -288,8 +288,37 @@ def compare_with_paper(r: Results) -> list[Finding]:
     return rows + [finding_probe(r, name) for name in PAPER_PROBE_LABELS]
 
 
-def reproduction_report(r: Results) -> str:
-    """REPRODUCTION.md: the paper's findings next to ours, each with a verdict."""
+def reading_lines(r: Results, sweep: dict | None = None) -> list[str]:
+    """The reading of the protocol the run was made in, and (when given) the sweep's choice."""
+    s, w = r.settings, r.settings.world
+    lines = [
+        "## The reading of the protocol",
+        "",
+        f"Fixation `{w.fixation}`; eye camera {w.eye_fov_deg:g} degrees, "
+        f"{w.eye_width} x {w.eye_height} pixels; "
+        f"word input of the runs without a word `{s.noling_word}`; word-less training copies "
+        f"`{str(s.wordless_training).lower()}`; training input noise {s.input_noise:g} "
+        "(`docs/sweep.md` names each setting and the sentence of the paper it reads).",
+        "",
+    ]
+    if sweep:
+        choice = sweep.get("choice", {})
+        d_default = choice.get("default_distance", float("nan"))
+        d_closest = choice.get("closest_overall_distance", float("nan"))
+        lines += [
+            f"The sweep of readings (`sweep/sweep.md`, the map `sweep/sweep_map.png`): "
+            f"{len(sweep.get('cells', []))} readings x the paper's findings. By the rule of `docs/sweep.md` "
+            f"the default is `{choice.get('default')}` (distance {d_default:.3f}), the runner-up "
+            f"`{choice.get('runner_up')}`, the closest overall `{choice.get('closest_overall')}` "
+            f"(distance {d_closest:.3f}).",
+            "",
+        ]
+    return lines
+
+
+def reproduction_report(r: Results, sweep: dict | None = None) -> str:
+    """REPRODUCTION.md: the paper's findings next to ours, each with a verdict; the run's reading and,
+    when ``sweep`` (a ``sweep.json`` document) is given, the sweep's choice."""
     lines = ["# Reproduction report", ""]
     if r.quick:
         lines += ["**QUICK RUN** (reduced trials, capped epochs): a first look, not the reproduction.", ""]
@@ -302,6 +331,7 @@ def reproduction_report(r: Results) -> str:
         "|---|---|---|---|",
     ]
     lines += [f"| {f.finding} | {f.ours} | {f.verdict} | {f.reason} |" for f in compare_with_paper(r)]
+    lines += ["", *reading_lines(r, sweep)]
     rates = r.generalization.rates
     lines += [
         "",
