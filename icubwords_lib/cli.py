@@ -4,15 +4,22 @@ Each command lives in its own ``cli_*`` module, which exposes
 ``register(subparsers)``; that function adds one or more sub-parsers and sets
 ``func`` to a callable taking the parsed namespace and returning an exit status.
 Bad input (an :class:`~icubwords_lib.errors.InputError`, or an argparse error)
-prints one line on stderr and exits with status 2, without a traceback.
+prints one line on stderr and exits with status 2, without a traceback; so does a
+file that cannot be written or read (a full disk, a read-only folder) and running
+out of memory. Ctrl-C (SIGINT) and SIGTERM print one line and exit with 130 and
+143: files already written are kept, a file being written is removed, and worker
+processes end with their parent.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
 from typing import NoReturn
 
 from .errors import InputError
@@ -51,18 +58,49 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """Raised in the main thread on SIGTERM, so that files being written are cleaned up."""
+
+
+def _on_sigterm(signum: int, frame: object) -> NoReturn:
+    raise Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_raises() -> Iterator[None]:
+    """Turn SIGTERM into :class:`Terminated` inside the block (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status (0 ok, 2 bad input)."""
+    """Run the command line; return the exit status (0 ok, 2 bad input, 130 Ctrl-C, 143 SIGTERM)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    where = f"{PROG} {args.command}"
+    kept = "finished files are kept, nothing half-written"
     try:
-        return int(args.func(args) or 0)
+        with _sigterm_raises():
+            return int(args.func(args) or 0)
     except InputError as exc:
-        print(f"{PROG} {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{where}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a read or write outside the checked paths (fileio names the file itself)
+        name = f" {str(exc.filename)!r}" if exc.filename else ""
+        print(f"{where}: error: cannot use{name}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"{where}: error: out of memory; give smaller counts (see --help)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(
-            f"{PROG} {args.command}: interrupted; finished files are kept, nothing half-written",
-            file=sys.stderr,
-        )
+        print(f"{where}: interrupted; {kept}", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"{where}: terminated; {kept}", file=sys.stderr)
+        return 143

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
+from pathlib import Path
+
+from .errors import InputError
 
 
 def positive_int(text: str) -> int:
@@ -53,3 +57,27 @@ def nonneg_float(text: str) -> float:
     if value < 0:
         raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number >= 0")
     return value
+
+
+def checked_int(check: Callable[[int], int]) -> Callable[[str], int]:
+    """An argparse type: an integer that the library's ``check`` accepts (its bounds, its message)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        try:
+            return check(value)
+        except InputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    parse.__name__ = "integer"  # argparse names the type in its own messages
+    return parse
+
+
+def path_text(text: str) -> Path:
+    """A file or folder name: any text but the empty one (``Path("")`` would mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a file or folder name; give a path (. for here)")
+    return Path(text)

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from .cli_args import nonneg_int, positive_int
+from .checks import check_seed, check_trials, check_workers
+from .cli_args import checked_int, nonneg_int, path_text
 from .errors import InputError
 from .fileio import ensure_writable_dir, save_json
 from .progress import progress_bar
@@ -57,10 +57,7 @@ def cmd_probe(args: argparse.Namespace) -> int:
             )
         analysis_controller = args.controller
     elif args.battery is not None:
-        try:
-            summary = json.loads(Path(args.battery).read_text())
-        except (OSError, ValueError) as exc:
-            raise InputError(f"battery file {str(args.battery)!r} cannot be read as JSON ({exc})") from None
+        summary = experiments.load_battery_summary(args.battery, len(controllers))
         analysis_controller = pipeline.analysis_controller_from_summary(summary)
     else:
         raise InputError("say which controller to analyse: --controller I, or --battery FILE from 'test'")
@@ -92,13 +89,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="open-loop battery: 4 conditions x trials x controllers (Figure 6)",
         description=cmd_test.__doc__,
     )
-    t.add_argument("--controllers", required=True, type=Path, help="controllers.npz from 'train'")
-    t.add_argument("--out", required=True, type=Path, help="folder for battery.json and Figure 6")
+    t.add_argument("--controllers", required=True, type=path_text, help="controllers.npz from 'train'")
+    t.add_argument("--out", required=True, type=path_text, help="folder for battery.json and Figure 6")
     t.add_argument(
-        "--trials", type=positive_int, default=100, help="trials per condition and controller (100)"
+        "--trials",
+        type=checked_int(check_trials),
+        default=100,
+        help="trials per condition and controller (100)",
     )
-    t.add_argument("--workers", type=positive_int, default=None, help="worker processes (default: CPUs)")
-    t.add_argument("--seed", type=nonneg_int, default=0, help="seed of the trial-to-trial variation (0)")
+    t.add_argument(
+        "--workers", type=checked_int(check_workers), default=None, help="worker processes (default: CPUs)"
+    )
+    t.add_argument(
+        "--seed", type=checked_int(check_seed), default=0, help="seed of the trial-to-trial variation (0)"
+    )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.set_defaults(func=cmd_test)
 
@@ -107,17 +111,24 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="what the words mean: Figures 7, 8, probe table, meaning map, PCA",
         description=cmd_probe.__doc__,
     )
-    p.add_argument("--controllers", required=True, type=Path, help="controllers.npz from 'train'")
-    p.add_argument("--out", required=True, type=Path, help="folder for probes.json and the figures")
+    p.add_argument("--controllers", required=True, type=path_text, help="controllers.npz from 'train'")
+    p.add_argument("--out", required=True, type=path_text, help="folder for probes.json and the figures")
     which = p.add_mutually_exclusive_group()
     which.add_argument(
-        "--controller", type=nonneg_int, default=None, help="index of the controller to analyse"
+        "--controller",
+        type=nonneg_int,
+        default=None,
+        help="index of the controller to analyse",
     )
     which.add_argument(
-        "--battery", type=Path, default=None, help="battery.json from 'test': analyse the best"
+        "--battery", type=path_text, default=None, help="battery.json from 'test': analyse the best"
     )
-    p.add_argument("--trials", type=positive_int, default=10, help="trials per probe and controller (10)")
-    p.add_argument("--workers", type=positive_int, default=None, help="worker processes (default: CPUs)")
-    p.add_argument("--seed", type=nonneg_int, default=0, help="seed of the position jitter (0)")
+    p.add_argument(
+        "--trials", type=checked_int(check_trials), default=10, help="trials per probe and controller (10)"
+    )
+    p.add_argument(
+        "--workers", type=checked_int(check_workers), default=None, help="worker processes (default: CPUs)"
+    )
+    p.add_argument("--seed", type=checked_int(check_seed), default=0, help="seed of the position jitter (0)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_probe)

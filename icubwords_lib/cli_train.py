@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli_args import nonneg_float, nonneg_int, positive_float, positive_int
+from .checks import check_seed
+from .cli_args import checked_int, nonneg_float, path_text, positive_float
 from .errors import InputError
 from .fileio import ensure_writable_dir
 
@@ -22,6 +23,8 @@ from .fileio import ensure_writable_dir
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``train`` command."""
     from .bptt import NORMALISATIONS
+    from .network import MAX_HIDDEN, check_hidden
+    from .training import MAX_EPOCHS, MAX_REPLICATIONS, check_max_epochs, check_replications
 
     p = subparsers.add_parser(
         "train",
@@ -30,14 +33,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "shape (6, 30, 8), values in [0, 1]); each stops on its own, by default when every output is "
         "within 0.1 of its target (--recipe printed: when E < threshold, as printed in the paper).",
     )
-    p.add_argument("--data", required=True, metavar="FILE", help="training-set .npz")
+    p.add_argument("--data", required=True, type=path_text, metavar="FILE", help="training-set .npz")
     p.add_argument(
-        "--out", required=True, metavar="DIR", help="folder for controllers.npz and fig5_training.png"
+        "--out",
+        required=True,
+        type=path_text,
+        metavar="DIR",
+        help="folder for controllers.npz and fig5_training.png",
     )
     p.add_argument(
-        "--replications", type=positive_int, default=10, metavar="N", help="replications (default 10)"
+        "--replications",
+        type=checked_int(check_replications),
+        default=10,
+        metavar="N",
+        help=f"replications (default 10, at most {MAX_REPLICATIONS})",
     )
-    p.add_argument("--seed", type=nonneg_int, default=0, metavar="S", help="seed (default 0)")
+    p.add_argument("--seed", type=checked_int(check_seed), default=0, metavar="S", help="seed (default 0)")
     p.add_argument(
         "--recipe",
         choices=("default", "printed"),
@@ -46,7 +57,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "'default': the measured change that fits (docs/training_decisions.md)",
     )
     p.add_argument(
-        "--max-epochs", type=nonneg_int, default=None, metavar="N", help="cap (default: the recipe's)"
+        "--max-epochs",
+        type=checked_int(check_max_epochs),
+        default=None,
+        metavar="N",
+        help=f"cap (default: the recipe's; at most {MAX_EPOCHS:,})",
     )
     p.add_argument(
         "--threshold", type=positive_float, default=None, metavar="E", help="E threshold (default 0.001)"
@@ -62,10 +77,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--hidden",
-        type=positive_int,
+        type=checked_int(check_hidden),
         default=None,
         metavar="H",
-        help="hidden units (default 10, the paper's)",
+        help=f"hidden units (default 10, the paper's; at most {MAX_HIDDEN})",
     )
     p.add_argument(
         "--input-noise",

@@ -5,14 +5,23 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
-from .cli_args import finite_float, positive_int
+from .cli_args import checked_int, finite_float, path_text
 from .errors import InputError
 from .fileio import ensure_writable_dir
 from .objects import OBJECT_NAMES, TRAINING_OBJECTS, check_scale, get_object
-from .recording import N_CYCLES, check_cycles, record_training_set, run_trial, save_training_set
+from .recording import (
+    MAX_CYCLES,
+    MIN_CYCLES,
+    N_CYCLES,
+    check_cycles,
+    record_training_set,
+    run_trial,
+    save_training_set,
+)
 from .world import check_offset
+
+CYCLES_RANGE = f"{MIN_CYCLES} to {MAX_CYCLES:,}"
 
 
 def cmd_record(args: argparse.Namespace) -> int:
@@ -62,8 +71,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     rec = sub.add_parser(
         "record", help="record the training set and draw Figures 3 and 4", description=cmd_record.__doc__
     )
-    rec.add_argument("--out", required=True, type=Path, help="folder for training_set.npz and the figures")
-    rec.add_argument("--cycles", type=positive_int, default=N_CYCLES, help="cycles per sequence (default 30)")
+    rec.add_argument(
+        "--out", required=True, type=path_text, help="folder for training_set.npz and the figures"
+    )
+    rec.add_argument(
+        "--cycles",
+        type=checked_int(check_cycles),
+        default=N_CYCLES,
+        help=f"cycles per sequence (default 30; {CYCLES_RANGE})",
+    )
     rec.add_argument("--no-figures", action="store_true", help="write only the training set")
     rec.set_defaults(func=cmd_record)
 
@@ -79,7 +95,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     sim.add_argument("--scale", type=finite_float, default=1.0, help="size factor of the object (0.5 to 1.5)")
     sim.add_argument(
-        "--cycles", type=positive_int, default=N_CYCLES, help="number of 500 ms cycles (default 30)"
+        "--cycles",
+        type=checked_int(check_cycles),
+        default=N_CYCLES,
+        help=f"number of 500 ms cycles (default 30; {CYCLES_RANGE})",
     )
     sim.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     sim.add_argument("--gui", action="store_true", help="show pybullet's GUI window (needs a display)")

@@ -44,22 +44,32 @@ at the last cycle is recorded beside (``final_prediction_error``).
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import math
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .checks import check_cycles, check_float, check_seed, check_trials, check_type, check_workers
 from .errors import InputError
+from .fileio import read_json
 from .network import hidden_size, initial_hidden, step
-from .objects import TRAINING_OBJECTS, ObjectSpec, get_object
+from .objects import MAX_SCALE, MIN_SCALE, TRAINING_OBJECTS, ObjectSpec, get_object
 from .recording import N_CYCLES, Trial, run_trial
-from .world import DEFAULT_SETTINGS, SENSOR_NAMES, Reading, WorldSettings, path_direction
+from .world import DEFAULT_SETTINGS, MAX_OFFSET, SENSOR_NAMES, Reading, WorldSettings, path_direction
 
 CONDITIONS: tuple[str, ...] = ("ling", "noling", "position", "size")
+_OFFSET_WHY = "with the jitter, offsets stay within the desk and the hand's reach"
+
 ROUNDNESS = SENSOR_NAMES.index("roundness")
 WORD_SLICE = slice(5, 8)
 
@@ -80,22 +90,26 @@ class BatterySettings:
     #: ling trials: the word unit's input at t = 0 (0.1, as in ``mix_start_word`` training; 1 = in full)
     ling_start_word: float = 0.1
 
+    def __post_init__(self) -> None:
+        self.validate()
+
     def validate(self) -> None:
-        """Raise InputError (one line) if a setting is out of range."""
-        if int(self.trials) != self.trials or self.trials < 1:
-            raise InputError(f"trial count {self.trials!r} is not allowed; give a positive integer")
-        if int(self.seed) != self.seed or self.seed < 0:
-            raise InputError(f"seed {self.seed!r} is not allowed; give an integer >= 0")
-        if int(self.cycles) != self.cycles or self.cycles < 2:
-            raise InputError(f"cycle count {self.cycles!r} is not allowed; give an integer >= 2")
-        if not (math.isfinite(self.ling_start_word) and 0 < self.ling_start_word <= 1):
-            raise InputError(
-                f"ling_start_word {self.ling_start_word!r} is not allowed; give a number in (0, 1]"
-            )
-        for name in ("jitter", "position_range", "size_range", "tolerance"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise InputError(f"{name} {v!r} is not allowed; give a finite number >= 0")
+        """Raise InputError (one line) if a setting is out of range (checked when made)."""
+        check_trials(self.trials)
+        check_seed(self.seed)
+        check_cycles(self.cycles)
+        check_float(self.ling_start_word, "ling_start_word", 0, 1, lo_open=True)
+        jitter = check_float(self.jitter, "jitter", 0, MAX_OFFSET, unit="m", why=_OFFSET_WHY)
+        check_float(self.position_range, "position_range", 0, MAX_OFFSET - jitter, unit="m", why=_OFFSET_WHY)
+        check_float(
+            self.size_range,
+            "size_range",
+            0,
+            1 - MIN_SCALE,
+            why=f"scales stay in {MIN_SCALE:g} to {MAX_SCALE:g}",
+        )
+        check_float(self.tolerance, "tolerance", 0, 1, why="word outputs are in [0, 1]")
+        check_type(self.noling_word_feedback, "noling_word_feedback", bool, "true or false")
 
 
 @dataclass
@@ -295,13 +309,31 @@ def _run_task(task: tuple) -> TrialOutcome:
     )
 
 
-def check_workers(workers: int | None) -> int:
-    """Return a valid worker count (None -> the number of CPUs); InputError if < 1."""
-    if workers is None:
-        return max(1, os.cpu_count() or 1)
-    if isinstance(workers, bool) or int(workers) != workers or workers < 1:
-        raise InputError(f"worker count {workers!r} is not allowed; give a positive integer")
-    return int(workers)
+def _end_with_parent(parent: int) -> None:
+    """Pool initializer: make this worker end when its parent process ``parent`` ends.
+
+    On Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel kill the worker when
+    the parent dies, even by SIGKILL; a daemon thread that checks the parent's id every
+    second is the fallback elsewhere (and covers the race of a parent dying before the
+    prctl call). Ctrl-C is left to the parent, which stops the pool; SIGTERM ends the worker.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent's handler (cli.main) is not for workers
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="end-with-parent", daemon=True).start()
+
+
+#: prctl option: the signal a process gets when its parent dies (linux/prctl.h).
+_PR_SET_PDEATHSIG = 1
 
 
 def run_tasks(
@@ -310,7 +342,8 @@ def run_tasks(
     """Run ``fn`` over ``tasks`` in order, in ``workers`` processes; results in task order.
 
     Each task builds its own pybullet client inside the worker, so the results are
-    the same whatever the number of workers.
+    the same whatever the number of workers. The workers end with this process (also
+    when it is killed), and an error or Ctrl-C here stops them at once.
     """
     workers = check_workers(workers)
     results = []
@@ -325,11 +358,23 @@ def run_tasks(
     methods = multiprocessing.get_all_start_methods()
     ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
     chunk = max(1, min(16, len(tasks) // (4 * workers)))
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_end_with_parent, initargs=(os.getpid(),)
+    )
+    try:
         for r in pool.map(fn, tasks, chunksize=chunk):
             results.append(r)
             if progress:
                 progress(1)
+    except BaseException:  # an error, Ctrl-C: stop the workers now rather than after their chunks
+        processes = list((getattr(pool, "_processes", None) or {}).values())  # no public API before 3.14
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in processes:
+            proc.terminate()
+        for proc in processes:
+            proc.join()
+        raise
+    pool.shutdown()
     return results
 
 
@@ -425,3 +470,31 @@ def battery_summary(battery: BatteryResult) -> dict:
             for c in battery.conditions
         },
     }
+
+
+def check_battery_summary(summary: object, where: str, n_controllers: int | None = None) -> dict:
+    """Return ``summary`` if it is a :func:`battery_summary` (success rates in [0, 1] for every
+    condition, one per controller, ``n_controllers`` of them if given); else InputError naming ``where``."""
+    conditions = summary.get("conditions") if isinstance(summary, dict) else None
+    if not isinstance(conditions, dict):
+        raise InputError(f"{where} is not a battery summary: it has no object 'conditions' (see 'test')")
+    counts = set()
+    for c in CONDITIONS:
+        entry = conditions.get(c)
+        rates = entry.get("rates") if isinstance(entry, dict) else None
+        if not isinstance(rates, list) or not rates or not all(_is_rate(v) for v in rates):
+            raise InputError(f"{where}: conditions.{c}.rates must be a list of success rates in [0, 1]")
+        counts.add(len(rates))
+    if len(counts) > 1 or (n_controllers is not None and counts != {n_controllers}):
+        expected = f"{n_controllers}, as the controllers file" if n_controllers is not None else "one count"
+        raise InputError(f"{where} holds rates for {sorted(counts)} controllers; expected {expected}")
+    return summary
+
+
+def _is_rate(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v <= 1
+
+
+def load_battery_summary(path: str | os.PathLike[str], n_controllers: int | None = None) -> dict:
+    """Read and check a ``battery.json`` written by ``test`` (see :func:`check_battery_summary`)."""
+    return check_battery_summary(read_json(path, "battery"), f"battery file {str(path)!r}", n_controllers)

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InputError
+from .checks import check_int
 
 #: Number of input units: 5 sensory + 3 linguistic.
 N_INPUT: int = 8
@@ -86,13 +86,16 @@ def param_shapes(n_hidden: int = N_HIDDEN) -> dict[str, tuple[int, ...]]:
 PARAM_SHAPES: dict[str, tuple[int, ...]] = param_shapes()
 
 
+#: Most hidden units: 20 times the paper's 10. Memory and time grow with the square of the
+#: hidden size (the recurrent weights), times the replications trained together.
+MAX_HIDDEN: int = 200
+
+
 def check_hidden(n_hidden: object) -> int:
-    """Return ``n_hidden`` if it is a whole number >= 1, else raise InputError."""
-    if isinstance(n_hidden, bool) or not isinstance(n_hidden, (int, np.integer)) or n_hidden < 1:
-        raise InputError(
-            f"number of hidden units {n_hidden!r} is not allowed; give a whole number >= 1 (the paper: 10)"
-        )
-    return int(n_hidden)
+    """Return ``n_hidden`` if it is a whole number in [1, :data:`MAX_HIDDEN`], else raise InputError."""
+    return check_int(
+        n_hidden, "number of hidden units", 1, MAX_HIDDEN, "20 times the paper's 10; cost grows as its square"
+    )
 
 
 def hidden_size(params: dict[str, np.ndarray]) -> int:

@@ -29,9 +29,12 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from .checks import check_choice, check_float, check_int
 from .errors import InputError
 
 SHAPES = ("sphere", "box", "cylinder")
+#: Size factors an object may be scaled by: it must still fit the desk and the hand.
+MIN_SCALE, MAX_SCALE = 0.5, 1.5
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,21 @@ class ObjectSpec:
     restitution: float = 0.0
     rgba: tuple[float, float, float, float] = (0.8, 0.2, 0.2, 1.0)
     word: int | None = None
+
+    def __post_init__(self) -> None:
+        check_choice(self.shape, f"object {self.name!r}: shape", SHAPES)
+        n_sizes = {"sphere": 1, "box": 3, "cylinder": 2}[self.shape]
+        if not isinstance(self.size, tuple) or len(self.size) != n_sizes:
+            raise InputError(f"object {self.name!r}: size {self.size!r} must be {n_sizes} lengths (m)")
+        for v in self.size:
+            check_float(v, f"object {self.name!r}: size", 0, 1, lo_open=True, unit="m", why="the desk")
+        check_float(self.mass, f"object {self.name!r}: mass", 0, lo_open=True, unit="kg")
+        for name in ("lateral_friction", "rolling_friction", "spinning_friction"):
+            check_float(getattr(self, name), f"object {self.name!r}: {name}", 0)
+        check_float(self.restitution, f"object {self.name!r}: restitution", 0, 1)
+        check_float(self.axis_angle_deg, f"object {self.name!r}: axis_angle_deg", -180, 180, unit="deg")
+        if self.word is not None:
+            check_int(self.word, f"object {self.name!r}: word", 0, 2)
 
     def scaled(self, scale: float) -> ObjectSpec:
         """The same object with every dimension multiplied by ``scale`` (mass by scale**3)."""
@@ -153,6 +171,8 @@ def get_object(name: str | ObjectSpec) -> ObjectSpec:
     """Return the preset called ``name`` (an :class:`ObjectSpec` is returned unchanged)."""
     if isinstance(name, ObjectSpec):
         return name
+    if not isinstance(name, str):
+        raise InputError(f"object {name!r} is not an object name; allowed: {', '.join(OBJECT_NAMES)}")
     try:
         return PRESETS[name]
     except KeyError:
@@ -167,6 +187,9 @@ def check_scale(scale: float) -> float:
         raise InputError(f"scale {scale!r} is not a number; give a positive finite number") from None
     if not math.isfinite(s) or s <= 0:
         raise InputError(f"scale {scale!r} is not allowed; give a positive finite number (1 = paper size)")
-    if not 0.5 <= s <= 1.5:
-        raise InputError(f"scale {s:g} is not allowed; the object must fit the desk and hand: 0.5 to 1.5")
+    if not MIN_SCALE <= s <= MAX_SCALE:
+        raise InputError(
+            f"scale {s:g} is not allowed; the object must fit the desk and hand: "
+            f"{MIN_SCALE:g} to {MAX_SCALE:g}"
+        )
     return s

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .errors import InputError
+from .checks import MAX_CYCLES, MIN_CYCLES, check_cycles  # noqa: F401 - re-exported
 from .fileio import save_npz
 from .objects import TRAINING_OBJECTS, ObjectSpec, get_object
 from .world import DEFAULT_SETTINGS, SENSOR_NAMES, Reading, World, WorldSettings
@@ -43,15 +43,6 @@ WORD_NAMES: tuple[str, ...] = ("word1", "word2", "word3")
 UNIT_NAMES: tuple[str, ...] = SENSOR_NAMES + WORD_NAMES
 #: A policy maps (cycle index, reading) to the next shoulder target scaled to [0, 1].
 Policy = Callable[[int, Reading], float]
-
-
-def check_cycles(cycles: int) -> int:
-    """Return ``cycles`` if it is a positive integer, else raise InputError."""
-    if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or cycles < 1:
-        raise InputError(
-            f"cycle count {cycles!r} is not allowed; give a positive integer (the paper uses 30)"
-        )
-    return int(cycles)
 
 
 def scripted_targets(cycles: int = N_CYCLES, settings: WorldSettings = DEFAULT_SETTINGS) -> np.ndarray:

@@ -44,7 +44,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import __version__
-from .fileio import atomic_path
+from .errors import InputError
+from .fileio import atomic_path, remove_stale_temporaries
 
 #: The official model used (robotology icub-models).
 MODEL_NAME = "iCubGazeboV2_5"
@@ -148,8 +149,8 @@ def reduced_urdf_text(src: Path | None = None, visuals: bool = False) -> str:
 
 
 def cache_dir() -> Path:
-    """Folder for generated files (``$ICUBWORDS_CACHE`` or ``~/.cache/icubwords``)."""
-    return Path(os.environ.get("ICUBWORDS_CACHE", Path.home() / ".cache" / "icubwords"))
+    """Folder for generated files (``$ICUBWORDS_CACHE`` if set and not empty, else ``~/.cache/icubwords``)."""
+    return Path(os.environ.get("ICUBWORDS_CACHE") or Path.home() / ".cache" / "icubwords")
 
 
 def urdf_total_mass(text: str) -> float:
@@ -173,9 +174,20 @@ def reduced_urdf(visuals: bool = False) -> ReducedModel:
     text = reduced_urdf_text(src, visuals=visuals)
     digest = hashlib.sha256((text + __version__).encode()).hexdigest()[:16]
     folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(
+            f"URDF cache folder {str(folder)!r} cannot be created ({exc.strerror}); "
+            "point ICUBWORDS_CACHE at a writable folder"
+        ) from None
     path = folder / f"icub_reduced_{digest}.urdf"
-    if not path.exists():
+    try:  # a cached copy is trusted only if it is exactly the text (a damaged one is rewritten)
+        cached_ok = path.read_text() == text
+    except (OSError, UnicodeDecodeError):
+        cached_ok = False
+    if not cached_ok:
+        remove_stale_temporaries(folder)
         with atomic_path(path) as tmp:
             tmp.write_text(text)
     return ReducedModel(path=path, source=src)

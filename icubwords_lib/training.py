@@ -42,15 +42,15 @@ from __future__ import annotations
 
 import json
 import os
-import zipfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
 from .bptt import LOSSES, NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
+from .checks import check_choice, check_float, check_int, check_seed, check_type
 from .errors import InputError
-from .fileio import save_npz
+from .fileio import read_npz, save_npz
 from .network import N_HIDDEN, N_INPUT, check_hidden, init_params, param_shapes, stack_params
 
 #: Format version written into controller files.
@@ -65,6 +65,12 @@ PAPER_EPOCHS_MOST = 28_000
 NOISE_STREAM = 1
 #: Stop rules: the paper's E < threshold, or every output within fit_tolerance of its target.
 STOP_RULES: tuple[str, ...] = ("E", "fit")
+#: Most epochs a run may be capped at: 10 times the default cap; the full run's slowest
+#: replication stops after 94,199. The error curves grow with it.
+MAX_EPOCHS = 1_000_000
+_EPOCHS_WHY = "10 times the default cap of 100,000"
+#: Most replications trained together: 10 times the paper's 10 (memory grows with their number).
+MAX_REPLICATIONS = 100
 
 
 @dataclass(frozen=True)
@@ -118,39 +124,27 @@ class TrainingSettings:
         }
         return cls(**{**base, **overrides})
 
+    def __post_init__(self) -> None:
+        self.validate()
+
     def validate(self) -> None:
-        """Raise :class:`InputError` with one line if a setting is out of range."""
-        if not (np.isfinite(self.learning_rate) and self.learning_rate > 0):
-            raise InputError(f"learning rate must be a positive number, not {self.learning_rate}")
-        if not (np.isfinite(self.momentum) and 0 <= self.momentum < 1):
-            raise InputError(f"momentum must be in [0, 1), not {self.momentum}")
-        if not (np.isfinite(self.threshold) and self.threshold > 0):
-            raise InputError(f"threshold must be a positive number, not {self.threshold}")
-        if int(self.max_epochs) != self.max_epochs or self.max_epochs < 0:
-            raise InputError(f"max epochs must be a whole number >= 0, not {self.max_epochs}")
-        if not (np.isfinite(self.init_scale) and self.init_scale > 0):
-            raise InputError(f"init scale must be a positive number, not {self.init_scale}")
-        if self.normalisation not in NORMALISATIONS:
-            raise InputError(
-                f"normalisation must be one of {', '.join(NORMALISATIONS)}, not {self.normalisation!r}"
-            )
-        if self.word_after_start not in WORD_MODES:
-            raise InputError(
-                f"word_after_start must be one of {', '.join(WORD_MODES)}, not {self.word_after_start!r}"
-            )
-        if self.loss not in LOSSES:
-            raise InputError(f"loss must be one of {', '.join(LOSSES)}, not {self.loss!r}")
-        if self.stop not in STOP_RULES:
-            raise InputError(f"stop must be one of {', '.join(STOP_RULES)}, not {self.stop!r}")
-        if not (np.isfinite(self.fit_tolerance) and 0 < self.fit_tolerance <= 1):
-            raise InputError(f"fit tolerance must be in (0, 1], not {self.fit_tolerance}")
-        if not (np.isfinite(self.clip_norm) and self.clip_norm >= 0):
-            raise InputError(f"clip norm must be a number >= 0 (0: no clipping), not {self.clip_norm}")
-        if int(self.record_every) != self.record_every or self.record_every < 1:
-            raise InputError(f"record_every must be a whole number >= 1, not {self.record_every}")
+        """Raise :class:`InputError` with one line if a setting is out of range (checked when made)."""
+        check_float(self.learning_rate, "learning rate", 0, lo_open=True)
+        check_float(self.momentum, "momentum", 0, 1, hi_open=True)
+        check_float(self.threshold, "threshold", 0, lo_open=True)
+        check_max_epochs(self.max_epochs)
+        check_float(self.init_scale, "init scale", 0, lo_open=True)
+        check_choice(self.normalisation, "normalisation", NORMALISATIONS)
+        check_choice(self.word_after_start, "word_after_start", WORD_MODES)
+        check_choice(self.loss, "loss", LOSSES)
+        check_choice(self.stop, "stop", STOP_RULES)
+        check_float(self.fit_tolerance, "fit tolerance", 0, 1, lo_open=True)
+        check_float(self.clip_norm, "clip norm (0: no clipping)", 0)
+        check_int(self.record_every, "record_every", 1, MAX_EPOCHS)
         check_hidden(self.n_hidden)
-        if not (np.isfinite(self.input_noise) and self.input_noise >= 0):
-            raise InputError(f"input noise must be a number >= 0 (0: none), not {self.input_noise}")
+        check_float(self.input_noise, "input noise (0: none)", 0)
+        for name in ("feedback_gradient", "mix_start_word"):
+            check_type(getattr(self, name), name, bool, "true or false")
 
 
 @dataclass
@@ -202,6 +196,16 @@ class TrainingResult:
 ProgressCallback = Callable[[int, np.ndarray, np.ndarray], None]
 
 
+def check_max_epochs(n: object) -> int:
+    """Return ``n`` if it is a whole number in [0, :data:`MAX_EPOCHS`], else raise InputError."""
+    return check_int(n, "max epochs", 0, MAX_EPOCHS, _EPOCHS_WHY)
+
+
+def check_replications(n: object) -> int:
+    """Return ``n`` if it is a whole number in [1, :data:`MAX_REPLICATIONS`], else raise InputError."""
+    return check_int(n, "number of replications", 1, MAX_REPLICATIONS, "10 times the paper's 10")
+
+
 def initial_params(
     n_replications: int, seed: int, init_scale: float = 0.01, n_hidden: int = N_HIDDEN
 ) -> dict[str, np.ndarray]:
@@ -244,10 +248,8 @@ def train_replications(
     settings.validate()
     s_star = np.asarray(training_set, dtype=float)
     check_training_set(s_star)
-    if int(n_replications) != n_replications or n_replications < 1:
-        raise InputError(f"number of replications must be a whole number >= 1, not {n_replications}")
-    if int(seed) != seed or seed < 0:
-        raise InputError(f"seed must be a whole number >= 0, not {seed}")
+    check_replications(n_replications)
+    check_seed(seed)
     n_rep, max_epochs, every = int(n_replications), int(settings.max_epochs), int(settings.record_every)
     lr, mom, thr = settings.learning_rate, settings.momentum, settings.threshold
     clip = float(settings.clip_norm)
@@ -380,6 +382,12 @@ def train_replications(
 
 _PER_REP = ("epochs", "converged", "E", "sse", "mse", "max_abs", "replication_ids")
 _CURVES = ("curve_E", "curve_sse", "curve_max_abs")
+#: The dtype kinds a controllers file must hold: (names, numpy kinds, what to say).
+_KINDS = (
+    (("epochs", "replication_ids", "curve_epochs"), "iu", "whole numbers"),
+    (("converged",), "b", "true/false values"),
+    (("E", "sse", "mse", "max_abs", *_CURVES), "f", "floats"),
+)
 
 
 def save_controllers(path: str | os.PathLike[str], result: TrainingResult) -> None:
@@ -402,29 +410,13 @@ def save_controllers(path: str | os.PathLike[str], result: TrainingResult) -> No
     save_npz(path, **arrays)
 
 
-def _read_npz(path: str | os.PathLike[str], what: str) -> dict[str, np.ndarray]:
-    """Read every array of an .npz eagerly; one InputError for any unreadable file."""
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            return {k: data[k] for k in data.files}
-    except FileNotFoundError:
-        raise InputError(f"{what} file {str(path)!r} does not exist") from None
-    except IsADirectoryError:
-        raise InputError(f"{what} file {str(path)!r} is a folder, not an .npz file") from None
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(
-            f"{what} file {str(path)!r} is not a readable .npz (truncated or corrupt? {reason})"
-        ) from None
-
-
 def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
     """Load controllers saved by :func:`save_controllers`, checking everything at once.
 
     Raises :class:`InputError` (one line) for a missing, truncated or corrupt file,
     missing keys, wrong shapes or dtypes, and NaN or infinite values.
     """
-    data = _read_npz(path, "controllers")
+    data = read_npz(path, "controllers")
     where = f"controllers file {str(path)!r}"
     needed = (
         [f"param_{k}" for k in param_shapes()]
@@ -437,13 +429,27 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
     n_rep = data["epochs"].shape[0] if data["epochs"].ndim == 1 else -1
     if n_rep < 1:
         raise InputError(f"{where}: 'epochs' must be a 1-d array with one entry per replication")
+    settings_json = data["settings_json"]
     try:
-        raw = json.loads(str(data["settings_json"]))
+        if settings_json.ndim != 0 or settings_json.dtype.kind != "U":
+            raise ValueError("settings_json is not a text")
+        raw = json.loads(str(settings_json))
+        if not isinstance(raw, dict):
+            raise ValueError(f"settings_json holds {type(raw).__name__}, not an object")
         known = {f.name for f in fields(TrainingSettings)}
         settings = TrainingSettings(**{k: v for k, v in raw.items() if k in known})
-        settings.validate()
-    except (ValueError, TypeError, InputError) as exc:
+    except (ValueError, TypeError) as exc:  # InputError is a ValueError
         raise InputError(f"{where}: settings are unreadable ({exc})") from None
+    seed = data["seed"]
+    if seed.ndim != 0 or seed.dtype.kind not in "iu":
+        raise InputError(f"{where}: seed must be one whole number, not {seed.dtype} of shape {seed.shape}")
+    check_seed(int(seed), f"{where}: seed")
+    for names, kinds, what in _KINDS:
+        for name in names:
+            if data[name].dtype.kind not in kinds:
+                raise InputError(f"{where}: {name} has dtype {data[name].dtype}, expected {what}")
+    if np.any(data["epochs"] < 0) or np.any(data["epochs"] > MAX_EPOCHS):
+        raise InputError(f"{where}: epochs must be whole numbers from 0 to {MAX_EPOCHS:,}")
     params = {}
     for k, shape in param_shapes(settings.n_hidden).items():
         a = data[f"param_{k}"]
@@ -477,7 +483,7 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
         curve_sse=data["curve_sse"].astype(float),
         curve_max_abs=data["curve_max_abs"].astype(float),
         settings=settings,
-        seed=int(data["seed"]),
+        seed=int(seed),
         replication_ids=data["replication_ids"].astype(np.int64),
     )
 
@@ -499,7 +505,7 @@ def check_training_set(s_star: np.ndarray, where: str = "training set") -> None:
 
 def load_training_set(path: str | os.PathLike[str]) -> np.ndarray:
     """Load and check a training set .npz (key ``"training_set"``); return float64 (S, T, 8)."""
-    data = _read_npz(path, "training-set")
+    data = read_npz(path, "training-set")
     where = f"training set in {str(path)!r}"
     if "training_set" not in data:
         raise InputError(

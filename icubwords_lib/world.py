@@ -27,12 +27,15 @@ World frame: x forward from the robot, y to its left, z up, metres.
 from __future__ import annotations
 
 import math
+import os
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import objects as objects_mod
 from . import robot, vision
+from .checks import check_float, check_int, check_type
 from .errors import InputError
 from .objects import ObjectSpec
 from .quiet import import_pybullet, silenced_fds
@@ -43,6 +46,16 @@ DESK_RGBA = (0.72, 0.6, 0.45, 1.0)
 
 #: Names of the five sensory values, in order.
 SENSOR_NAMES: tuple[str, ...] = ("shoulder", "neck_pan", "neck_tilt", "touch", "roundness")
+
+
+#: The desk's centre line (m, world y); it spans desk_size[1] across it.
+DESK_CENTRE_Y = -0.15
+
+#: Largest displacement (m) of an object in x and in y: it stays on the desk and within the hand's reach.
+MAX_OFFSET = 0.15
+
+#: Vertical axis of the right shoulder roll in the world frame (x, y), measured from the model.
+SHOULDER_AXIS_XY = (0.0106, -0.1094)
 
 
 @dataclass(frozen=True)
@@ -77,12 +90,56 @@ class WorldSettings:
 
     def __post_init__(self) -> None:
         vision.check_fixation(self.fixation)
+        check_world_settings(self)
+
+
+def check_world_settings(s: WorldSettings) -> None:
+    """Raise InputError (one line) for a WorldSettings that makes no working world (run when made)."""
+    step = check_float(
+        s.time_step, "time_step", 0, 0.05, lo_open=True, unit="s", why="Bullet is unstable above"
+    )
+    cycle = check_float(s.cycle, "cycle", step, 10, unit="s", why="20 times the paper's 0.5 s")
+    if abs(cycle / step - round(cycle / step)) > 1e-6:
+        raise InputError(f"cycle {cycle:g} s is not allowed; give a whole multiple of time_step {step:g} s")
+    check_int(
+        s.solver_iterations,
+        "solver_iterations",
+        1,
+        1000,
+        "20 times Bullet's default of 50; more costs time only",
+    )
+    check_float(
+        s.gravity, "gravity", -50, 0, hi_open=True, unit="m/s^2", why="it must pull down, as on Earth"
+    )
+    check_float(s.root_height, "root_height", 0, 2, lo_open=True, unit="m")
+    check_float(s.desk_top, "desk_top", 0, 2, lo_open=True, unit="m")
+    if not isinstance(s.desk_size, tuple) or len(s.desk_size) != 2:
+        raise InputError(f"desk_size {s.desk_size!r} is not allowed; give two lengths (m)")
+    for v in s.desk_size:
+        check_float(v, "desk_size", 0.2, 5, unit="m")
+    check_float(s.desk_near_edge, "desk_near_edge", 0, 1, unit="m")
+    check_float(s.object_angle_deg, "object_angle_deg", -90, 90, unit="deg")
+    check_float(s.object_radius, "object_radius", 0.2, 0.5, unit="m", why="within the hand's reach")
+    for name in ("desk_friction", "hand_friction"):
+        check_float(getattr(s, name), name, 0)
+    for name in ("shoulder_kp", "shoulder_ki", "shoulder_kd"):
+        check_float(getattr(s, name), name, 0)
+    check_float(s.shoulder_start, "shoulder_start", 0, 2.8, unit="rad", why="the joint's range")
+    for name in ("shoulder_max_torque", "shoulder_speed", "neck_max_speed", "neck_force"):
+        check_float(getattr(s, name), name, 0, lo_open=True)
+    x = SHOULDER_AXIS_XY[0] + s.object_radius * math.cos(math.radians(s.object_angle_deg))
+    y = SHOULDER_AXIS_XY[1] + s.object_radius * math.sin(math.radians(s.object_angle_deg))
+    x_lo, x_hi = s.desk_near_edge, s.desk_near_edge + s.desk_size[0]
+    y_lo, y_hi = DESK_CENTRE_Y - s.desk_size[1] / 2, DESK_CENTRE_Y + s.desk_size[1] / 2
+    if not (x_lo <= x <= x_hi and y_lo <= y <= y_hi):
+        raise InputError(
+            f"object_radius {s.object_radius:g} m and object_angle_deg {s.object_angle_deg:g} put the object "
+            f"at ({x:.2f}, {y:.2f}) m, off the desk "
+            f"(x {x_lo:.2f} to {x_hi:.2f}, y {y_lo:.2f} to {y_hi:.2f} m)"
+        )
 
 
 DEFAULT_SETTINGS = WorldSettings()
-
-#: Vertical axis of the right shoulder roll in the world frame (x, y), measured from the model.
-SHOULDER_AXIS_XY = (0.0106, -0.1094)
 
 
 @dataclass
@@ -133,13 +190,24 @@ def check_offset(offset: tuple[float, float], settings: WorldSettings = DEFAULT_
         raise InputError(f"offset {offset!r} is not two numbers (metres)") from None
     if off.shape != (2,) or not np.all(np.isfinite(off)):
         raise InputError(f"offset {offset!r} must be two finite numbers DX DY in metres")
-    limit = 0.15
+    limit = MAX_OFFSET
     if np.any(np.abs(off) > limit):
         raise InputError(
             f"offset ({off[0]:g}, {off[1]:g}) m puts the object off the desk or out of the hand's reach; "
             f"each of DX, DY must be within +-{limit:g} m"
         )
     return off
+
+
+def check_display() -> None:
+    """Raise InputError unless a display is there for pybullet's GUI (on Linux: DISPLAY or WAYLAND).
+
+    Without one, pybullet's GUI connect ends the whole process with status 1 and no message.
+    """
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise InputError("the GUI needs a display, and DISPLAY is not set; run without --gui (or gui=False)")
 
 
 class World:
@@ -163,8 +231,11 @@ class World:
         gui: bool = False,
         visuals: bool = False,
     ) -> None:
+        check_type(settings, "settings", WorldSettings, "a WorldSettings")
         self.spec = objects_mod.get_object(obj).scaled(objects_mod.check_scale(scale))
         self.offset = check_offset(offset, settings)
+        if gui:
+            check_display()
         self.settings = settings
         self.gui = gui
         self.visuals = visuals
@@ -238,7 +309,7 @@ class World:
         vis = p.createVisualShape(
             p.GEOM_BOX, halfExtents=half, rgbaColor=[0.72, 0.6, 0.45, 1], physicsClientId=c
         )
-        centre = [s.desk_near_edge + half[0], -0.15, s.desk_top - half[2]]
+        centre = [s.desk_near_edge + half[0], DESK_CENTRE_Y, s.desk_top - half[2]]
         self.desk = p.createMultiBody(0, col, vis, centre, physicsClientId=c)
         p.changeDynamics(self.desk, -1, lateralFriction=s.desk_friction, physicsClientId=c)
         # The floor catches an object that leaves the desk. A thin static box, not a GEOM_PLANE: a
@@ -425,8 +496,7 @@ class World:
         """Simulate one cycle towards ``shoulder_target`` (scaled to [0, 1]); return the next reading."""
         if self.client is None:
             raise RuntimeError("call reset() before step()")
-        if not math.isfinite(shoulder_target):
-            raise InputError(f"shoulder target {shoulder_target!r} is not a finite number in [0, 1]")
+        check_float(shoulder_target, "shoulder target", 0, 1, why="scaled by the joint's range")
         s, c, r = self.settings, self.client, self.robot
         self._target = self.unscale_shoulder(shoulder_target)
         dt = s.time_step

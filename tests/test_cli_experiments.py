@@ -11,9 +11,9 @@ from icubwords_lib.cli import main
     "args, fragment",
     [
         (["test", "--controllers", "missing.npz", "--out", "{tmp}"], "missing.npz"),
-        (["test", "--controllers", "x.npz", "--out", "{tmp}", "--workers", "0"], "positive integer"),
-        (["test", "--controllers", "x.npz", "--out", "{tmp}", "--trials", "-3"], "positive integer"),
-        (["probe", "--controllers", "x.npz", "--out", "{tmp}", "--seed", "-1"], "integer >= 0"),
+        (["test", "--controllers", "x.npz", "--out", "{tmp}", "--workers", "0"], "from 1 to 64"),
+        (["test", "--controllers", "x.npz", "--out", "{tmp}", "--trials", "-3"], "from 1 to 10,000"),
+        (["probe", "--controllers", "x.npz", "--out", "{tmp}", "--seed", "-1"], "from 0 to 4,294,967,295"),
         (["reproduce", "--workers", "-1", "--out", "{tmp}"], "positive integer"),
         (["reproduce", "--out", "/proc/icubwords-no"], "cannot be created"),
         (["reproduce", "--fast"], "unrecognized arguments: --fast"),

@@ -44,7 +44,7 @@ def test_simulate_table(capsys):
         (["simulate", "--object", "box", "--offset", "0.4", "0"], "off the desk"),
         (["simulate", "--object", "box", "--scale", "-2"], "positive finite"),
         (["simulate", "--object", "box", "--scale", "nan"], "finite"),
-        (["simulate", "--object", "box", "--cycles", "0"], "positive integer"),
+        (["simulate", "--object", "box", "--cycles", "0"], "whole number from 2 to 1,000"),
         (["record", "--out", "/proc/icubwords-cannot-write"], "cannot be created"),
     ],
 )

@@ -288,5 +288,5 @@ def test_input_noise_is_seeded_per_replication_and_changes_training(s_star):
     clean = tr.train_replications(s_star, 1, seed=2, max_epochs=40, threshold=1e-12)
     assert not np.array_equal(one.params["w_hx"], clean.params["w_hx"])
     assert one.settings.input_noise == 0.1
-    with pytest.raises(InputError, match="input noise must be a number >= 0"):
+    with pytest.raises(InputError, match="input noise .* give a finite number >= 0"):
         tr.TrainingSettings(input_noise=-0.1).validate()
