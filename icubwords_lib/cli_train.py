@@ -140,6 +140,11 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
+    if not all(np.all(np.isfinite(v)) for v in result.params.values()):
+        raise InputError(
+            "training diverged (weights became NaN or infinite) with learning rate "
+            f"{settings.learning_rate:g}; nothing was written; give a smaller --learning-rate"
+        )
     ctrl = Path(out) / "controllers.npz"
     save_controllers(ctrl, result)
     fig = plot_figure5(result, Path(out) / "fig5_training.png")

@@ -48,7 +48,7 @@ from dataclasses import asdict, dataclass, field, fields
 import numpy as np
 
 from .bptt import LOSSES, NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
-from .checks import check_choice, check_float, check_int, check_seed, check_type
+from .checks import MAX_CYCLES, MIN_CYCLES, check_choice, check_float, check_int, check_seed, check_type
 from .errors import InputError
 from .fileio import read_npz, save_npz
 from .network import N_HIDDEN, N_INPUT, check_hidden, init_params, param_shapes, stack_params
@@ -489,11 +489,13 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
 
 
 def check_training_set(s_star: np.ndarray, where: str = "training set") -> None:
-    """Raise :class:`InputError` unless ``s_star`` is a finite float array (S>=1, T>=2, 8) in [0, 1]."""
-    if s_star.ndim != 3 or s_star.shape[0] < 1 or s_star.shape[1] < 2 or s_star.shape[2] != N_INPUT:
+    """Raise :class:`InputError` unless ``s_star`` is a finite array (S >= 1, T, 8) in [0, 1],
+    with T from :data:`~icubwords_lib.checks.MIN_CYCLES` to :data:`~icubwords_lib.checks.MAX_CYCLES`."""
+    steps_ok = s_star.ndim == 3 and MIN_CYCLES <= s_star.shape[1] <= MAX_CYCLES
+    if not steps_ok or s_star.shape[0] < 1 or s_star.shape[2] != N_INPUT:
         raise InputError(
-            f"{where} has shape {s_star.shape}; expected (sequences >= 1, steps >= 2, {N_INPUT}), "
-            "e.g. (6, 30, 8)"
+            f"{where} has shape {s_star.shape}; expected (sequences >= 1, steps {MIN_CYCLES} to "
+            f"{MAX_CYCLES:,}, {N_INPUT}), e.g. (6, 30, 8)"
         )
     if not np.all(np.isfinite(s_star)):
         raise InputError(f"{where} contains NaN or infinite values")

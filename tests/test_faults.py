@@ -1,0 +1,378 @@
+"""Hostile input and faults: one line naming the value or file, exit status 2, nothing lost or left behind.
+
+The table of bad command lines and bad files runs ``main([...])`` in this process; only the
+tests about the process itself (a kill, a signal, worker processes) start subprocesses.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pytest
+
+from icubwords_lib import fileio, robot
+from icubwords_lib.cli import main
+from icubwords_lib.errors import InputError
+from icubwords_lib.training import (
+    load_controllers,
+    save_controllers,
+    synthetic_training_set,
+    train_replications,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory) -> dict[str, Path]:
+    """Good and bad input files, by name."""
+    d = tmp_path_factory.mktemp("files")
+    s = synthetic_training_set()
+    np.savez(d / "ts.npz", training_set=s)
+    np.save(d / "array.npy", s)
+    (d / "array.npy").rename(d / "npy.npz")
+    (d / "text.npz").write_text("hello\n")
+    (d / "folder.npz").mkdir()
+    np.savez(d / "pickled.npz", training_set=np.array([{"a": 1}], dtype=object))
+    save_controllers(d / "c.npz", train_replications(s, 2, seed=0, max_epochs=2))
+    with np.load(d / "c.npz", allow_pickle=False) as f:
+        good = {k: f[k] for k in f.files}
+    changes = {
+        "settings_list": {"settings_json": np.array("[1, 2]")},
+        "settings_number": {"settings_json": np.array(5)},
+        "seed_text": {"seed": np.array("zero")},
+        "seed_array": {"seed": np.array([1, 2])},
+        "epochs_nan": {"epochs": np.array([np.nan, 3.0])},
+        "converged_text": {"converged": np.array(["yes", "no"])},
+        "epochs_negative": {"epochs": np.array([-5, 3])},
+    }
+    for name, change in changes.items():
+        np.savez(d / f"{name}.npz", **{**good, **change})
+    rates = {"rates": [0.5, 1.0]}
+    batteries = {
+        "empty": {},
+        "list": [1, 2, 3],
+        "controller_only": {"analysis_controller": 42},
+        "string_rates": {
+            "conditions": {c: {"rates": ["a", "b"]} for c in ("ling", "noling", "position", "size")}
+        },
+        "twelve": {"conditions": {c: {"rates": [0.5] * 12} for c in ("ling", "noling", "position", "size")}},
+        "good": {"conditions": {c: rates for c in ("ling", "noling", "position", "size")}},
+    }
+    for name, content in batteries.items():
+        (d / f"b_{name}.json").write_text(json.dumps(content))
+    (d / "b_bytes.json").write_bytes(b"\xff\xfe")
+    (d / "b_garbage.json").write_text("{not json")
+    return {p.stem: p for p in d.iterdir()} | {"dir": d}
+
+
+# (command line with {name} placeholders for the files above, a fragment of the one line)
+BAD = [
+    # counts out of range, with their bound
+    ("simulate --object sphere --cycles 1000000000", "from 2 to 1,000"),
+    ("simulate --object sphere --cycles 1", "from 2 to 1,000"),
+    ("record --out {tmp} --cycles 1", "from 2 to 1,000"),
+    ("train --data {ts} --out {tmp} --hidden 100000", "from 1 to 200"),
+    ("train --data {ts} --out {tmp} --replications 1000", "from 1 to 100"),
+    ("train --data {ts} --out {tmp} --max-epochs 1000000000", "from 0 to 1,000,000"),
+    ("train --data {ts} --out {tmp} --seed 99999999999", "from 0 to 4,294,967,295"),
+    ("test --controllers {c} --out {tmp} --trials 1000000", "from 1 to 10,000"),
+    ("test --controllers {c} --out {tmp} --workers 1000", "from 1 to 64"),
+    ("probe --controllers {c} --out {tmp} --trials 0 --controller 0", "from 1 to 10,000"),
+    # empty names: not the current folder
+    ("record --out ", "is not a file or folder name"),
+    ("train --data {ts} --out ", "is not a file or folder name"),
+    ("train --data  --out {tmp}", "is not a file or folder name"),
+    ("test --controllers {c} --out ", "is not a file or folder name"),
+    # files that are not what they should be
+    ("train --data {npy} --out {tmp}", "is not an .npz file"),
+    ("train --data {text} --out {tmp}", "is not an .npz file"),
+    ("train --data /dev/zero --out {tmp}", "is not a regular file"),
+    ("train --data {folder} --out {tmp}", "is a folder"),
+    ("train --data {pickled} --out {tmp}", "Python object array"),
+    ("test --controllers {ts} --out {tmp}", "lacks"),
+    ("test --controllers {settings_list} --out {tmp}", "settings are unreadable"),
+    ("test --controllers {settings_number} --out {tmp}", "settings are unreadable"),
+    ("test --controllers {seed_text} --out {tmp}", "seed must be one whole number"),
+    ("test --controllers {seed_array} --out {tmp}", "seed must be one whole number"),
+    ("test --controllers {epochs_nan} --out {tmp}", "epochs has dtype float64"),
+    ("test --controllers {converged_text} --out {tmp}", "converged has dtype"),
+    ("test --controllers {epochs_negative} --out {tmp}", "epochs must be whole numbers from 0"),
+    ("probe --controllers {c} --out {tmp} --battery {b_empty}", "is not a battery summary"),
+    ("probe --controllers {c} --out {tmp} --battery {b_list}", "is not a battery summary"),
+    ("probe --controllers {c} --out {tmp} --battery {b_controller_only}", "is not a battery summary"),
+    ("probe --controllers {c} --out {tmp} --battery {b_string_rates}", "success rates in [0, 1]"),
+    ("probe --controllers {c} --out {tmp} --battery {b_twelve}", "holds rates for [12] controllers"),
+    ("probe --controllers {c} --out {tmp} --battery {b_bytes}", "not UTF-8"),
+    ("probe --controllers {c} --out {tmp} --battery {b_garbage}", "is not valid JSON"),
+    ("probe --controllers {c} --out {tmp} --battery {dir}/none.json", "does not exist"),
+]
+
+
+def one_line_exit_2(argv: list[str], capsys) -> str:
+    """Run the command line in this process; assert exit 2 and one error line on stderr; return it.
+
+    Progress lines ("recording ...") may come before it; no traceback may.
+    """
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse
+        code = exc.code
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if "error:" in ln]
+    assert code == 2 and len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+@pytest.mark.parametrize("line, fragment", BAD)
+def test_bad_command_lines_and_files(line, fragment, files, tmp_path, capsys):
+    names = {k: str(v) for k, v in files.items()} | {"tmp": str(tmp_path / "out")}
+    argv = line.format(**names).split(" ")
+    assert fragment in one_line_exit_2(argv, capsys)
+    assert not any(p.name.startswith(".") for p in tmp_path.rglob("*"))  # no temporary left
+
+
+def test_a_good_battery_file_is_accepted(files):
+    from icubwords_lib.experiments import load_battery_summary
+
+    assert load_battery_summary(files["b_good"], 2)["conditions"]["ling"]["rates"] == [0.5, 1.0]
+
+
+def test_gui_without_a_display(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    line = one_line_exit_2(["simulate", "--object", "sphere", "--gui", "--cycles", "2"], capsys)
+    assert "needs a display" in line
+
+
+def test_urdf_cache_under_a_regular_file(tmp_path, monkeypatch, capsys):
+    (tmp_path / "file").write_text("x")
+    monkeypatch.setenv("ICUBWORDS_CACHE", str(tmp_path / "file" / "cache"))
+    robot.reduced_urdf.cache_clear()
+    try:
+        line = one_line_exit_2(["simulate", "--object", "sphere", "--cycles", "2"], capsys)
+    finally:
+        robot.reduced_urdf.cache_clear()
+    assert "URDF cache folder" in line and "ICUBWORDS_CACHE" in line
+
+
+def test_a_damaged_cached_urdf_is_rewritten(tmp_path, monkeypatch):
+    monkeypatch.setenv("ICUBWORDS_CACHE", str(tmp_path))
+    robot.reduced_urdf.cache_clear()
+    try:
+        path = robot.reduced_urdf().path
+        good = path.read_text()
+        path.write_text(good[: len(good) // 2])  # truncated by someone else
+        robot.reduced_urdf.cache_clear()
+        assert robot.reduced_urdf().path.read_text() == good
+    finally:
+        robot.reduced_urdf.cache_clear()
+
+
+def test_a_folder_in_the_way_of_an_output(tmp_path, capsys):
+    (tmp_path / "training_set.npz").mkdir()
+    line = one_line_exit_2(["record", "--out", str(tmp_path), "--cycles", "2", "--no-figures"], capsys)
+    assert "training_set.npz" in line and "a folder of that name is in the way" in line
+
+
+@pytest.mark.parametrize("code, says", [(errno.ENOSPC, "the disk is full"), (errno.EROFS, "read-only")])
+def test_a_full_disk_or_read_only_folder_keeps_the_old_file(code, says, tmp_path, monkeypatch, capsys):
+    target = tmp_path / "training_set.npz"
+    target.write_bytes(b"the old file")
+
+    def refuse(src, dst):
+        raise OSError(code, os.strerror(code))
+
+    monkeypatch.setattr(fileio.os, "replace", refuse)
+    line = one_line_exit_2(["record", "--out", str(tmp_path), "--cycles", "2", "--no-figures"], capsys)
+    assert says in line and "training_set.npz" in line
+    assert target.read_bytes() == b"the old file"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["training_set.npz"]  # no temporary left
+
+
+def test_stale_temporaries_are_removed_and_live_ones_kept(tmp_path):
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    )
+    stale = tmp_path / f".battery.{int(dead.stdout)}.abcd1234.tmp.json"
+    live = tmp_path / f".battery.{os.getpid()}.abcd1234.tmp.json"
+    other = tmp_path / ".notes.txt"
+    for p in (stale, live, other):
+        p.write_text("x")
+    fileio.ensure_writable_dir(tmp_path)
+    assert not stale.exists() and live.exists() and other.exists()
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: __import__("icubwords_lib.world", fromlist=["World"]).World([]),
+        lambda: __import__("icubwords_lib.world", fromlist=["World"]).World(settings=None),
+        lambda: load_controllers(None),
+        lambda: __import__("icubwords_lib.objects", fromlist=["x"]).get_object(3),
+    ],
+)
+def test_library_calls_with_wrong_types(make):
+    with pytest.raises(InputError):
+        make()
+
+
+@pytest.mark.parametrize(
+    "field, value, fragment",
+    [
+        ("gravity", float("inf"), "gravity inf"),
+        ("object_radius", 5.0, "object_radius 5.0"),
+        ("object_angle_deg", 89.0, "off the desk"),
+        ("cycle", 0.0, "cycle 0.0"),
+        ("cycle", float("nan"), "cycle nan"),
+        ("cycle", 0.505, "whole multiple of time_step"),
+        ("time_step", -1.0, "time_step -1.0"),
+        ("solver_iterations", 1e9, "solver_iterations"),
+        ("shoulder_speed", 0.0, "shoulder_speed"),
+        ("desk_size", (1.0,), "desk_size"),
+    ],
+)
+def test_world_settings_check_themselves(field, value, fragment):
+    from icubwords_lib.world import WorldSettings
+
+    with pytest.raises(InputError, match=fragment.replace("(", r"\(")):
+        WorldSettings(**{field: value})
+
+
+@pytest.mark.parametrize(
+    "make, fragment",
+    [
+        (lambda t: t.TrainingSettings(max_epochs=10**9), "max epochs"),
+        (lambda t: t.TrainingSettings(learning_rate=float("nan")), "learning rate"),
+        (lambda t: t.TrainingSettings(feedback_gradient="yes"), "feedback_gradient"),
+        (lambda t: t.TrainingSettings(n_hidden=10**5), "hidden units"),
+    ],
+)
+def test_training_settings_check_themselves(make, fragment):
+    from icubwords_lib import training
+
+    with pytest.raises(InputError, match=fragment):
+        make(training)
+
+
+@pytest.mark.parametrize(
+    "kw, fragment",
+    [
+        ({"trials": 10**6}, "trial count"),
+        ({"cycles": 1}, "cycle count"),
+        ({"jitter": 0.1, "position_range": 0.1}, "position_range"),
+        ({"size_range": 0.9}, "size_range"),
+        ({"seed": -1}, "seed"),
+    ],
+)
+def test_battery_settings_check_themselves(kw, fragment):
+    from icubwords_lib.experiments import BatterySettings
+
+    with pytest.raises(InputError, match=fragment):
+        BatterySettings(**kw)
+
+
+def test_object_specs_check_themselves():
+    import dataclasses
+
+    from icubwords_lib.objects import SPHERE
+
+    for change in ({"shape": "cone"}, {"size": (0.1, 0.2)}, {"mass": 0.0}, {"restitution": 2.0}):
+        with pytest.raises(InputError):
+            dataclasses.replace(SPHERE, **change)
+
+
+def test_step_rejects_a_target_outside_its_range():
+    from icubwords_lib.world import World
+
+    with World("sphere") as w:
+        w.reset()
+        for bad in (2.0, -0.1, float("nan")):
+            with pytest.raises(InputError, match="shoulder target"):
+                w.step(bad)
+        w.step(1.0)  # the ends of the range are allowed
+
+
+# ------------------------------------------------------------------ the process itself
+def _children(pid: int) -> list[psutil.Process]:
+    try:
+        return psutil.Process(pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        return []
+
+
+def _gone(proc: psutil.Process) -> bool:
+    try:
+        return proc.status() == psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return True
+
+
+def _start_battery(files, out: Path) -> subprocess.Popen:
+    """A ``test`` run with 2 workers in a subprocess; returns once both workers run."""
+    args = ["test", "--controllers", str(files["c"]), "--out", str(out), "--trials", "30", "--workers", "2"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "icubwords_lib", *args, "--no-progress"],
+        cwd=ROOT,
+        env=dict(os.environ, MPLBACKEND="Agg"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 60
+    while len(_children(proc.pid)) < 2:
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.02)
+    return proc
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGKILL, -9), (signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_workers_end_with_their_parent_and_nothing_is_left(sig, code, files, tmp_path):
+    out = tmp_path / "out"
+    proc = _start_battery(files, out)
+    workers = _children(proc.pid)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, err
+    if sig != signal.SIGKILL:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and "finished files are kept" in lines[0], err
+    deadline = time.monotonic() + 10
+    while not all(_gone(w) for w in workers):
+        assert time.monotonic() < deadline, [w.pid for w in workers if not _gone(w)]
+        time.sleep(0.05)
+    assert not (out / "battery.json").exists()
+    # the next command in that folder leaves no temporary behind, whatever the kill left
+    fileio.ensure_writable_dir(out)
+    assert not [p.name for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_a_diverged_training_writes_nothing(files, tmp_path, monkeypatch, capsys):
+    from icubwords_lib import training
+
+    real = training.train_replications
+
+    def diverging(*args, **kwargs):
+        result = real(*args, **kwargs)
+        result.params["w_hh"][:] = np.nan
+        return result
+
+    monkeypatch.setattr(training, "train_replications", diverging)
+    argv = ["train", "--data", str(files["ts"]), "--out", str(tmp_path), "--max-epochs", "2", "--no-progress"]
+    assert "training diverged" in one_line_exit_2(argv, capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_training_set_longer_than_the_bound_is_refused(tmp_path, capsys):
+    np.savez(tmp_path / "long.npz", training_set=np.zeros((6, 1001, 8)))
+    argv = ["train", "--data", str(tmp_path / "long.npz"), "--out", str(tmp_path / "o")]
+    assert "steps 2 to 1,000" in one_line_exit_2(argv, capsys)
