@@ -376,3 +376,16 @@ def test_a_training_set_longer_than_the_bound_is_refused(tmp_path, capsys):
     np.savez(tmp_path / "long.npz", training_set=np.zeros((6, 1001, 8)))
     argv = ["train", "--data", str(tmp_path / "long.npz"), "--out", str(tmp_path / "o")]
     assert "steps 2 to 1,000" in one_line_exit_2(argv, capsys)
+
+
+def test_a_closed_pipe_ends_quietly():
+    proc = subprocess.run(
+        f"{sys.executable} -m icubwords_lib simulate --object sphere --cycles 300 --json | head -c 11",
+        shell=True,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        executable="/bin/bash",
+    )
+    assert proc.stdout == '{"object": ' and proc.stderr == ""  # 90 kB of JSON into a closed pipe
