@@ -1,4 +1,10 @@
-"""Command ``reproduce``: the whole pipeline, restartable, into one folder (default ``figures/``)."""
+"""Command ``reproduce``: the whole pipeline, restartable, into a folder of its own.
+
+A plain ``reproduce`` computes a new run in ``runs/full`` (``--quick``: ``runs/quick``) and
+ends by saying whether it matches the committed reference run in ``figures/``
+(:mod:`icubwords_lib.compare`): bit-identical controllers and identical results, or
+which numbers differ.
+"""
 
 from __future__ import annotations
 
@@ -7,32 +13,53 @@ import dataclasses
 import time
 from pathlib import Path
 
-from .cli_args import positive_int
+from .checks import check_workers
+from .cli_args import checked_int, path_text
+from .compare import REFERENCE_RUNS, compare_runs
 from .pipeline import ReproduceSettings, reproduce, results_world
 from .vision import FIXATION_MODES
 from .world import DEFAULT_SETTINGS
 
+#: Where a run goes without --out: a folder of its own, never the committed figures/.
+DEFAULT_OUT = {False: Path("runs/full"), True: Path("runs/quick")}
+
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Record, train 10 replications, run the 4 x 100-trial battery, the meaning analysis and the
-    probes; write every figure, results.json and REPRODUCTION.md. Finished stages are reused."""
-    world = results_world(args.out)  # the world the folder was made in, else the default world
-    if args.fixation is not None:
-        world = dataclasses.replace(world, fixation=args.fixation)
+    probes; write every figure, results.json and REPRODUCTION.md into --out (default runs/full, or
+    runs/quick), then compare with the committed run in figures/. Finished stages are reused."""
+    out = args.out if args.out is not None else DEFAULT_OUT[args.quick]
+    if args.fixation is None:
+        world = results_world(out)  # the world the folder was made in, else the default world
+    else:
+        world = dataclasses.replace(results_world(out, if_damaged=DEFAULT_SETTINGS), fixation=args.fixation)
     settings = ReproduceSettings.quick_settings(world) if args.quick else ReproduceSettings(world=world)
     t0 = time.perf_counter()
     results = reproduce(
-        args.out, settings, workers=args.workers, force=args.force, show_progress=not args.no_progress
+        out, settings, workers=args.workers, force=args.force, show_progress=not args.no_progress
     )
     print(
-        f"reproduction {'(QUICK) ' if args.quick else ''}written to {args.out} in "
+        f"reproduction {'(QUICK) ' if args.quick else ''}written to {out} in "
         f"{time.perf_counter() - t0:.0f} s (stage times in results.json)"
     )
     print(
         f"analysis controller {results.meaning.analysis_controller}; probe labels: "
         + ", ".join(f"{k} {v.label}" for k, v in results.meaning.probes.items())
     )
+    print(comparison_with_reference(out, world.fixation, args.quick))
     return 0
+
+
+def comparison_with_reference(out: Path, fixation: str, quick: bool) -> str:
+    """Whether the run in ``out`` matches the committed reference run of its world (one or a few lines)."""
+    reference = REFERENCE_RUNS.get(fixation)
+    if quick:
+        return "a quick run is not compared with the committed full run"
+    if reference is None or not (reference / "results.json").is_file():
+        return "no committed run to compare with"
+    if Path(out).resolve() == reference.resolve():
+        return f"{out} is the committed reference run itself; nothing to compare"
+    return compare_runs(out, reference).text()
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,12 +67,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     r = sub.add_parser(
         "reproduce", help="run the whole reproduction (restartable)", description=cmd_reproduce.__doc__
     )
-    r.add_argument("--out", type=Path, default=Path("figures"), help="output folder (default: figures)")
-    r.add_argument("--workers", type=positive_int, default=None, help="worker processes (default: CPUs)")
     r.add_argument(
-        "--quick", action="store_true", help="reduced run (under a minute), marked QUICK in every output"
+        "--out",
+        type=path_text,
+        default=None,
+        help=f"output folder (default: {DEFAULT_OUT[False]}, with --quick {DEFAULT_OUT[True]})",
     )
-    r.add_argument("--force", action="store_true", help="recompute every stage")
+    r.add_argument(
+        "--workers", type=checked_int(check_workers), default=None, help="worker processes (default: CPUs)"
+    )
+    r.add_argument(
+        "--quick",
+        action="store_true",
+        help="reduced run (under a minute), marked QUICK in every output; never replaces a full run",
+    )
+    r.add_argument(
+        "--force", action="store_true", help="recompute every stage (and let --quick replace a full run)"
+    )
     r.add_argument(
         "--fixation",
         choices=FIXATION_MODES,

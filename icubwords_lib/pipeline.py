@@ -34,7 +34,7 @@ from pathlib import Path
 
 from . import __version__, analysis, experiments, plots_experiments, plots_training, plots_world
 from .errors import InputError
-from .fileio import ensure_writable_dir, save_json, save_text
+from .fileio import ensure_writable_dir, read_json, save_json, save_text
 from .objects import PROBE_OBJECTS, TRAINING_OBJECTS
 from .progress import progress_bar
 from .recording import REACH_END, REACH_SPEED, record_training_set, run_trial, save_training_set
@@ -48,6 +48,7 @@ from .results import (
     ReproduceSettings,
     Results,
     TrainingSummary,
+    read_results_file,
 )
 from .training import (
     TrainingResult,
@@ -71,37 +72,97 @@ def _file_digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
 
 
-class Stages:
-    """Run-or-reuse bookkeeping for the stages in one output folder."""
+#: The first bytes of every PNG file, and the last: a picture cut short lacks its IEND chunk.
+PNG_START, PNG_END = b"\x89PNG\r\n\x1a\n", b"IEND\xaeB`\x82"
 
-    def __init__(self, out: Path, force: bool, log: Callable[[str], None]):
+
+def _output_checks() -> dict[str, Callable[[Path], object]]:
+    """Each data file a stage writes, and the loader that must accept it before it is reused."""
+    return {
+        "training_set.npz": load_training_set,
+        "controllers.npz": load_controller_list,
+        "battery.json": experiments.load_battery_summary,
+        "probes.json": lambda path: read_results_file(Meaning, path, "probes"),
+    }
+
+
+def damage(path: Path) -> str | None:
+    """Why the stage output ``path`` cannot be trusted (missing, unreadable, cut short), or None."""
+    if not path.is_file():
+        return f"{path.name} is missing"
+    check = _output_checks().get(path.name)
+    if check is not None:
+        try:
+            check(path)
+        except InputError as exc:
+            return str(exc)
+        return None
+    if path.suffix == ".png":
+        data = path.read_bytes()
+        if not (data.startswith(PNG_START) and data.endswith(PNG_END)):
+            return f"{path.name} is not a whole PNG picture"
+    return None
+
+
+def _read_marker(marker: Path) -> dict | None:
+    """A stage marker's content, or None if it is missing or damaged (then the stage is redone)."""
+    try:
+        stored = read_json(marker, "stage marker")
+    except InputError:
+        return None
+    return stored if isinstance(stored, dict) else None
+
+
+class Stages:
+    """Run-or-reuse bookkeeping for the stages in one output folder.
+
+    A stage is reused only if its marker holds the same key and every output passes
+    :func:`damage`; otherwise it is run again. Markers record whether the run is quick.
+    """
+
+    def __init__(self, out: Path, force: bool, log: Callable[[str], None], quick: bool = False):
         self.out = out
         self.force = force
         self.log = log
+        self.quick = quick
         self.timings: dict[str, float] = {}
 
     def run(self, name: str, key: object, outputs: list[str], fn: Callable[[], None]) -> bool:
         """Run ``fn`` unless stage ``name`` is complete with the same key; return True if it ran."""
         marker = self.out / f".stage-{name}.json"
         k = _key(key)
-        if not self.force and marker.exists() and all((self.out / o).exists() for o in outputs):
-            try:
-                stored = json.loads(marker.read_text())
-                if stored.get("key") == k:
-                    self.log(f"[{name}] up to date, reused")
-                    self.timings[name] = float(stored.get("seconds", 0.0))
-                    return False
-            except (OSError, ValueError):
-                pass
+        stored = None if self.force else _read_marker(marker)
+        if stored is not None and stored.get("key") == k:
+            problems = [d for d in (damage(self.out / o) for o in outputs) if d]
+            if not problems:
+                self.log(f"[{name}] up to date, reused")
+                seconds = stored.get("seconds", 0.0)
+                self.timings[name] = float(seconds) if isinstance(seconds, (int, float)) else 0.0
+                return False
+            self.log(f"[{name}] {problems[0]}; redoing the stage")
         marker.unlink(missing_ok=True)
         self.log(f"[{name}] running ...")
         t0 = time.perf_counter()
         fn()
         seconds = time.perf_counter() - t0
         self.timings[name] = round(seconds, 2)
-        save_json(marker, {"key": k, "seconds": round(seconds, 2)})
+        save_json(marker, {"key": k, "seconds": round(seconds, 2), "quick": self.quick})
         self.log(f"[{name}] done in {seconds:.1f} s")
         return True
+
+
+def holds_full_run(folder: Path) -> bool:
+    """True if ``folder`` holds a full (not quick) run, finished or not, that a quick run would replace."""
+    results = Path(folder) / "results.json"
+    markers = sorted(Path(folder).glob(".stage-*.json")) if Path(folder).is_dir() else []
+    for path in (results, *markers):
+        try:
+            data = read_json(path, "results")
+        except InputError:
+            continue
+        if isinstance(data, dict) and data.get("quick") is False:
+            return True
+    return False
 
 
 # --------------------------------------------------------------------------- the meaning analysis
@@ -155,19 +216,29 @@ def meaning_stage(
     )
 
 
-def results_world(folder: Path) -> WorldSettings:
+def results_world(folder: Path, if_damaged: WorldSettings | None = None) -> WorldSettings:
     """The world a results folder was made in (its ``results.json``), or the default world.
 
     So that a folder made with another world (``reproduce --fixation base``) is reused as it
-    is, not recomputed in the default world.
+    is, not recomputed in the default world. A damaged ``results.json`` raises
+    :class:`InputError` naming it (its run could be replaced by one in another world),
+    unless ``if_damaged`` gives the world to use then.
     """
     path = Path(folder) / "results.json"
-    if path.is_file():
-        try:
-            return ReproduceSettings.from_json(json.loads(path.read_text())["settings"]).world
-        except (ValueError, KeyError, TypeError, AttributeError):
-            pass  # unreadable: the run rewrites results.json at its end
-    return DEFAULT_WORLD
+    if not path.exists():
+        return DEFAULT_WORLD
+    try:
+        data = read_json(path, "results")
+        if not isinstance(data, dict) or not isinstance(data.get("settings"), dict):
+            raise InputError(f"results file {str(path)!r} has no object 'settings'")
+        return ReproduceSettings.from_json(data["settings"]).world
+    except (InputError, KeyError, TypeError, AttributeError) as exc:
+        if if_damaged is not None:
+            return if_damaged
+        raise InputError(
+            f"{exc if isinstance(exc, InputError) else f'results file {str(path)!r} is damaged ({exc})'}; "
+            "it names the world of that folder's run: repair or delete it, or give --fixation"
+        ) from None
 
 
 # --------------------------------------------------------------------------- the stages
@@ -210,7 +281,9 @@ class Run:
     @cached_property
     def generalization(self) -> Generalization:
         """The battery's results (``battery.json``)."""
-        return Generalization.from_battery_summary(json.loads((self.out / "battery.json").read_text()))
+        return Generalization.from_battery_summary(
+            experiments.load_battery_summary(self.out / "battery.json")
+        )
 
     @property
     def analysis_controller(self) -> int:
@@ -350,7 +423,7 @@ def build_results(run: Run, timings: dict[str, float]) -> Results:
         training=TrainingSummary(training.settings, tuple(training.summary_rows())),
         generalization=run.generalization,
         static_cues=analysis.static_cues(load_training_set(run.out / "training_set.npz")),
-        meaning=Meaning.from_json(json.loads((run.out / "probes.json").read_text())),
+        meaning=read_results_file(Meaning, run.out / "probes.json", "probes"),
         timings={**timings, "total": round(sum(timings.values()), 2)},
     )
 
@@ -369,11 +442,14 @@ def reproduce(
     """
     settings = settings or ReproduceSettings()
     out = ensure_writable_dir(out)
-    if settings.replications < 1 or settings.trials < 1 or settings.probe_trials < 1:
-        raise InputError("replications, trials and probe trials must be positive integers")
+    if settings.quick and not force and holds_full_run(out):
+        raise InputError(
+            f"{str(out)!r} holds a full run, and a quick run would replace it; "
+            "give another folder (reproduce --quick alone uses runs/quick), or --force"
+        )
     run = Run(out, settings, experiments.check_workers(workers), show_progress)
     log = log or (lambda s: print(s, file=sys.stderr))
-    stages = Stages(out, force, log)
+    stages = Stages(out, force, log, quick=settings.quick)
     for stage in STAGES:
         stages.run(stage.name, stage.key(run), list(stage.outputs), lambda stage=stage: stage.run(run))
     results = build_results(run, stages.timings)

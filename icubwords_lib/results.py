@@ -22,16 +22,21 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
 
+from .checks import check_seed, check_trials, check_type
+from .errors import InputError
 from .experiments import CONDITIONS, BatterySettings
-from .training import Replication, TrainingSettings
+from .fileio import read_json
+from .training import Replication, TrainingSettings, check_max_epochs, check_replications
 from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
 from .world import WorldSettings
 
 S = TypeVar("S")
+J = TypeVar("J")
 
 #: Rates per controller, shape (R,), in [0, 1], keyed by condition or object.
 Rates = tuple[float, ...]
@@ -63,6 +68,16 @@ class ReproduceSettings:
     quick: bool = False
     #: The simulated world of every stage (the default: the library's default world).
     world: WorldSettings = DEFAULT_WORLD
+
+    def __post_init__(self) -> None:
+        check_replications(self.replications)
+        check_seed(self.seed)
+        check_trials(self.trials)
+        check_trials(self.probe_trials, "probe trial count")
+        if self.max_epochs is not None:
+            check_max_epochs(self.max_epochs)
+        check_type(self.quick, "quick", bool, "true or false")
+        check_type(self.world, "world", WorldSettings, "a WorldSettings")
 
     @staticmethod
     def quick_settings(world: WorldSettings = DEFAULT_WORLD) -> ReproduceSettings:
@@ -454,3 +469,20 @@ class Results:
             meaning=Meaning.from_json(data),
             timings={k: float(v) for k, v in data["timings"].items()},
         )
+
+
+def read_results_file(cls: type[J], path: str | Path, what: str) -> J:
+    """``cls.from_json`` of the JSON file ``path`` (a results.json, a probes.json).
+
+    Raises :class:`InputError` naming the file when it is missing, not JSON, or not what
+    ``cls`` reads (a key missing, a value of the wrong type or out of range).
+    """
+    data = read_json(path, what)
+    try:
+        if not isinstance(data, Mapping):
+            raise TypeError(f"it holds {type(data).__name__}, not an object")
+        return cls.from_json(data)  # type: ignore[attr-defined]
+    except KeyError as exc:
+        raise InputError(f"{what} file {str(path)!r} lacks {exc}; is it written by 'reproduce'?") from None
+    except (TypeError, ValueError, AttributeError) as exc:  # InputError is a ValueError
+        raise InputError(f"{what} file {str(path)!r} is not what 'reproduce' writes ({exc})") from None

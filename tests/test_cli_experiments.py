@@ -14,7 +14,7 @@ from icubwords_lib.cli import main
         (["test", "--controllers", "x.npz", "--out", "{tmp}", "--workers", "0"], "from 1 to 64"),
         (["test", "--controllers", "x.npz", "--out", "{tmp}", "--trials", "-3"], "from 1 to 10,000"),
         (["probe", "--controllers", "x.npz", "--out", "{tmp}", "--seed", "-1"], "from 0 to 4,294,967,295"),
-        (["reproduce", "--workers", "-1", "--out", "{tmp}"], "positive integer"),
+        (["reproduce", "--workers", "-1", "--out", "{tmp}"], "from 1 to 64"),
         (["reproduce", "--out", "/proc/icubwords-no"], "cannot be created"),
         (["reproduce", "--fast"], "unrecognized arguments: --fast"),
         (["reproduce", "--fixation", "eyes", "--out", "{tmp}"], "invalid choice: 'eyes'"),

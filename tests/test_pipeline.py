@@ -3,14 +3,21 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+import psutil
 import pytest
 from factories import make_results
 
 from icubwords_lib import analysis, pipeline, report
+from icubwords_lib.errors import InputError
 from icubwords_lib.pipeline import ReproduceSettings, Stages
 from icubwords_lib.plots_experiments import figure6
 from icubwords_lib.results import Results
@@ -71,24 +78,110 @@ def test_second_run_reuses_and_gives_identical_results(tiny_run):
     assert strip_timings(out / "results.json") == before
 
 
-def test_interrupted_run_resumes_with_the_same_results(tiny_run, tmp_path, monkeypatch):
+def _copy_without_meaning(tiny_run, folder: Path) -> Path:
+    """A copy of the tiny run as if it had stopped before its meaning stage."""
+    shutil.copytree(tiny_run[0], folder)
+    for name in ("results.json", "REPRODUCTION.md", "probes.json", ".stage-meaning.json"):
+        (folder / name).unlink()
+    return folder
+
+
+KILLABLE_RUN = """
+import sys
+from icubwords_lib import pipeline
+from icubwords_lib.results import ReproduceSettings
+tiny = ReproduceSettings(replications=2, trials=1, probe_trials=1, max_epochs=30, quick=True)
+pipeline.reproduce(sys.argv[1], tiny, workers=2, show_progress=False)
+"""
+
+
+def test_a_run_killed_in_a_stage_resumes_with_the_same_results_and_leaves_nothing(tiny_run, tmp_path):
     reference = strip_timings(tiny_run[0] / "results.json")
-    real = pipeline.meaning_stage
-
-    def interrupted(*args, **kwargs):
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(pipeline, "meaning_stage", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        pipeline.reproduce(tmp_path, TINY, workers=1, show_progress=False, log=lambda s: None)
-    assert not (tmp_path / "results.json").exists() and not (tmp_path / ".stage-meaning.json").exists()
-    monkeypatch.setattr(pipeline, "meaning_stage", real)
-    messages = []
-    pipeline.reproduce(tmp_path, TINY, workers=1, show_progress=False, log=messages.append)
-    assert any("[train] up to date" in m for m in messages) and any(
-        "[meaning] running" in m for m in messages
+    out = _copy_without_meaning(tiny_run, tmp_path / "run")
+    proc = subprocess.Popen(
+        [sys.executable, "-c", KILLABLE_RUN, str(out)],
+        env=dict(os.environ, MPLBACKEND="Agg"),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
-    assert strip_timings(tmp_path / "results.json") == reference
+    parent = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 120
+    while len(parent.children()) < 2:  # kill it once the meaning stage's workers run
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.02)
+    workers = parent.children()
+    proc.kill()
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while not all(_ended(w) for w in workers):  # the workers end with their parent
+        assert time.monotonic() < deadline, "worker processes outlived their killed parent"
+        time.sleep(0.05)
+    assert not (out / ".stage-meaning.json").exists() and not (out / "results.json").exists()
+    messages = []
+    pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=messages.append)
+    assert "[train] up to date, reused" in messages and "[meaning] running ..." in messages
+    assert strip_timings(out / "results.json") == reference
+    left = [p.name for p in out.iterdir() if p.name.startswith(".") and not p.name.startswith(".stage-")]
+    assert left == []  # no temporary file left behind
+
+
+def _ended(proc: psutil.Process) -> bool:
+    try:
+        return proc.status() == psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return True
+
+
+@pytest.mark.parametrize(
+    "name, damage, redone",
+    [
+        ("battery.json", b"{}", "test"),
+        ("fig6_generalization.png", b"\x89PNG\r\n\x1a\n cut short", "test"),
+        (".stage-test.json", b"\xff\xfe", "test"),
+        ("controllers.npz", b"PK\x03\x04 cut short", "train"),
+    ],
+)
+def test_a_stage_with_damaged_outputs_is_redone(name, damage, redone, tiny_run, tmp_path):
+    reference = strip_timings(tiny_run[0] / "results.json")
+    out = tmp_path / "run"
+    shutil.copytree(tiny_run[0], out)
+    (out / name).write_bytes(damage)
+    messages = []
+    pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=messages.append)
+    assert f"[{redone}] running ..." in messages
+    assert "[meaning] up to date, reused" in messages  # the redone stage gave the same outputs
+    assert strip_timings(out / "results.json") == reference
+
+
+def test_a_quick_run_never_replaces_a_full_one(tiny_run, tmp_path):
+    full = tmp_path / "full"
+    full.mkdir()
+    (full / "results.json").write_text(json.dumps({"quick": False}))
+    (full / "controllers.npz").write_bytes(b"a full run's controllers")
+    with pytest.raises(InputError, match="holds a full run"):
+        pipeline.reproduce(full, TINY, workers=1, show_progress=False, log=lambda s: None)
+    assert (full / "controllers.npz").read_bytes() == b"a full run's controllers"
+    started = tmp_path / "started"  # a full run killed before its report: its markers say so
+    started.mkdir()
+    (started / ".stage-record.json").write_text(json.dumps({"key": "x", "seconds": 1, "quick": False}))
+    assert pipeline.holds_full_run(started) and not pipeline.holds_full_run(tiny_run[0])
+    assert pipeline.holds_full_run(Path(__file__).resolve().parents[1] / "figures")
+
+
+@pytest.mark.parametrize(
+    "content, fragment",
+    [
+        (b"\xff\xfe", "not UTF-8"),
+        (b"{not json", "not valid JSON"),
+        (b"[1, 2]", "no object 'settings'"),
+        (json.dumps({"settings": {"world": {"cycle": "abc"}}}).encode(), "cycle 'abc' is not a number"),
+    ],
+)
+def test_a_damaged_results_json_names_itself(content, fragment, tmp_path):
+    (tmp_path / "results.json").write_bytes(content)
+    with pytest.raises(InputError, match=fragment):
+        pipeline.results_world(tmp_path)
+    assert pipeline.results_world(tmp_path, if_damaged=pipeline.DEFAULT_WORLD) == pipeline.DEFAULT_WORLD
 
 
 def test_stage_key_change_and_force(tmp_path):
