@@ -12,7 +12,6 @@ blank answer still runs from top to bottom.
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -31,7 +30,7 @@ from .analysis import spearman  # noqa: E402
 from .experiments import CONDITIONS  # noqa: E402
 from .objects import OBJECT_NAMES, TRAINING_OBJECTS  # noqa: E402
 from .recording import N_CYCLES, Trial, run_trial, scripted_targets  # noqa: E402
-from .results import MeaningMap, ReproduceSettings, Results  # noqa: E402
+from .results import MeaningMap, ReproduceSettings, Results, read_results_file  # noqa: E402
 from .training import Replication, TrainingResult, load_controller_list, load_training_set  # noqa: E402
 from .world import DEFAULT_SETTINGS, SENSOR_NAMES, World  # noqa: E402
 
@@ -378,7 +377,7 @@ def load_results(quick: bool | None = None) -> CourseRun:
     world = pipeline.results_world(out)
     settings = ReproduceSettings.quick_settings(world) if quick else ReproduceSettings(world=world)
     pipeline.reproduce(out, settings, workers=None, show_progress=False, log=lambda _msg: None)
-    results = Results.from_json(json.loads((out / "results.json").read_text()))
+    results = read_results_file(Results, out / "results.json", "results")
     controllers, training = load_controller_list(out / "controllers.npz")
     return CourseRun(results, controllers, training, out)
 
@@ -796,7 +795,7 @@ def load_variant(run: CourseRun, name: str = VARIANT_DIR) -> Results | None:
     path = run.folder / name / "results.json"
     if not path.is_file():
         return None
-    return Results.from_json(json.loads(path.read_text()))
+    return read_results_file(Results, path, "results")
 
 
 def fixation_comparison_text(run: CourseRun, variant: Results | None) -> str:
