@@ -71,6 +71,11 @@ def files(tmp_path_factory) -> dict[str, Path]:
     for name, content in batteries.items():
         (d / f"b_{name}.json").write_text(json.dumps(content))
     (d / "b_bytes.json").write_bytes(b"\xff\xfe")
+    full_run = (ROOT / "figures" / "results.json").read_bytes()  # the committed full run's
+    for name, content in (("full", full_run), ("undecodable", b"\xff\xfe"), ("abc", b"x")):
+        (d / name).mkdir()
+        (d / name / "results.json").write_bytes(content)
+    (d / "abc" / "results.json").write_text(json.dumps({"settings": {"world": {"cycle": "abc"}}}))
     (d / "b_garbage.json").write_text("{not json")
     return {p.stem: p for p in d.iterdir()} | {"dir": d}
 
@@ -115,6 +120,12 @@ BAD = [
     ("probe --controllers {c} --out {tmp} --battery {b_bytes}", "not UTF-8"),
     ("probe --controllers {c} --out {tmp} --battery {b_garbage}", "is not valid JSON"),
     ("probe --controllers {c} --out {tmp} --battery {dir}/none.json", "does not exist"),
+    # reproduce: nothing lost, damaged results named
+    ("reproduce --quick --out {full}", "holds a full run, and a quick run would replace it"),
+    ("reproduce --out ", "is not a file or folder name"),
+    ("reproduce --out {undecodable}", "not UTF-8"),
+    ("reproduce --out {abc}", "cycle 'abc' is not a number"),
+    ("reproduce --workers 0", "from 1 to 64"),
 ]
 
 
@@ -389,3 +400,21 @@ def test_a_closed_pipe_ends_quietly():
         executable="/bin/bash",
     )
     assert proc.stdout == '{"object": ' and proc.stderr == ""  # 90 kB of JSON into a closed pipe
+
+
+def test_reproduce_says_what_it_compares_with(tmp_path):
+    from icubwords_lib.cli_reproduce import DEFAULT_OUT, comparison_with_reference
+    from icubwords_lib.compare import REFERENCE_RUNS
+
+    assert "figures" not in str(DEFAULT_OUT[False]) and DEFAULT_OUT[False] != DEFAULT_OUT[True]
+    assert "not compared" in comparison_with_reference(tmp_path, "centroid", quick=True)
+    assert "reference run itself" in comparison_with_reference(REFERENCE_RUNS["base"], "base", quick=False)
+    assert "does not exist" in one_line_of(
+        lambda: comparison_with_reference(tmp_path, "centroid", quick=False)
+    )
+
+
+def one_line_of(fn) -> str:
+    with pytest.raises(InputError) as exc:
+        fn()
+    return str(exc.value)
