@@ -188,6 +188,9 @@ def reduced_urdf(visuals: bool = False) -> ReducedModel:
         cached_ok = False
     if not cached_ok:
         remove_stale_temporaries(folder)
-        with atomic_path(path) as tmp:
-            tmp.write_text(text)
+        try:
+            with atomic_path(path) as tmp:
+                tmp.write_text(text)
+        except InputError as exc:
+            raise InputError(f"{exc}; point ICUBWORDS_CACHE at a writable folder") from None
     return ReducedModel(path=path, source=src)

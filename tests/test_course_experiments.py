@@ -11,6 +11,7 @@ import pytest
 from factories import make_results
 
 from icubwords_lib import course, pipeline, solutions
+from icubwords_lib.errors import InputError
 from icubwords_lib.network import init_params
 from icubwords_lib.objects import get_object
 from icubwords_lib.training import save_controllers, synthetic_training_set, train_replications
@@ -106,8 +107,9 @@ def test_results_world_reads_the_world_a_folder_was_made_in(tmp_path):
     assert pipeline.results_world(tmp_path) == base  # lists from JSON become the tuples again
     (tmp_path / "results.json").write_text(json.dumps({"settings": {}}))  # results of version 0.1.0
     assert pipeline.results_world(tmp_path) == DEFAULT_SETTINGS
-    (tmp_path / "results.json").write_text("{not json")
-    assert pipeline.results_world(tmp_path) == DEFAULT_SETTINGS
+    (tmp_path / "results.json").write_text("{not json")  # damaged: named, not taken for the default
+    with pytest.raises(InputError, match="not valid JSON"):
+        pipeline.results_world(tmp_path)
 
 
 def test_banner_training_set_and_image(run, tmp_path):

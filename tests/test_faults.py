@@ -418,3 +418,18 @@ def one_line_of(fn) -> str:
     with pytest.raises(InputError) as exc:
         fn()
     return str(exc.value)
+
+
+def test_a_read_only_urdf_cache_says_what_to_do(tmp_path, monkeypatch):
+    def refuse(src, dst):
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS))
+
+    monkeypatch.setenv("ICUBWORDS_CACHE", str(tmp_path))
+    monkeypatch.setattr(fileio.os, "replace", refuse)
+    robot.reduced_urdf.cache_clear()
+    try:
+        with pytest.raises(InputError, match="read-only.*point ICUBWORDS_CACHE at a writable folder"):
+            robot.reduced_urdf()
+    finally:
+        robot.reduced_urdf.cache_clear()
+    assert list(tmp_path.iterdir()) == []
