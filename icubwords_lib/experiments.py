@@ -55,6 +55,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -366,18 +367,25 @@ def run_tasks(
     pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=ctx, initializer=_end_with_parent, initargs=(os.getpid(),)
     )
+    processes = []
     try:
-        for r in pool.map(fn, tasks, chunksize=chunk):
+        outcomes = pool.map(fn, tasks, chunksize=chunk)  # submits every task: the workers have started
+        processes = list((getattr(pool, "_processes", None) or {}).values())  # no public API before 3.14
+        for r in outcomes:
             results.append(r)
             if progress:
                 progress(1)
-    except BaseException:  # an error, Ctrl-C: stop the workers now rather than after their chunks
-        processes = list((getattr(pool, "_processes", None) or {}).values())  # no public API before 3.14
+    except BaseException as exc:  # an error, Ctrl-C: stop the workers now rather than after their chunks
         pool.shutdown(wait=False, cancel_futures=True)
         for proc in processes:
             proc.terminate()
         for proc in processes:
             proc.join()
+        if isinstance(exc, BrokenProcessPool):
+            raise InputError(
+                "a worker process ended before its trials were done (killed, or out of memory?); "
+                "nothing was written; run again, perhaps with fewer --workers"
+            ) from None
         raise
     pool.shutdown()
     return results

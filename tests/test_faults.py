@@ -433,3 +433,13 @@ def test_a_read_only_urdf_cache_says_what_to_do(tmp_path, monkeypatch):
     finally:
         robot.reduced_urdf.cache_clear()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_killed_worker_gives_one_line(files, tmp_path):
+    out = tmp_path / "out"
+    proc = _start_battery(files, out)
+    _children(proc.pid)[0].kill()  # as the out-of-memory killer would
+    _, err = proc.communicate(timeout=60)
+    lines = err.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "a worker process ended" in lines[0], err
+    assert not (out / "battery.json").exists()
