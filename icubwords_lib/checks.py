@@ -2,9 +2,11 @@
 
 The message names the value, says what is allowed and, for an upper bound, why the
 bound is there (``why``). Every settings dataclass, loader and command-line type of
-the library uses these, so that a bound and its message live in one place each
-(the bounds themselves live next to the default they bound, e.g.
-:data:`icubwords_lib.recording.MAX_CYCLES`).
+the library uses these (the command line through
+:func:`icubwords_lib.cli_args.checked_int`), so that a bound and its message live in
+one place each: here for the counts several modules share (cycles, trials, workers,
+seeds), next to their default for the others (:data:`icubwords_lib.network.MAX_HIDDEN`,
+:data:`icubwords_lib.training.MAX_EPOCHS` and ``MAX_REPLICATIONS``).
 """
 
 from __future__ import annotations
