@@ -35,16 +35,22 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import MAX_CYCLES, MIN_CYCLES, check_int, check_seed
 from .errors import InputError
 from .objects import PROBE_OBJECTS
 from .readings import PaperReading
 from .recording import N_CYCLES
 from .scores import Scores, distances, overall_distance
+from .training import MAX_EPOCHS, check_replications
 from .world import SENSOR_NAMES, WHOLE_VIEW_EYE
 
 #: Format version of the cell files.
 CELL_FORMAT = 1
 ROUNDNESS = SENSOR_NAMES.index("roundness")
+
+
+#: Upper bound of the runs per condition per controller of a sweep cell (10 times the default).
+MAX_TRIALS = 120
 
 
 @dataclass(frozen=True)
@@ -60,15 +66,12 @@ class SweepSettings:
     cycles: int = N_CYCLES
 
     def __post_init__(self) -> None:
-        for name, low, high in (("trials", 3, 1000), ("replications", 1, 100), ("cycles", 2, 1000)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
-                raise InputError(f"{name} {v!r} is not allowed; give a whole number from {low} to {high}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise InputError(f"seed {self.seed!r} is not allowed; give a whole number >= 0")
-        m = self.max_epochs
-        if m is not None and (isinstance(m, bool) or not isinstance(m, int) or not 1 <= m <= 1_000_000):
-            raise InputError(f"max_epochs {m!r} is not allowed; give a whole number from 1 to 1,000,000")
+        check_int(self.trials, "trials", 3, MAX_TRIALS, "one run of each object at least; 10 x the default")
+        check_replications(self.replications)
+        check_seed(self.seed)
+        if self.max_epochs is not None:
+            check_int(self.max_epochs, "max_epochs", 1, MAX_EPOCHS)
+        check_int(self.cycles, "cycles", MIN_CYCLES, MAX_CYCLES)
 
     @property
     def probe_trials(self) -> int:

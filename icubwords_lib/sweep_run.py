@@ -22,7 +22,7 @@ import numpy as np
 from .analysis import probe_offset
 from .errors import InputError
 from .experiments import check_workers, open_loop_trial, trial_conditions
-from .fileio import ensure_writable_dir, save_json, save_npz, save_text
+from .fileio import ensure_writable_dir, read_npz, save_json, save_npz, save_text
 from .objects import PROBE_OBJECTS, get_object
 from .plots_sweep import draw_sweep_map
 from .progress import progress_bar
@@ -38,7 +38,7 @@ from .sweep import (
     sweep_table,
 )
 from .training import TrainingResult, train_replications
-from .training_files import _read_npz, load_controllers, save_controllers
+from .training_files import load_controllers, save_controllers
 from .world import WorldSettings
 
 
@@ -134,7 +134,7 @@ def _load_matching(path: Path, key: str) -> dict[str, np.ndarray] | None:
     if not path.is_file():
         return None
     try:
-        data = _read_npz(path, "sweep")
+        data = read_npz(path, "sweep")
     except InputError:
         return None
     if "sweep_key" not in data or str(data["sweep_key"]) != key:
@@ -419,5 +419,5 @@ def run_sweep(
 
 def _add_key(path: Path, key: str, seconds: float) -> None:
     """Add the sweep key and the training time to a controllers file (rewritten atomically)."""
-    data = _read_npz(path, "controllers")
+    data = read_npz(path, "controllers")
     save_npz(path, **data, sweep_key=np.array(key), train_seconds=np.array(seconds))

@@ -45,6 +45,7 @@ import numpy as np
 
 from .bptt import DEFAULT_LOOP, LOSSES, NORMALISATIONS, WORD_MODES, ClosedLoopSpec
 from .bptt_batched import BatchedBPTT, fuse_params, split_params
+from .checks import MAX_CYCLES, MIN_CYCLES, check_choice, check_float, check_int, check_seed, check_type
 from .errors import InputError
 from .network import (
     N_HIDDEN,
@@ -65,6 +66,12 @@ PAPER_EPOCHS_MOST = 28_000
 NOISE_STREAM = 1
 #: Stop rules: the paper's E < threshold, or every output within fit_tolerance of its target.
 STOP_RULES: tuple[str, ...] = ("E", "fit")
+#: Most epochs a run may be capped at: 10 times the default cap; the full run's slowest
+#: replication stops after 94,199. The error curves grow with it.
+MAX_EPOCHS = 1_000_000
+_EPOCHS_WHY = "10 times the default cap of 100,000"
+#: Most replications trained together: 10 times the paper's 10 (memory grows with their number).
+MAX_REPLICATIONS = 100
 
 
 @dataclass(frozen=True)
@@ -121,6 +128,9 @@ class TrainingSettings:
         }
         return cls(**{**base, **overrides})
 
+    def __post_init__(self) -> None:
+        self.validate()
+
     def closed_loop(self) -> ClosedLoopSpec:
         """The closed loop these controllers are trained in (and must be evaluated in)."""
         return ClosedLoopSpec(
@@ -132,38 +142,23 @@ class TrainingSettings:
         )
 
     def validate(self) -> None:
-        """Raise :class:`InputError` with one line if a setting is out of range."""
-        if not (np.isfinite(self.learning_rate) and self.learning_rate > 0):
-            raise InputError(f"learning rate must be a positive number, not {self.learning_rate}")
-        if not (np.isfinite(self.momentum) and 0 <= self.momentum < 1):
-            raise InputError(f"momentum must be in [0, 1), not {self.momentum}")
-        if not (np.isfinite(self.threshold) and self.threshold > 0):
-            raise InputError(f"threshold must be a positive number, not {self.threshold}")
-        if int(self.max_epochs) != self.max_epochs or self.max_epochs < 0:
-            raise InputError(f"max epochs must be a whole number >= 0, not {self.max_epochs}")
-        if not (np.isfinite(self.init_scale) and self.init_scale > 0):
-            raise InputError(f"init scale must be a positive number, not {self.init_scale}")
-        if self.normalisation not in NORMALISATIONS:
-            raise InputError(
-                f"normalisation must be one of {', '.join(NORMALISATIONS)}, not {self.normalisation!r}"
-            )
-        if self.word_after_start not in WORD_MODES:
-            raise InputError(
-                f"word_after_start must be one of {', '.join(WORD_MODES)}, not {self.word_after_start!r}"
-            )
-        if self.loss not in LOSSES:
-            raise InputError(f"loss must be one of {', '.join(LOSSES)}, not {self.loss!r}")
-        if self.stop not in STOP_RULES:
-            raise InputError(f"stop must be one of {', '.join(STOP_RULES)}, not {self.stop!r}")
-        if not (np.isfinite(self.fit_tolerance) and 0 < self.fit_tolerance <= 1):
-            raise InputError(f"fit tolerance must be in (0, 1], not {self.fit_tolerance}")
-        if not (np.isfinite(self.clip_norm) and self.clip_norm >= 0):
-            raise InputError(f"clip norm must be a number >= 0 (0: no clipping), not {self.clip_norm}")
-        if int(self.record_every) != self.record_every or self.record_every < 1:
-            raise InputError(f"record_every must be a whole number >= 1, not {self.record_every}")
+        """Raise :class:`InputError` with one line if a setting is out of range (checked when made)."""
+        check_float(self.learning_rate, "learning rate", 0, lo_open=True)
+        check_float(self.momentum, "momentum", 0, 1, hi_open=True)
+        check_float(self.threshold, "threshold", 0, lo_open=True)
+        check_max_epochs(self.max_epochs)
+        check_float(self.init_scale, "init scale", 0, lo_open=True)
+        check_choice(self.normalisation, "normalisation", NORMALISATIONS)
+        check_choice(self.word_after_start, "word_after_start", WORD_MODES)
+        check_choice(self.loss, "loss", LOSSES)
+        check_choice(self.stop, "stop", STOP_RULES)
+        check_float(self.fit_tolerance, "fit tolerance", 0, 1, lo_open=True)
+        check_float(self.clip_norm, "clip norm (0: no clipping)", 0)
+        check_int(self.record_every, "record_every", 1, MAX_EPOCHS)
         check_hidden(self.n_hidden)
-        if not (np.isfinite(self.input_noise) and self.input_noise >= 0):
-            raise InputError(f"input noise must be a number >= 0 (0: none), not {self.input_noise}")
+        check_float(self.input_noise, "input noise (0: none)", 0)
+        for name in ("feedback_gradient", "mix_start_word", "wordless_copies"):
+            check_type(getattr(self, name), name, bool, "true or false")
 
 
 @dataclass(frozen=True)
@@ -280,6 +275,16 @@ def stop_mask(n_given: int, n_wordless: int, n_steps: int) -> np.ndarray:
     return mask
 
 
+def check_max_epochs(n: object) -> int:
+    """Return ``n`` if it is a whole number in [0, :data:`MAX_EPOCHS`], else raise InputError."""
+    return check_int(n, "max epochs", 0, MAX_EPOCHS, _EPOCHS_WHY)
+
+
+def check_replications(n: object) -> int:
+    """Return ``n`` if it is a whole number in [1, :data:`MAX_REPLICATIONS`], else raise InputError."""
+    return check_int(n, "number of replications", 1, MAX_REPLICATIONS, "10 times the paper's 10")
+
+
 def initial_params(
     n_replications: int, seed: int, init_scale: float = 0.01, n_hidden: int = N_HIDDEN
 ) -> dict[str, np.ndarray]:
@@ -322,10 +327,8 @@ def train_replications(
     settings.validate()
     s_star = np.asarray(training_set, dtype=float)
     check_training_set(s_star)
-    if int(n_replications) != n_replications or n_replications < 1:
-        raise InputError(f"number of replications must be a whole number >= 1, not {n_replications}")
-    if int(seed) != seed or seed < 0:
-        raise InputError(f"seed must be a whole number >= 0, not {seed}")
+    check_replications(n_replications)
+    check_seed(seed)
     n_given = s_star.shape[0]
     if settings.wordless_copies:
         s_star = with_wordless_copies(s_star)
@@ -453,11 +456,13 @@ def train_replications(
 
 
 def check_training_set(s_star: np.ndarray, where: str = "training set") -> None:
-    """Raise :class:`InputError` unless ``s_star`` is a finite float array (S>=1, T>=2, 8) in [0, 1]."""
-    if s_star.ndim != 3 or s_star.shape[0] < 1 or s_star.shape[1] < 2 or s_star.shape[2] != N_INPUT:
+    """Raise :class:`InputError` unless ``s_star`` is a finite array (S >= 1, T, 8) in [0, 1],
+    with T from :data:`~icubwords_lib.checks.MIN_CYCLES` to :data:`~icubwords_lib.checks.MAX_CYCLES`."""
+    steps_ok = s_star.ndim == 3 and MIN_CYCLES <= s_star.shape[1] <= MAX_CYCLES
+    if not steps_ok or s_star.shape[0] < 1 or s_star.shape[2] != N_INPUT:
         raise InputError(
-            f"{where} has shape {s_star.shape}; expected (sequences >= 1, steps >= 2, {N_INPUT}), "
-            "e.g. (6, 30, 8)"
+            f"{where} has shape {s_star.shape}; expected (sequences >= 1, steps {MIN_CYCLES} to "
+            f"{MAX_CYCLES:,}, {N_INPUT}), e.g. (6, 30, 8)"
         )
     if not np.all(np.isfinite(s_star)):
         raise InputError(f"{where} contains NaN or infinite values")

@@ -1,29 +1,35 @@
 """What training writes and reads: ``controllers.npz`` and the training set (``training_set.npz``).
 
 Files are written atomically (:func:`icubwords_lib.fileio.save_npz`) and load with
-``allow_pickle=False``; a file that cannot be used gets one :class:`InputError` line
-naming it and what is wrong.
+``allow_pickle=False`` (:func:`icubwords_lib.fileio.read_npz`); a file that cannot be used gets
+one :class:`InputError` line naming it and what is wrong.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import zipfile
 from dataclasses import asdict, fields
 
 import numpy as np
 
+from .checks import check_seed
 from .errors import InputError
-from .fileio import save_npz
+from .fileio import read_npz, save_npz
 from .network import param_shapes, unstack_params
-from .training import TrainingResult, TrainingSettings, check_training_set
+from .training import MAX_EPOCHS, TrainingResult, TrainingSettings, check_training_set
 
 #: Format version written into controller files.
 CONTROLLERS_FORMAT = 1
 
 _PER_REP = ("epochs", "converged", "E", "sse", "mse", "max_abs", "replication_ids")
 _CURVES = ("curve_E", "curve_sse", "curve_max_abs")
+#: The dtype kinds a controllers file must hold: (names, numpy kinds, what to say).
+_KINDS = (
+    (("epochs", "replication_ids", "curve_epochs"), "iu", "whole numbers"),
+    (("converged",), "b", "true/false values"),
+    (("E", "sse", "mse", "max_abs", *_CURVES), "f", "floats"),
+)
 
 
 def save_controllers(path: str | os.PathLike[str], result: TrainingResult) -> None:
@@ -46,29 +52,13 @@ def save_controllers(path: str | os.PathLike[str], result: TrainingResult) -> No
     save_npz(path, **arrays)
 
 
-def _read_npz(path: str | os.PathLike[str], what: str) -> dict[str, np.ndarray]:
-    """Read every array of an .npz eagerly; one InputError for any unreadable file."""
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            return {k: data[k] for k in data.files}
-    except FileNotFoundError:
-        raise InputError(f"{what} file {str(path)!r} does not exist") from None
-    except IsADirectoryError:
-        raise InputError(f"{what} file {str(path)!r} is a folder, not an .npz file") from None
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(
-            f"{what} file {str(path)!r} is not a readable .npz (truncated or corrupt? {reason})"
-        ) from None
-
-
 def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
     """Load controllers saved by :func:`save_controllers`, checking everything at once.
 
     Raises :class:`InputError` (one line) for a missing, truncated or corrupt file,
     missing keys, wrong shapes or dtypes, and NaN or infinite values.
     """
-    data = _read_npz(path, "controllers")
+    data = read_npz(path, "controllers")
     where = f"controllers file {str(path)!r}"
     needed = (
         [f"param_{k}" for k in param_shapes()]
@@ -81,13 +71,27 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
     n_rep = data["epochs"].shape[0] if data["epochs"].ndim == 1 else -1
     if n_rep < 1:
         raise InputError(f"{where}: 'epochs' must be a 1-d array with one entry per replication")
+    settings_json = data["settings_json"]
     try:
-        raw = json.loads(str(data["settings_json"]))
+        if settings_json.ndim != 0 or settings_json.dtype.kind != "U":
+            raise ValueError("settings_json is not a text")
+        raw = json.loads(str(settings_json))
+        if not isinstance(raw, dict):
+            raise ValueError(f"settings_json holds {type(raw).__name__}, not an object")
         known = {f.name for f in fields(TrainingSettings)}
         settings = TrainingSettings(**{k: v for k, v in raw.items() if k in known})
-        settings.validate()
-    except (ValueError, TypeError, InputError) as exc:
+    except (ValueError, TypeError) as exc:  # InputError is a ValueError
         raise InputError(f"{where}: settings are unreadable ({exc})") from None
+    seed = data["seed"]
+    if seed.ndim != 0 or seed.dtype.kind not in "iu":
+        raise InputError(f"{where}: seed must be one whole number, not {seed.dtype} of shape {seed.shape}")
+    check_seed(int(seed), f"{where}: seed")
+    for names, kinds, what in _KINDS:
+        for name in names:
+            if data[name].dtype.kind not in kinds:
+                raise InputError(f"{where}: {name} has dtype {data[name].dtype}, expected {what}")
+    if np.any(data["epochs"] < 0) or np.any(data["epochs"] > MAX_EPOCHS):
+        raise InputError(f"{where}: epochs must be whole numbers from 0 to {MAX_EPOCHS:,}")
     params = {}
     for k, shape in param_shapes(settings.n_hidden).items():
         a = data[f"param_{k}"]
@@ -121,7 +125,7 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
         curve_sse=data["curve_sse"].astype(float),
         curve_max_abs=data["curve_max_abs"].astype(float),
         settings=settings,
-        seed=int(data["seed"]),
+        seed=int(seed),
         replication_ids=data["replication_ids"].astype(np.int64),
     )
 
@@ -134,7 +138,7 @@ def load_controller_list(path: str | os.PathLike[str]) -> tuple[list[dict[str, n
 
 def load_training_set(path: str | os.PathLike[str]) -> np.ndarray:
     """Load and check a training set .npz (key ``"training_set"``); return float64 (S, T, 8)."""
-    data = _read_npz(path, "training-set")
+    data = read_npz(path, "training-set")
     where = f"training set in {str(path)!r}"
     if "training_set" not in data:
         raise InputError(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,7 +10,7 @@ import numpy as np
 from IPython import display as ipython_display
 
 from .. import pipeline
-from ..results import ReproduceSettings, Results
+from ..results import ReproduceSettings, Results, read_results_file
 from ..training import TrainingResult
 from ..training_files import load_controller_list, load_training_set
 from ..world import WorldSettings
@@ -75,7 +74,7 @@ def load_results(quick: bool | None = None) -> CourseRun:
     world = pipeline.results_world(out)
     settings = ReproduceSettings.quick_settings(world) if quick else ReproduceSettings(world=world)
     pipeline.reproduce(out, settings, workers=None, show_progress=False, log=lambda _msg: None)
-    results = Results.from_json(json.loads((out / "results.json").read_text()))
+    results = read_results_file(Results, out / "results.json", "results")
     controllers, training = load_controller_list(out / "controllers.npz")
     return CourseRun(results, controllers, training, out)
 
@@ -108,4 +107,4 @@ def load_variant(run: CourseRun, name: str = VARIANT_DIR) -> Results | None:
     path = run.folder / name / "results.json"
     if not path.is_file():
         return None
-    return Results.from_json(json.loads(path.read_text()))
+    return read_results_file(Results, path, "results")
