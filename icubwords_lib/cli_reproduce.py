@@ -15,8 +15,9 @@ from pathlib import Path
 
 from .checks import check_workers
 from .cli_args import checked_int, path_text
-from .compare import REFERENCE_RUNS, compare_runs
-from .pipeline import ReproduceSettings, reproduce, results_world
+from .compare import compare_runs, reference_for
+from .pipeline import ReproduceSettings, reproduce, results_settings
+from .readings import PaperReading, reading_ids
 from .vision import FIXATION_MODES
 from .world import DEFAULT_SETTINGS
 
@@ -27,13 +28,18 @@ DEFAULT_OUT = {False: Path("runs/full"), True: Path("runs/quick")}
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Record, train 10 replications, run the 4 x 100-trial battery, the meaning analysis and the
     probes; write every figure, results.json and REPRODUCTION.md into --out (default runs/full, or
-    runs/quick), then compare with the committed run in figures/. Finished stages are reused."""
+    runs/quick), then compare with the committed run of the same reading in figures/. Finished
+    stages are reused."""
     out = args.out if args.out is not None else DEFAULT_OUT[args.quick]
-    if args.fixation is None:
-        world = results_world(out)  # the world the folder was made in, else the default world
+    if args.reading is not None:
+        settings = ReproduceSettings.of_reading(PaperReading.from_id(args.reading))
+    elif args.fixation is not None:
+        base = results_settings(out, if_damaged=ReproduceSettings())
+        settings = dataclasses.replace(base, world=dataclasses.replace(base.world, fixation=args.fixation))
     else:
-        world = dataclasses.replace(results_world(out, if_damaged=DEFAULT_SETTINGS), fixation=args.fixation)
-    settings = ReproduceSettings.quick_settings(world) if args.quick else ReproduceSettings(world=world)
+        settings = results_settings(out)  # the settings the folder was made with, else the default run
+    if args.quick:
+        settings = settings.reduced()
     t0 = time.perf_counter()
     results = reproduce(
         out, settings, workers=args.workers, force=args.force, show_progress=not args.no_progress
@@ -46,17 +52,17 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         f"analysis controller {results.meaning.analysis_controller}; probe labels: "
         + ", ".join(f"{k} {v.label}" for k, v in results.meaning.probes.items())
     )
-    print(comparison_with_reference(out, world.fixation, args.quick))
+    print(comparison_with_reference(out, settings))
     return 0
 
 
-def comparison_with_reference(out: Path, fixation: str, quick: bool) -> str:
-    """Whether the run in ``out`` matches the committed reference run of its world (one or a few lines)."""
-    reference = REFERENCE_RUNS.get(fixation)
-    if quick:
+def comparison_with_reference(out: Path, settings: ReproduceSettings) -> str:
+    """Whether the run in ``out`` matches the committed run of its reading (one or a few lines)."""
+    if settings.quick:
         return "a quick run is not compared with the committed full run"
-    if reference is None or not (reference / "results.json").is_file():
-        return "no committed run to compare with"
+    reference = reference_for(settings)
+    if reference is None:
+        return "no committed run of this reading to compare with"
     if Path(out).resolve() == reference.resolve():
         return f"{out} is the committed reference run itself; nothing to compare"
     return compare_runs(out, reference).text()
@@ -90,6 +96,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="the point the eye fixates (default: as in the folder's results.json, else "
         f"{DEFAULT_SETTINGS.fixation}; see docs/meaning.md)",
+    )
+    r.add_argument(
+        "--reading",
+        choices=reading_ids(),
+        default=None,
+        metavar="ID",
+        help="run in one reading of the protocol, e.g. desk-given-noise0-zero: its fixation, eye camera, "
+        "word input of no-word runs, word-less copies and noise (docs/sweep.md; ids: python -m "
+        "icubwords_lib sweep --help)",
     )
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
     r.set_defaults(func=cmd_reproduce)

@@ -16,14 +16,40 @@ import numpy as np
 
 from .errors import InputError
 from .fileio import read_json
+from .results import ReproduceSettings
 
 #: The folder of this project (the parent of the package).
 PROJECT = Path(__file__).resolve().parents[1]
-#: The committed reference run for each fixation mode of the world.
-REFERENCE_RUNS: dict[str, Path] = {
-    "centroid": PROJECT / "figures",
-    "base": PROJECT / "figures" / "base-fixation",
-}
+#: The committed reference runs: this folder and each of its sub-folders that holds a results.json.
+REFERENCE_ROOT = PROJECT / "figures"
+
+
+def reference_runs() -> list[Path]:
+    """Every committed run folder (``figures/`` and its sub-folders with a ``results.json``)."""
+    if not REFERENCE_ROOT.is_dir():
+        return []
+    folders = [REFERENCE_ROOT, *sorted(p for p in REFERENCE_ROOT.iterdir() if p.is_dir())]
+    return [f for f in folders if (f / "results.json").is_file()]
+
+
+def run_settings(folder: Path) -> ReproduceSettings | None:
+    """The settings (as a full run) a run folder was made with; None when its results.json is unreadable."""
+    try:
+        data = read_json(Path(folder) / "results.json", "results")
+        return ReproduceSettings.from_json(data["settings"]).full()
+    except (InputError, KeyError, TypeError, AttributeError):
+        return None
+
+
+def reference_for(settings: ReproduceSettings) -> Path | None:
+    """The committed run made with the same world and protocol as ``settings`` (as a full run), or None."""
+    wanted = settings.full()
+    for folder in reference_runs():
+        if run_settings(folder) == wanted:
+            return folder
+    return None
+
+
 #: Keys of results.json that are not results (they differ between identical runs).
 NOT_COMPARED = ("timings",)
 #: At most this many differing numbers are listed, those under these keys first.

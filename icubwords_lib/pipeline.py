@@ -54,7 +54,15 @@ from .training_files import load_controller_list, load_training_set, save_contro
 from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
 from .world import WorldSettings
 
-__all__ = ["STAGES", "ReproduceSettings", "Stages", "meaning_stage", "reproduce", "results_world"]
+__all__ = [
+    "STAGES",
+    "ReproduceSettings",
+    "Stages",
+    "meaning_stage",
+    "reproduce",
+    "results_settings",
+    "results_world",
+]
 
 
 def _key(obj: object) -> str:
@@ -212,29 +220,36 @@ def meaning_stage(
     )
 
 
-def results_world(folder: Path, if_damaged: WorldSettings | None = None) -> WorldSettings:
-    """The world a results folder was made in (its ``results.json``), or the default world.
+def results_settings(folder: Path, if_damaged: ReproduceSettings | None = None) -> ReproduceSettings:
+    """The settings a results folder was made with (its ``results.json``), as a full run; the default
+    full run when the folder has none.
 
-    So that a folder made with another world (``reproduce --fixation base``) is reused as it
-    is, not recomputed in the default world. A damaged ``results.json`` raises
-    :class:`InputError` naming it (its run could be replaced by one in another world),
-    unless ``if_damaged`` gives the world to use then.
+    So that a folder made in another world or protocol (``reproduce --fixation base``,
+    ``--reading ID``) is reused as it is, not recomputed in the default one. A damaged
+    ``results.json`` raises :class:`InputError` naming it (its run could be replaced by one in
+    another world), unless ``if_damaged`` gives the settings to use then.
     """
     path = Path(folder) / "results.json"
     if not path.exists():
-        return DEFAULT_WORLD
+        return ReproduceSettings()
     try:
         data = read_json(path, "results")
         if not isinstance(data, dict) or not isinstance(data.get("settings"), dict):
             raise InputError(f"results file {str(path)!r} has no object 'settings'")
-        return ReproduceSettings.from_json(data["settings"]).world
+        return ReproduceSettings.from_json(data["settings"]).full()
     except (InputError, KeyError, TypeError, AttributeError) as exc:
         if if_damaged is not None:
             return if_damaged
         raise InputError(
             f"{exc if isinstance(exc, InputError) else f'results file {str(path)!r} is damaged ({exc})'}; "
-            "it names the world of that folder's run: repair or delete it, or give --fixation"
+            "it names the world of that folder's run: repair or delete it, or give --fixation or --reading"
         ) from None
+
+
+def results_world(folder: Path, if_damaged: WorldSettings | None = None) -> WorldSettings:
+    """The world of :func:`results_settings` (``if_damaged``: the world to use for a damaged file)."""
+    fallback = None if if_damaged is None else ReproduceSettings(world=if_damaged)
+    return results_settings(folder, fallback).world
 
 
 # --------------------------------------------------------------------------- the stages

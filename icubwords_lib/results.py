@@ -117,7 +117,21 @@ class ReproduceSettings:
     @staticmethod
     def quick_settings(world: WorldSettings = DEFAULT_WORLD) -> ReproduceSettings:
         """The reduced run of ``--quick``: 3 trials per condition, 2,000 epochs at most, 1 probe trial."""
-        return ReproduceSettings(trials=3, probe_trials=1, max_epochs=2000, quick=True, world=world)
+        return ReproduceSettings(world=world).reduced()
+
+    def reduced(self) -> ReproduceSettings:
+        """These settings as a quick run (the world and protocol kept; see :meth:`quick_settings`)."""
+        return dataclasses.replace(self, trials=3, probe_trials=1, max_epochs=2000, quick=True)
+
+    def full(self) -> ReproduceSettings:
+        """These settings as a full run: the paper's sizes, the world and protocol kept."""
+        return dataclasses.replace(
+            ReproduceSettings(),
+            world=self.world,
+            noling_word=self.noling_word,
+            wordless_training=self.wordless_training,
+            input_noise=self.input_noise,
+        )
 
     def to_json(self) -> dict:
         """Plain JSON (the world's tuples become lists)."""

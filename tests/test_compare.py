@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from icubwords_lib.compare import REFERENCE_RUNS, compare_runs, json_differences
+from icubwords_lib.compare import compare_runs, json_differences, reference_for, reference_runs, run_settings
 from icubwords_lib.errors import InputError
 from icubwords_lib.training import synthetic_training_set, train_replications
 from icubwords_lib.training_files import save_controllers
@@ -52,6 +52,9 @@ def test_an_unreadable_reference_is_one_line(two_runs, tmp_path):
         compare_runs(two_runs[0], tmp_path)
 
 
-def test_the_committed_reference_runs_exist():
-    for folder in REFERENCE_RUNS.values():
+def test_the_committed_reference_runs_exist_and_are_found_by_their_settings():
+    folders = reference_runs()
+    assert len(folders) >= 2
+    for folder in folders:
         assert (folder / "results.json").is_file() and (folder / "controllers.npz").is_file()
+        assert reference_for(run_settings(folder)) == folder

@@ -400,13 +400,15 @@ def test_a_closed_pipe_ends_quietly():
 
 def test_reproduce_says_what_it_compares_with(tmp_path):
     from icubwords_lib.cli_reproduce import DEFAULT_OUT, comparison_with_reference
-    from icubwords_lib.compare import REFERENCE_RUNS
+    from icubwords_lib.compare import reference_runs, run_settings
+    from icubwords_lib.results import ReproduceSettings
 
     assert "figures" not in str(DEFAULT_OUT[False]) and DEFAULT_OUT[False] != DEFAULT_OUT[True]
-    assert "not compared" in comparison_with_reference(tmp_path, "centroid", quick=True)
-    assert "reference run itself" in comparison_with_reference(REFERENCE_RUNS["base"], "base", quick=False)
+    assert "not compared" in comparison_with_reference(tmp_path, ReproduceSettings().reduced())
+    reference = reference_runs()[-1]
+    assert "reference run itself" in comparison_with_reference(reference, run_settings(reference))
     assert "does not exist" in one_line_of(
-        lambda: comparison_with_reference(tmp_path, "centroid", quick=False)
+        lambda: comparison_with_reference(tmp_path, run_settings(reference))
     )
 
 

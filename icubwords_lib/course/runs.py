@@ -10,7 +10,7 @@ import numpy as np
 from IPython import display as ipython_display
 
 from .. import pipeline
-from ..results import ReproduceSettings, Results, read_results_file
+from ..results import Results, read_results_file
 from ..training import TrainingResult
 from ..training_files import load_controller_list, load_training_set
 from ..world import WorldSettings
@@ -71,8 +71,8 @@ def load_results(quick: bool | None = None) -> CourseRun:
     if quick is None:
         quick = _quick_from_env()
     out = results_dir()
-    world = pipeline.results_world(out)
-    settings = ReproduceSettings.quick_settings(world) if quick else ReproduceSettings(world=world)
+    full = pipeline.results_settings(out)
+    settings = full.reduced() if quick else full
     pipeline.reproduce(out, settings, workers=None, show_progress=False, log=lambda _msg: None)
     results = read_results_file(Results, out / "results.json", "results")
     controllers, training = load_controller_list(out / "controllers.npz")
