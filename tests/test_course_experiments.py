@@ -15,6 +15,7 @@ from icubwords_lib.errors import InputError
 from icubwords_lib.experiments import word_success
 from icubwords_lib.network import init_params
 from icubwords_lib.objects import get_object
+from icubwords_lib.readings import PaperReading
 from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
 from icubwords_lib.training_files import save_controllers
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
@@ -314,11 +315,39 @@ def test_static_cues_touch_and_variant_comparison(tmp_path):
     assert rows["NoLing: hand touched"] == ["50", "%", "0", "%"]
     assert rows["Fig. 7, no roundness, box"] == ["2" * 30, "2" * 30]
     assert rows["Fig. 8, fixed box (paper 3)"] == "3 (all: 90 % label 2) 2 (all: 90 % label 2)".split()
+    assert rows["no-word runs: word input"] == ["feedback", "feedback"]
+    three = course.runs_comparison_text([default.results, loaded, default.results]).splitlines()
+    assert three[0].split()[1:] == ["centroid", "base", "centroid"]
+
+
+def test_sweep_text(tmp_path):
+    run = _course_run(tmp_path)
+    assert "python -m icubwords_lib sweep --out" in course.sweep_text(run)
+    from icubwords_lib.scores import Scores
+    from icubwords_lib.sweep import Cell, SweepResult, SweepSettings
+
+    def cell(reading_id, ling, probes):
+        s = Scores(ling, ling, 1.0, 1 / 3, 2 / 3, probes, {}, 1.0)
+        return Cell(PaperReading.from_id(reading_id), s, (1,), (True,), 0.0, 0.0)
+
+    right = {"rolling-cylinder": (1, 0, 0), "sliding-cylinder": (0, 1, 0), "fixed-box": (0, 0, 1)}
+    wrong = {"rolling-cylinder": (0, 1, 0), "sliding-cylinder": (0, 1, 0), "fixed-box": (0, 1, 0)}
+    cells = (cell("desk-given-noise0-zero", 1.0, wrong), cell("desk-wordless-noise0-zero", 1.0, right))
+    (tmp_path / "sweep").mkdir()
+    (tmp_path / "sweep" / "sweep.json").write_text(json.dumps(SweepResult(SweepSettings(), cells).to_json()))
+    lines = course.sweep_text(run).splitlines()
+    assert lines[1].startswith("desk-wordless-noise0-zero *") and lines[1].split()[-1] == "0.000"
+    assert lines[2].startswith("desk-given-noise0-zero ") and lines[2].split()[-3] == "0.33"  # probes
+    assert lines[-1].startswith("default by the rule of docs/sweep.md: desk-given-noise0-zero;")
 
 
 def test_map_run_and_widget(monkeypatch, controllers):
     run = course.map_run(controllers[0], 90.0, 0.2)
     assert run.trial.object_name == "cylinder-90deg-0.2kg" and run.word is None
+    desk = WorldSettings(fixation="desk")
+    other = course.map_run(controllers[0], 90.0, 0.2, world=desk, word_feedback=False)
+    assert other is not run and not np.array_equal(other.inputs[:, 1:3], run.inputs[:, 1:3])
+    assert np.all(other.inputs[:, 5:8] == 0)  # word input 0 at every cycle
     fig = course.map_view(controllers[0], 90.0, 0.2)
     assert fig._suptitle.get_text().startswith("label ")
     plt.close(fig)

@@ -73,7 +73,9 @@ from .ch04_meaning import (
     map_run,
     map_view,
     meaning_map_text,
+    runs_comparison_text,
     static_cues_text,
+    sweep_text,
     touch_table,
 )
 from .ch05_questions import (
@@ -142,6 +144,8 @@ __all__ = [
     "make_open_loop_widget",
     "map_run",
     "map_view",
+    "runs_comparison_text",
+    "sweep_text",
     "meaning_map_text",
     "open_loop_run",
     "open_loop_view",

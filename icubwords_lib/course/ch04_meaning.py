@@ -9,6 +9,7 @@ from ..analysis import label_name, map_object
 from ..experiments import CONDITIONS
 from ..objects import TRAINING_OBJECTS
 from ..results import MeaningMap, Results
+from ..sweep import load_sweep
 from ..world import DEFAULT_SETTINGS, WorldSettings
 from .ch03_open_loop import open_loop_run, plot_open_loop
 from .display import call_safely, plt, show_and_close, verdict
@@ -79,13 +80,20 @@ def fixation_comparison_text(run: CourseRun, variant: Results | None) -> str:
             f"no variant run found in {run.folder / VARIANT_DIR}; make it with\n"
             f"  python -m icubwords_lib reproduce --fixation base --out {run.folder / VARIANT_DIR}"
         )
+    return runs_comparison_text([run.results, variant])
+
+
+def runs_comparison_text(runs: list[Results]) -> str:
+    """Runs side by side, one column each: reading, training, battery, reach, labels, probes."""
 
     def column(r: Results) -> list[str]:
         eps, conv = r.training.epochs, r.training.converged
         g, m = r.generalization, r.meaning
-        stats = m.probe_statistics
+        stats, w = m.probe_statistics, r.settings.world
         return [
-            r.settings.world.fixation,
+            w.fixation,
+            f"{w.eye_fov_deg:g} deg, {w.eye_width}x{w.eye_height}",
+            r.settings.noling_word,
             f"{r.static_cues.tilt_spread:.3f}",
             f"{int(conv.sum())}/{len(eps)}, {eps.min()}-{eps.max()}",
             *(f"{100 * g.mean(c):.1f} %" for c in CONDITIONS),
@@ -101,6 +109,8 @@ def fixation_comparison_text(run: CourseRun, variant: Results | None) -> str:
 
     names = [
         "fixation",
+        "eye camera",
+        "no-word runs: word input",
         "tilt spread at t = 0",
         "training: fit, epochs",
         "Ling",
@@ -112,9 +122,49 @@ def fixation_comparison_text(run: CourseRun, variant: Results | None) -> str:
         *(f"Fig. 7, no roundness, {n}" for n in TRAINING_OBJECTS),
         *(f"Fig. 8, {n} (paper {v})" for n, v in (("rolling", 1), ("sliding", 2), ("fixed box", 3))),
     ]
-    a, b = column(run.results), column(variant)
-    w = max(len(x) for x in a) + 2
-    return "\n".join(f"{n:<30} {x:<{w}} {y}" for n, x, y in zip(names, a, b, strict=True))
+    columns = [column(r) for r in runs]
+    widths = [max(len(x) for x in c) + 2 for c in columns]
+    return "\n".join(
+        f"{n:<30} " + "".join(f"{c[i]:<{w}}" for c, w in zip(columns, widths, strict=True)).rstrip()
+        for i, n in enumerate(names)
+    )
+
+
+#: The scores :func:`sweep_text` shows, in its column order.
+SWEEP_KEYS = (
+    "ling",
+    "noling",
+    "touch_noling",
+    "named_before_contact",
+    "switch_after_contact",
+    "probe_agreement",
+    "roundness_dip",
+)
+
+
+def sweep_text(run: CourseRun) -> str:
+    """The sweep of readings stored beside the run (``sweep/sweep.json``): every reading's scores, closest
+    to the paper first, and the rule's choice; or how to make it."""
+    path = run.folder / "sweep" / "sweep.json"
+    if not path.is_file():
+        return f"no sweep in {path.parent}; make it with: python -m icubwords_lib sweep --out {path.parent}"
+    data = load_sweep(path)
+    titles = ("Ling", "NoLg", "touch", "named", "switch", "probes", "dip", "dist")
+    head = f"{'reading':<34} " + " ".join(f"{t:>6}" for t in titles)
+    lines = [head]
+    for c in sorted(data["cells"], key=lambda c: c["scores"]["distance"]):
+        s = c["scores"]
+        mark = " *" if c["beyond_paper"] else ""
+        lines.append(
+            f"{c['id'] + mark:<34} " + " ".join(f"{s[k]:6.2f}" for k in SWEEP_KEYS) + f" {s['distance']:6.3f}"
+        )
+    choice = data["choice"]
+    lines += [
+        "(* goes past the paper; the paper's values: 1, 1, 1, 0.33, 0.67, 1, 1, distance 0)",
+        f"default by the rule of docs/sweep.md: {choice.get('default')}; "
+        f"runner-up {choice.get('runner_up')}; closest overall {choice.get('closest_overall')}",
+    ]
+    return "\n".join(lines)
 
 
 def meaning_map_text(result: MeaningMap) -> str:
