@@ -21,7 +21,7 @@ from .recording import (
     save_training_set,
 )
 from .vision import FIXATION_MODES
-from .world import DEFAULT_SETTINGS, WHOLE_VIEW_EYE, WorldSettings, check_offset
+from .world import DEFAULT_SETTINGS, NARROW_EYE, WHOLE_VIEW_EYE, WorldSettings, check_offset
 
 CYCLES_RANGE = f"{MIN_CYCLES} to {MAX_CYCLES:,}"
 
@@ -72,14 +72,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 #: The eye cameras ``simulate --camera`` offers: version 0.2's, and the one that sees every object whole.
-CAMERAS = {
-    "narrow": {
-        "eye_fov_deg": DEFAULT_SETTINGS.eye_fov_deg,
-        "eye_width": DEFAULT_SETTINGS.eye_width,
-        "eye_height": DEFAULT_SETTINGS.eye_height,
-    },
-    "whole": dict(WHOLE_VIEW_EYE),
-}
+CAMERAS = {"whole": dict(WHOLE_VIEW_EYE), "narrow": dict(NARROW_EYE)}
 
 
 def simulated_world(fixation: str | None, camera: str | None) -> WorldSettings:
@@ -136,8 +129,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--camera",
         choices=tuple(CAMERAS),
         default=None,
-        help="the eye camera: narrow (40 deg, 64 x 48, version 0.2) or whole (70 deg, 128 x 96: every "
-        "object whole in view; docs/sweep.md)",
+        help="the eye camera: whole (70 deg, 128 x 96, the default: every object whole in view) or narrow "
+        "(40 deg, 64 x 48, version 0.2's; docs/sweep.md)",
     )
     sim.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     sim.add_argument("--gui", action="store_true", help="show pybullet's GUI window (needs a display)")

@@ -34,10 +34,15 @@ NOISES: tuple[float, ...] = (0.0, 0.1)
 
 @dataclass(frozen=True)
 class PaperReading:
-    """One reading of the paper's protocol (see the module docstring)."""
+    """One reading of the paper's protocol (see the module docstring).
 
-    fixation: str = "desk"
-    noling_word: str = "zero"
+    The defaults are :data:`DEFAULT_READING`, the reading the sweep's rule chose
+    (``docs/sweep.md``): centroid fixation, the net's own word fed back in no-word runs, the
+    six sequences only, no noise.
+    """
+
+    fixation: str = "centroid"
+    noling_word: str = "feedback"
     wordless_training: bool = False
     input_noise: float = 0.0
 
@@ -107,6 +112,12 @@ class PaperReading:
                 f"reading {data!r} must be an object with keys {sorted(cls.__dataclass_fields__)}"
             )
         return cls(**data)
+
+
+#: The default reading: the one closest to the paper's findings among those its text supports, by the
+#: rule of docs/sweep.md applied to the committed sweep (figures/sweep/). The default world and
+#: protocol of the library and of ``reproduce`` are this reading's.
+DEFAULT_READING = PaperReading()
 
 
 def grid(

@@ -33,9 +33,11 @@ fixated points (:data:`FIXATION_MODES`, chosen by ``WorldSettings.fixation``):
   only where the object is, the same for every object standing on the same spot.
 
 The camera's field of view and image size are settings of the world
-(``WorldSettings.eye_fov_deg``, ``eye_width``, ``eye_height``); the defaults
-below are those of version 0.2 (:data:`FOV_DEG`, :data:`IMAGE_WIDTH` x
-:data:`IMAGE_HEIGHT`), in which the 25 cm cylinder does not fit in the image.
+(``WorldSettings.eye_fov_deg``, ``eye_width``, ``eye_height``). The defaults below
+(:data:`FOV_DEG`, :data:`IMAGE_WIDTH` x :data:`IMAGE_HEIGHT`: 70 degrees, 128 x 96) keep
+every object and probe whole in the image before contact; version 0.2's eye (40 degrees,
+64 x 48: :data:`icubwords_lib.world.NARROW_EYE`) cut the 25 cm cylinder at the top and the
+bottom (``docs/sweep.md``).
 """
 
 from __future__ import annotations
@@ -48,9 +50,9 @@ from skimage.measure import find_contours
 from .errors import InputError
 
 #: Eye image size (pixels) and vertical field of view (degrees).
-IMAGE_WIDTH = 64
-IMAGE_HEIGHT = 48
-FOV_DEG = 40.0
+IMAGE_WIDTH = 128
+IMAGE_HEIGHT = 96
+FOV_DEG = 70.0
 NEAR, FAR = 0.02, 3.0
 
 #: Left eye position in the head link frame (m): head frame x = robot's left,
@@ -63,9 +65,11 @@ HEAD_UP = np.array([0.0, 1.0, 0.0])
 FIXATION_GAIN = 0.9
 #: The fixated points the vision routine can use (see the module docstring).
 FIXATION_MODES: tuple[str, ...] = ("centroid", "base", "desk")
-#: Image row (pixels from the top, 0..IMAGE_HEIGHT-1) at which ``"base"`` fixation holds the
-#: silhouette's lowest row: 16.5 rows (14 degrees) below the centre.
+#: Image row, in an image :data:`BASE_ROW_HEIGHT` rows high (pixels from the top), at which ``"base"``
+#: fixation holds the silhouette's lowest row; in an image of another height, the same fraction of it
+#: (at 48 rows and 40 degrees: 16.5 rows, 14 degrees, below the centre).
 BASE_ROW = 40.0
+BASE_ROW_HEIGHT = 48
 #: Angle (degrees) below the optical axis at which ``"desk"`` fixation holds the desk point under
 #: the object: the eye is about 12 cm above the desk and 30 cm from the object, so the desk
 #: point is about 22 degrees below the eye's horizon and the top of the 25 cm cylinder about
@@ -166,7 +170,7 @@ def aim_px(
     """(column, row) at which fixation ``mode`` holds its fixated point (pixels)."""
     mode = check_fixation(mode)
     if mode == "base":
-        row = BASE_ROW * (height / IMAGE_HEIGHT)
+        row = BASE_ROW * height / BASE_ROW_HEIGHT
     elif mode == "desk":
         row = (height - 1) / 2 + focal_px(height, fov_deg) * float(np.tan(np.radians(DESK_BELOW_DEG)))
     else:

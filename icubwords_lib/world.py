@@ -145,11 +145,18 @@ def check_world_settings(s: WorldSettings) -> None:
 
 DEFAULT_SETTINGS = WorldSettings()
 
-#: An eye camera that keeps every object and probe whole in the image before contact (the default
-#: 40-degree, 64 x 48 camera of version 0.2 cuts the 25 cm cylinder at the top and the bottom):
-#: 70 degrees, 128 x 96 pixels. Measured with desk fixation (docs/sweep.md): pre-contact roundness
-#: sphere 0.896, box 0.762, cylinder 0.377; 60 degrees cuts the rolling cylinder.
-WHOLE_VIEW_EYE: dict[str, float | int] = {"eye_fov_deg": 70.0, "eye_width": 128, "eye_height": 96}
+#: The default eye camera, which keeps every object and probe whole in the image before contact:
+#: 70 degrees, 128 x 96 pixels (:mod:`icubwords_lib.vision`). Measured with desk fixation
+#: (docs/sweep.md): pre-contact roundness sphere 0.896, box 0.762, cylinder 0.377; 60 degrees cuts
+#: the rolling cylinder.
+WHOLE_VIEW_EYE: dict[str, float | int] = {
+    "eye_fov_deg": vision.FOV_DEG,
+    "eye_width": vision.IMAGE_WIDTH,
+    "eye_height": vision.IMAGE_HEIGHT,
+}
+#: Version 0.2's eye camera, 40 degrees, 64 x 48 pixels: it cuts the 25 cm cylinder at the top and
+#: the bottom (the committed runs in figures/v0.2-narrow-eye/ and figures/base-fixation/ used it).
+NARROW_EYE: dict[str, float | int] = {"eye_fov_deg": 40.0, "eye_width": 64, "eye_height": 48}
 
 
 @dataclass

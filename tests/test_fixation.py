@@ -9,7 +9,7 @@ from icubwords_lib import vision
 from icubwords_lib.errors import InputError
 from icubwords_lib.objects import OBJECT_NAMES, TRAINING_OBJECTS
 from icubwords_lib.recording import run_trial
-from icubwords_lib.world import WHOLE_VIEW_EYE, WorldSettings
+from icubwords_lib.world import NARROW_EYE, WHOLE_VIEW_EYE, WorldSettings
 
 DESK = WorldSettings(fixation="desk", **WHOLE_VIEW_EYE)
 #: Measured median pre-contact roundness with DESK (docs/sweep.md): the numbers the docs quote.
@@ -51,7 +51,7 @@ def test_every_object_and_probe_is_whole_in_view_before_contact(desk_trials):
 
 
 def test_the_narrow_camera_of_version_0_2_cuts_the_cylinder():
-    trial = run_trial("cylinder", cycles=2, settings=WorldSettings(fixation="desk"))
+    trial = run_trial("cylinder", cycles=2, settings=WorldSettings(fixation="desk", **NARROW_EYE))
     assert not trial.object_whole.any()
 
 

@@ -10,7 +10,7 @@ from icubwords_lib import robot, vision
 from icubwords_lib.errors import InputError
 from icubwords_lib.objects import get_object
 from icubwords_lib.recording import run_trial, scripted_targets
-from icubwords_lib.world import World, WorldSettings, p
+from icubwords_lib.world import NARROW_EYE, World, WorldSettings, p
 
 
 def rolling_ratio(trial) -> np.ndarray:
@@ -170,16 +170,22 @@ def test_base_fixation_holds_the_lowest_silhouette_row_at_base_row():
         w.reset()
         frame = w.eye_frame()
     rows = np.nonzero(frame.mask)[0]
-    assert abs(rows.max() - vision.BASE_ROW) <= 1.0
+    assert abs(rows.max() - vision.aim_px("base")[1]) <= 1.0
     assert frame.base_px == (pytest.approx(frame.centroid_px[0]), float(rows.max()))
-    assert rows.min() == 0  # the 25 cm cylinder reaches the top of the image, as with centroid fixation
+    assert rows.min() > 0  # the default eye sees the whole 25 cm cylinder
+    with World("cylinder", settings=WorldSettings(fixation="base", **NARROW_EYE)) as w:
+        w.reset()
+        frame = w.eye_frame()
+    rows = np.nonzero(frame.mask)[0]
+    assert abs(rows.max() - vision.BASE_ROW) <= 1.0  # row 40 of 48
+    assert rows.min() == 0  # version 0.2's narrow eye: the cylinder reaches the top of the image
 
 
 def test_angular_error_aims_at_a_pixel():
     centre = ((vision.IMAGE_WIDTH - 1) / 2, (vision.IMAGE_HEIGHT - 1) / 2)
     assert vision.angular_error(centre) == (0.0, 0.0)
     assert vision.angular_error((10.0, 40.0), aim=(10.0, 40.0)) == pytest.approx((0.0, 0.0))
-    pan, tilt = vision.angular_error((centre[0], vision.BASE_ROW + 5), aim=vision.aim_px("base"))
+    pan, tilt = vision.angular_error((centre[0], vision.aim_px("base")[1] + 5), aim=vision.aim_px("base"))
     assert pan == pytest.approx(0.0) and tilt < 0  # below the aim point: look down
     f = vision.focal_px()
     assert vision.angular_error((centre[0] - f, centre[1])) == pytest.approx((np.pi / 4, 0.0))
@@ -190,9 +196,15 @@ def test_bad_fixation_mode():
         WorldSettings(fixation="eyes")
 
 
-@pytest.mark.parametrize("name, paper", [("sphere", 0.87), ("box", 0.71), ("cylinder", 0.43)])
+@pytest.mark.parametrize("name, paper", [("sphere", 0.87), ("box", 0.71)])
 def test_roundness_matches_the_paper(trials, name, paper):
     assert abs(trials[name].sensors[0, 4] - paper) <= 0.05
+
+
+def test_the_whole_cylinder_is_less_round_than_the_paper_says(trials):
+    # a whole 25:4 silhouette has circularity 0.37 (docs/sweep.md): 0.43 +- 0.05 cannot be met
+    assert trials["cylinder"].object_whole[0]
+    assert trials["cylinder"].sensors[0, 4] == pytest.approx(0.379, abs=0.01)
 
 
 def test_roundness_measure_on_ideal_masks():
