@@ -4,8 +4,9 @@ A simulated iCub (pybullet) learns what "action words" mean by pushing objects.
 The pipeline, module by module:
 
 world (``robot``, ``objects``, ``vision``, ``world``) -> recording (``recording``)
--> network/BPTT (``network``, ``bptt``, ``training``) -> experiments
--> analysis -> plots.
+-> network/BPTT (``network``, ``bptt``, ``bptt_batched``, ``training``, ``training_files``)
+-> experiments -> analysis -> plots; ``pipeline`` runs them as stages, ``results`` holds
+what they found and ``report`` sets it next to the paper (README.md, "Architecture").
 """
 
 __version__ = "0.2.0"

@@ -14,15 +14,17 @@ from pathlib import Path
 
 import numpy as np
 
+from .bptt import NORMALISATIONS
 from .cli_args import nonneg_float, nonneg_int, positive_float, positive_int
 from .errors import InputError
 from .fileio import ensure_writable_dir
+from .tables import text_table
+from .training import TrainingSettings, train_replications
+from .training_files import load_training_set, save_controllers
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``train`` command."""
-    from .bptt import NORMALISATIONS
-
     p = subparsers.add_parser(
         "train",
         help="train controllers (BPTT, closed loop) on a training set",
@@ -80,9 +82,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Train, save, plot and print the summary; return 0."""
-    from .plots_training import plot_figure5
-    from .training import TrainingSettings, train_replications
-    from .training_files import load_training_set, save_controllers
+    from .plots_training import plot_figure5  # matplotlib only when needed
 
     s_star = load_training_set(args.data)
     out = ensure_writable_dir(args.out)
@@ -129,12 +129,13 @@ def run(args: argparse.Namespace) -> int:
     ctrl = Path(out) / "controllers.npz"
     save_controllers(ctrl, result)
     fig = plot_figure5(result, Path(out) / "fig5_training.png")
-    print(f"{'rep':>3} {'epochs':>7} {'conv':>5} {'E':>10} {'SSE':>10} {'MSE':>10} {'max|err|':>9}")
-    for row in result.summary_rows():
-        print(
-            f"{row.index:>3} {row.epochs:>7} {'yes' if row.converged else 'no':>5} "
-            f"{row.E:>10.3g} {row.sse:>10.3g} {row.mse:>10.3g} {row.max_abs_error:>9.3g}"
-        )
+    columns = [("rep", ">3"), ("epochs", ">8"), ("conv", ">6")]
+    columns += [("E", ">11.3g"), ("SSE", ">11.3g"), ("MSE", ">11.3g"), ("max|err|", ">10.3g")]
+    rows = [
+        [r.index, r.epochs, "yes" if r.converged else "no", r.E, r.sse, r.mse, r.max_abs_error]
+        for r in result.summary_rows()
+    ]
+    print(text_table(columns, rows))
     print(f"wrote {ctrl} and {fig}")
     return 0
 

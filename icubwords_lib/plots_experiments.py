@@ -10,6 +10,7 @@ from matplotlib.colors import ListedColormap
 
 from .plots_world import plt, save_figure
 from .results import Generalization, MeaningMap, ProbeCounts
+from .tables import text_table
 
 WORD_COLOURS = ("tab:red", "tab:blue", "tab:green")
 WORD_LABELS = ("linguistic_output_1", "linguistic_output_2", "linguistic_output_3")
@@ -80,13 +81,20 @@ def figure6_of(gen: Generalization, path: str | Path | None = None, quick: bool 
 def battery_table(gen: Generalization, epochs: Sequence[int] | None = None) -> str:
     """Success (%) per replication and condition as text, mean and sd, with epochs to threshold when known."""
     conds = list(gen.rates)
-    rows = [[f"{100 * gen.rates[c][r]:9.0f}%" for c in conds] for r in range(len(gen.rates[conds[0]]))]
-    lines = ["rep " + "".join(f"{c:>10s}" for c in conds) + ("   epochs" if epochs is not None else "")]
-    for r, row in enumerate(rows):
-        lines.append(f"{r:3d} " + "".join(row) + (f" {int(epochs[r]):8d}" if epochs is not None else ""))
-    lines.append("mean" + "".join(f"{100 * np.mean(gen.rates[c]):9.1f}%" for c in conds))
-    lines.append(" sd " + "".join(f"{100 * np.std(gen.rates[c]):9.1f}%" for c in conds))
-    return "\n".join(lines)
+    columns = (
+        [("rep", "<4")] + [(c, ">10") for c in conds] + ([("epochs", ">9d")] if epochs is not None else [])
+    )
+    rows: list[list[object]] = []
+    for r in range(len(gen.rates[conds[0]])):
+        rows.append([f"{r:3d} ", *(f"{100 * gen.rates[c][r]:.0f}%" for c in conds)])
+        if epochs is not None:
+            rows[-1].append(int(epochs[r]))
+    for name, stat in (("mean", np.mean), (" sd ", np.std)):
+        rows.append(
+            [name, *(f"{100 * stat(gen.rates[c]):.1f}%" for c in conds)]
+            + ([""] if epochs is not None else [])
+        )
+    return text_table(columns, rows)
 
 
 def plot_word_outputs(run, ax: plt.Axes, title: str) -> plt.Axes:
@@ -177,8 +185,11 @@ def hidden_figure(result: Mapping, path=None) -> plt.Figure:
 
 def probe_table_text(stats: Mapping[str, ProbeCounts]) -> str:
     """The all-controller probe statistics as a plain-text table."""
-    lines = [f"{'probe':18s} {'label 1':>8s} {'label 2':>8s} {'label 3':>8s}  majority"]
-    for name, s in stats.items():
-        r = s.rates
-        lines.append(f"{name:18s} {r[0]:8.0%} {r[1]:8.0%} {r[2]:8.0%}  label {s.majority_label}")
-    return "\n".join(lines)
+    columns = [
+        ("probe", "<18"),
+        ("label 1", ">9.0%"),
+        ("label 2", ">9.0%"),
+        ("label 3", ">9.0%"),
+        ("  majority", "<10"),
+    ]
+    return text_table(columns, [[name, *s.rates, f"  label {s.majority_label}"] for name, s in stats.items()])

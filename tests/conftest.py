@@ -8,6 +8,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 import pytest  # noqa: E402
 
+from icubwords_lib import pipeline  # noqa: E402
 from icubwords_lib.cli import main  # noqa: E402
 from icubwords_lib.objects import OBJECT_NAMES  # noqa: E402
 from icubwords_lib.recording import run_trial  # noqa: E402
@@ -26,3 +27,14 @@ def run_main(capsys, args: list[str]) -> tuple[int, list[str]]:
     except SystemExit as exc:  # argparse errors
         code = exc.code
     return int(code), capsys.readouterr().err.strip().splitlines()
+
+
+#: A tiny reproduction: 2 controllers of 30 epochs, 1 trial per condition, 1 probe trial.
+TINY = pipeline.ReproduceSettings(replications=2, trials=1, probe_trials=1, max_epochs=30, quick=True)
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory):
+    """The tiny reproduction, run once per session: (its folder, its Results). Do not write into it."""
+    out = tmp_path_factory.mktemp("tiny-run")
+    return out, pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=lambda s: None)

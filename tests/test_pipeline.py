@@ -3,32 +3,25 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from conftest import TINY
 from factories import make_results
 
 from icubwords_lib import analysis, pipeline, report
-from icubwords_lib.pipeline import ReproduceSettings, Stages
+from icubwords_lib.pipeline import Stages
 from icubwords_lib.plots_experiments import figure6
 from icubwords_lib.results import Results
-
-TINY = ReproduceSettings(replications=2, trials=1, probe_trials=1, max_epochs=30, quick=True)
 
 
 def strip_timings(path) -> dict:
     data = json.loads(path.read_text())
     data.pop("timings")
     return data
-
-
-@pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("run")
-    results = pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=lambda s: None)
-    return out, results
 
 
 def test_pipeline_writes_everything(tiny_run):
@@ -72,7 +65,12 @@ def test_second_run_reuses_and_gives_identical_results(tiny_run):
 
 
 def test_interrupted_run_resumes_with_the_same_results(tiny_run, tmp_path, monkeypatch):
+    """A copy of the tiny run whose meaning stage was interrupted: only that stage is redone."""
     reference = strip_timings(tiny_run[0] / "results.json")
+    folder = tmp_path / "run"
+    shutil.copytree(tiny_run[0], folder)
+    for name in ("results.json", "probes.json", ".stage-meaning.json"):
+        (folder / name).unlink()
     real = pipeline.meaning_stage
 
     def interrupted(*args, **kwargs):
@@ -80,15 +78,16 @@ def test_interrupted_run_resumes_with_the_same_results(tiny_run, tmp_path, monke
 
     monkeypatch.setattr(pipeline, "meaning_stage", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        pipeline.reproduce(tmp_path, TINY, workers=1, show_progress=False, log=lambda s: None)
-    assert not (tmp_path / "results.json").exists() and not (tmp_path / ".stage-meaning.json").exists()
+        pipeline.reproduce(folder, TINY, workers=1, show_progress=False, log=lambda s: None)
+    assert not (folder / "results.json").exists() and not (folder / ".stage-meaning.json").exists()
     monkeypatch.setattr(pipeline, "meaning_stage", real)
     messages = []
-    pipeline.reproduce(tmp_path, TINY, workers=1, show_progress=False, log=messages.append)
-    assert any("[train] up to date" in m for m in messages) and any(
-        "[meaning] running" in m for m in messages
-    )
-    assert strip_timings(tmp_path / "results.json") == reference
+    pipeline.reproduce(folder, TINY, workers=1, show_progress=False, log=messages.append)
+    assert [m for m in messages if "up to date" in m] == [
+        f"[{s}] up to date, reused" for s in ("record", "train", "test")
+    ]
+    assert any("[meaning] running" in m for m in messages)
+    assert strip_timings(folder / "results.json") == reference
 
 
 def test_stage_key_change_and_force(tmp_path):

@@ -10,7 +10,7 @@ from .. import plots_world
 from ..objects import TRAINING_OBJECTS
 from ..recording import N_CYCLES, Trial, run_trial
 from ..world import SENSOR_NAMES
-from .display import FRAME_SIZE, plt, verdict
+from .display import FRAME_SIZE, plt, text_table, verdict
 
 TOUCH = SENSOR_NAMES.index("touch")
 
@@ -42,16 +42,18 @@ def summarise(trial: Trial) -> dict:
 
 def summary_table(trials: Sequence[Trial]) -> str:
     """A plain-text table of :func:`summarise` for each trial (one line per object)."""
-    lines = [
-        f"{'object':<10}{'first contact (s)':>18}{'touch readings':>16}{'moved (m)':>11}{'shoulder':>10}"
+    columns = [
+        ("object", "<10"),
+        ("first contact (s)", ">18"),
+        ("touch readings", ">16d"),
+        ("moved (m)", ">11.3f"),
+        ("shoulder", ">10.3f"),
     ]
-    for trial in trials:
-        s = summarise(trial)
+    rows = []
+    for s in map(summarise, trials):
         fc = "never" if s["first_contact_s"] is None else f"{s['first_contact_s']:.1f}"
-        lines.append(
-            f"{s['object']:<10}{fc:>18}{s['touch_readings']:>16d}{s['moved_m']:>11.3f}{s['final_shoulder']:>10.3f}"
-        )
-    return "\n".join(lines)
+        rows.append([s["object"], fc, s["touch_readings"], s["moved_m"], s["final_shoulder"]])
+    return text_table(columns, rows)
 
 
 def plot_displacement(trials: Sequence[Trial]) -> plt.Figure:

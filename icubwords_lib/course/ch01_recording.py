@@ -14,7 +14,7 @@ from ..objects import OBJECT_NAMES
 from ..recording import N_CYCLES, Trial, run_trial, scripted_targets
 from ..world import DEFAULT_SETTINGS, World
 from .ch00_question import show_cycle, touch_cycles
-from .display import FRAME_SIZE, plt, verdict
+from .display import FRAME_SIZE, plt, text_table, verdict
 
 
 def plot_reach(cycles: int = N_CYCLES) -> plt.Figure:
@@ -87,10 +87,11 @@ def plot_fixation(traces: dict[str, tuple[np.ndarray, np.ndarray]]) -> plt.Figur
 
 def roundness_report(trials: Sequence[Trial]) -> str:
     """Plain-text table: roundness at t = 0 measured here and in the paper, per object."""
-    lines = [f"{'object':<10}{'measured':>10}{'paper':>8}"]
-    for name, measured, paper in plots_world.roundness_table(trials):
-        lines.append(f"{name:<10}{measured:>10.3f}{'' if paper is None else f'{paper:.2f}':>8}")
-    return "\n".join(lines)
+    rows = [
+        [name, measured, "" if paper is None else f"{paper:.2f}"]
+        for name, measured, paper in plots_world.roundness_table(trials)
+    ]
+    return text_table([("object", "<10"), ("measured", ">10.3f"), ("paper", ">8")], rows)
 
 
 @lru_cache(maxsize=8)

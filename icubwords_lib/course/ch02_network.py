@@ -10,7 +10,7 @@ from ..bptt import ClosedLoopSpec, forward_closed_loop
 from ..network import PARAM_SHAPES
 from ..results import Results
 from ..training import Replication
-from .display import call_safely, verdict
+from .display import call_safely, text_table, verdict
 
 
 def count_parameters(params: dict[str, np.ndarray]) -> int:
@@ -20,34 +20,39 @@ def count_parameters(params: dict[str, np.ndarray]) -> int:
 
 def parameter_table(params: dict[str, np.ndarray]) -> str:
     """Name, shape and size of each parameter array of one controller, and the total."""
-    lines = [f"{'parameter':<10}{'shape':>10}{'size':>6}"]
-    for name, v in params.items():
-        lines.append(f"{name:<10}{str(tuple(np.shape(v))):>10}{np.size(v):>6d}")
-    lines.append(f"{'total':<10}{'':>10}{count_parameters(params):>6d}")
-    return "\n".join(lines)
+    rows = [[name, str(tuple(np.shape(v))), int(np.size(v))] for name, v in params.items()]
+    rows.append(["total", "", count_parameters(params)])
+    return text_table([("parameter", "<10"), ("shape", ">10"), ("size", ">6d")], rows)
 
 
 def training_log(result, every: int = 2000, replication: int = 0) -> str:
     """E, SSE and max |y* - y| of one replication every ``every`` epochs, from the recorded curves."""
     ep = np.asarray(result.curve_epochs)
     keep = (ep % every == 0) | (ep == ep[-1])
-    lines = [f"{'epoch':>7}{'E':>12}{'SSE':>10}{'max err':>9}"]
-    for k in np.flatnonzero(keep):
-        lines.append(
-            f"{int(ep[k]):>7d}{result.curve_E[k, replication]:>12.3e}"
-            f"{result.curve_sse[k, replication]:>10.3f}{result.curve_max_abs[k, replication]:>9.3f}"
-        )
-    return "\n".join(lines)
+    r = replication
+    rows = [
+        [int(ep[k]), result.curve_E[k, r], result.curve_sse[k, r], result.curve_max_abs[k, r]]
+        for k in np.flatnonzero(keep)
+    ]
+    return text_table([("epoch", ">7d"), ("E", ">12.3e"), ("SSE", ">10.3f"), ("max err", ">9.3f")], rows)
 
 
 def _fit_rows(rows: Sequence[Replication]) -> str:
-    lines = [f"{'rep':>3}{'epochs':>8}{'converged':>11}{'E':>12}{'SSE':>10}{'max err':>9}{'fits':>6}"]
-    for r in rows:
-        lines.append(
-            f"{r.index:>3d}{r.epochs:>8d}{'yes' if r.converged else 'no':>11}"
-            f"{r.E:>12.3e}{r.sse:>10.3f}{r.max_abs_error:>9.3f}{'yes' if r.fits() else 'no':>6}"
-        )
-    return "\n".join(lines)
+    columns = [
+        ("rep", ">3d"),
+        ("epochs", ">8d"),
+        ("converged", ">11"),
+        ("E", ">12.3e"),
+        ("SSE", ">10.3f"),
+        ("max err", ">9.3f"),
+        ("fits", ">6"),
+    ]
+    yes_no = {True: "yes", False: "no"}
+    cells = [
+        [r.index, r.epochs, yes_no[bool(r.converged)], r.E, r.sse, r.max_abs_error, yes_no[r.fits()]]
+        for r in rows
+    ]
+    return text_table(columns, cells)
 
 
 def fit_table(result) -> str:

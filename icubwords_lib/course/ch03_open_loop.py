@@ -19,7 +19,7 @@ from ..experiments import (
 from ..objects import OBJECT_NAMES, get_object
 from ..plots_experiments import plot_word_outputs
 from ..results import Results
-from .display import call_safely, plt, show_and_close, verdict
+from .display import call_safely, plt, show_and_close, text_table, verdict
 
 _RUN_CACHE: dict[tuple, object] = {}
 
@@ -72,12 +72,10 @@ def success_report(run, correct_word: int, tolerance: float = 0.1) -> str:
     """The success test on one run: word outputs at the last cycle next to the desired one-hot word."""
     final = run.word_outputs[-1]
     desired = np.eye(3)[correct_word]
-    lines = [f"{'unit':<8}{'output':>8}{'desired':>9}{'|diff|':>8}"]
-    for i in range(3):
-        lines.append(f"word{i + 1:<4}{final[i]:>8.3f}{desired[i]:>9.0f}{abs(final[i] - desired[i]):>8.3f}")
+    columns = [("unit", "<8"), ("output", ">8.3f"), ("desired", ">9.0f"), ("|diff|", ">8.3f")]
+    rows = [[f"word{i + 1}", final[i], desired[i], abs(final[i] - desired[i])] for i in range(3)]
     ok = run.success(correct_word, tolerance)
-    lines.append(f"label {run.label}; success (every |diff| <= {tolerance:g}): {ok}")
-    return "\n".join(lines)
+    return text_table(columns, rows) + f"\nlabel {run.label}; success (every |diff| <= {tolerance:g}): {ok}"
 
 
 def conditions_table(condition: str, controller: int = 0, n: int = 6, test=None) -> str:
@@ -94,12 +92,14 @@ def conditions_table(condition: str, controller: int = 0, n: int = 6, test=None)
 def replication_table(results: Results) -> str:
     """Success (%) per replication and condition, with the epochs of training."""
     g = results.generalization.rates
-    lines = [f"{'rep':>3}{'epochs':>8}" + "".join(f"{c:>10}" for c in CONDITIONS)]
-    for r, rep in enumerate(results.training.replications):
-        lines.append(f"{r:>3}{rep.epochs:>8d}" + "".join(f"{100 * g[c][r]:>9.0f}%" for c in CONDITIONS))
-    lines.append(f"{'mean':>11}" + "".join(f"{100 * np.mean(g[c]):>9.1f}%" for c in CONDITIONS))
-    lines.append(f"{'sd':>11}" + "".join(f"{100 * np.std(g[c]):>9.1f}%" for c in CONDITIONS))
-    return "\n".join(lines)
+    columns = [("rep", ">3"), ("epochs", ">8d")] + [(c, ">10") for c in CONDITIONS]
+    rows = [
+        [r, rep.epochs, *(f"{100 * g[c][r]:.0f}%" for c in CONDITIONS)]
+        for r, rep in enumerate(results.training.replications)
+    ]
+    rows.append(["", "mean", *(f"{100 * np.mean(g[c]):.1f}%" for c in CONDITIONS)])
+    rows.append(["", "sd", *(f"{100 * np.std(g[c]):.1f}%" for c in CONDITIONS)])
+    return text_table(columns, rows)
 
 
 def speed_vs_success(results: Results, condition: str = "position") -> str:

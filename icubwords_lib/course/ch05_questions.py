@@ -16,7 +16,7 @@ from ..training import (
 )
 from .ch00_question import summarise
 from .ch03_open_loop import open_loop_run
-from .display import call_safely, verdict
+from .display import call_safely, text_table, verdict
 
 
 def zero_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
@@ -60,14 +60,12 @@ def train_variant(
 def unit_errors(result: TrainingResult, training_set: np.ndarray) -> str:
     """Largest |y* - y| of each output unit, per replication, in the closed loop it was trained in."""
 
-    lines = ["rep " + "".join(f"{n[:9]:>10}" for n in UNIT_NAMES)]
+    loop = result.settings.closed_loop()
+    rows = []
     for r in range(result.n_replications):
-        fwd = forward_closed_loop(
-            unstack_params(result.params, r), training_set, result.settings.closed_loop()
-        )
-        err = np.abs(fwd["target"] - fwd["y"]).max(axis=(0, 1))
-        lines.append(f"{r:>3} " + "".join(f"{e:>10.3f}" for e in err))
-    return "\n".join(lines)
+        fwd = forward_closed_loop(unstack_params(result.params, r), training_set, loop)
+        rows.append([f"{r:>3}", *np.abs(fwd["target"] - fwd["y"]).max(axis=(0, 1))])
+    return text_table([("rep", "<4")] + [(n[:9], ">10.3f") for n in UNIT_NAMES], rows)
 
 
 def try_object(params: dict[str, np.ndarray], spec, word_on: bool = False) -> str:

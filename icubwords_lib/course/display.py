@@ -7,7 +7,7 @@ False, so a notebook with a blank answer still runs from top to bottom.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable
 
 import matplotlib
 
@@ -16,34 +16,12 @@ if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.b
 import matplotlib.pyplot as plt  # noqa: E402
 from IPython import display as ipython_display  # noqa: E402
 
+from ..tables import text_table  # noqa: E402
+
 __all__ = ["FRAME_SIZE", "call_safely", "plt", "show_and_close", "text_table", "verdict"]
 
 #: Picture size (width, height) in pixels of the viewer frames the notebooks record.
 FRAME_SIZE: tuple[int, int] = (240, 180)
-
-
-def text_table(columns: Sequence[tuple[str, str]], rows: Iterable[Sequence[object]]) -> str:
-    """A plain-text table: one line of headers, then one line per row.
-
-    ``columns``: (header, format) per column, the format as in an f-string, e.g. ``">8d"``
-    or ``"<10"``; the header is aligned and padded as the format's alignment and width say.
-    A cell that is a string is only aligned and padded (its format's type is dropped).
-    """
-
-    def spec(fmt: str) -> str:  # "<10" or ">8.3f" -> the alignment and width only
-        head = fmt.rstrip("0123456789.,_bcdeEfFgGnosxX%")
-        rest = fmt[len(head) :]
-        width = rest.split(".")[0].rstrip("bcdeEfFgGnosxX%")
-        return head + width
-
-    lines = ["".join(f"{h:{spec(f)}}" for h, f in columns)]
-    for row in rows:
-        cells = (
-            f"{v:{spec(f)}}" if isinstance(v, str) else f"{v:{f}}"
-            for (_, f), v in zip(columns, row, strict=True)
-        )
-        lines.append("".join(cells))
-    return "\n".join(lines)
 
 
 def verdict(ok: bool, right: str, hint: str) -> bool:
