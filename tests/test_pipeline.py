@@ -15,7 +15,7 @@ from factories import make_results
 from icubwords_lib import analysis, pipeline, report
 from icubwords_lib.pipeline import Stages
 from icubwords_lib.plots_experiments import figure6
-from icubwords_lib.results import Results
+from icubwords_lib.results import Meaning, Results
 
 
 def strip_timings(path) -> dict:
@@ -43,16 +43,17 @@ def test_pipeline_writes_everything(tiny_run):
         "fig_hidden_pca.png",
     ):
         assert (out / name).exists(), name
-    r = json.loads((out / "results.json").read_text())
-    assert r["quick"] is True and "QUICK" in (out / "REPRODUCTION.md").read_text()
-    assert len(r["training"]["replications"]) == 2
-    assert {"epochs", "converged"} <= set(r["training"]["replications"][0])
-    assert all(len(r["generalization"][c]) == 2 for c in ("ling", "noling", "position", "size"))
-    assert r["analysis_controller"] in (0, 1)
+    r = Results.from_json(json.loads((out / "results.json").read_text()))
+    assert r == results  # the file holds what reproduce returned
+    assert r.quick is True and "QUICK" in (out / "REPRODUCTION.md").read_text()
+    assert [rep.index for rep in r.training.replications] == [0, 1]
+    assert all(len(r.generalization.rates[c]) == 2 for c in ("ling", "noling", "position", "size"))
+    assert r.meaning.analysis_controller in (0, 1)
+    assert Meaning.from_json(json.loads((out / "probes.json").read_text())) == r.meaning
     for probe in ("rolling-cylinder", "sliding-cylinder", "fixed-box"):
-        assert r["probes"][probe]["label"] in (1, 2, 3)
-        assert probe in r["probe_statistics"]
-    assert set(r["timings"]) >= {"record", "train", "test", "meaning", "total"}
+        assert r.meaning.probes[probe].label in (1, 2, 3)
+        assert sum(r.meaning.probe_statistics[probe].counts) == 2  # 1 trial x 2 controllers
+    assert set(r.timings) >= {"record", "train", "test", "meaning", "total"}
 
 
 def test_second_run_reuses_and_gives_identical_results(tiny_run):
