@@ -82,11 +82,18 @@ def conditions_table(condition: str, controller: int = 0, n: int = 6, test=None)
     """Object, offset (mm) and scale of the first ``n`` trials of a battery condition for one controller."""
 
     test = test or BatterySettings()
-    lines = [f"{'trial':>5}  {'object':<9}{'dx (mm)':>9}{'dy (mm)':>9}{'scale':>7}"]
+    rows = []
     for i in range(n):
         name, (dx, dy), scale = trial_conditions(condition, controller, i, test)
-        lines.append(f"{i:>5}  {name:<9}{1000 * dx:>9.1f}{1000 * dy:>9.1f}{scale:>7.3f}")
-    return "\n".join(lines)
+        rows.append([i, f"  {name}", 1000 * dx, 1000 * dy, scale])
+    columns = [
+        ("trial", ">5"),
+        ("  object", "<11"),
+        ("dx (mm)", ">9.1f"),
+        ("dy (mm)", ">9.1f"),
+        ("scale", ">7.3f"),
+    ]
+    return text_table(columns, rows)
 
 
 def replication_table(results: Results) -> str:

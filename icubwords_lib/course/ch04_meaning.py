@@ -10,7 +10,7 @@ from ..experiments import CONDITIONS
 from ..objects import TRAINING_OBJECTS
 from ..results import MeaningMap, Results
 from .ch03_open_loop import open_loop_run, plot_open_loop
-from .display import call_safely, plt, show_and_close, verdict
+from .display import call_safely, plt, show_and_close, text_table, verdict
 from .runs import VARIANT_DIR, CourseRun
 
 
@@ -44,11 +44,14 @@ def hidden_report(results: Results) -> str:
 def static_cues_text(results: Results) -> str:
     """What tells the training objects apart at t = 0, before the arm moves: neck tilt and roundness."""
     cues, fixation = results.static_cues, results.settings.world.fixation
-    lines = [f"{'object':<9} {'neck tilt':>9} {'roundness':>9}   (t = 0, {fixation} fixation)"]
-    for name in TRAINING_OBJECTS:
-        lines.append(f"{name:<9} {cues.neck_tilt[name]:9.3f} {cues.roundness[name]:9.3f}")
-    lines.append(f"spread of the tilt (max - min): {cues.tilt_spread:.3f}")
-    return "\n".join(lines)
+    columns = [
+        ("object", "<9"),
+        ("neck tilt", ">10.3f"),
+        ("roundness", ">10.3f"),
+        (f"   (t = 0, {fixation} fixation)", "<"),
+    ]
+    rows = [[name, cues.neck_tilt[name], cues.roundness[name], ""] for name in TRAINING_OBJECTS]
+    return text_table(columns, rows) + f"\nspread of the tilt (max - min): {cues.tilt_spread:.3f}"
 
 
 def touch_table(results: Results) -> str:
@@ -58,17 +61,21 @@ def touch_table(results: Results) -> str:
     """
     g = results.generalization
     a = results.meaning.analysis_controller
-    lines = [
-        f"{'condition':<9} {'all':>5} " + " ".join(f"{n:>9}" for n in TRAINING_OBJECTS) + f"   controller {a}"
-    ]
+    columns = [("condition", "<9"), ("all", ">6")] + [(n, ">10") for n in TRAINING_OBJECTS]
+    columns.append((f"   controller {a}", "<"))
+    rows = []
     for c, rates in g.touched.items():
         by = g.touched_by_object[c]
-        row = f"{c:<9} {100 * np.mean(rates):4.0f}% " + " ".join(
-            f"{100 * np.mean(by[n]):8.0f}%" for n in TRAINING_OBJECTS
+        own = "   " + " ".join(f"{n} {100 * by[n][a]:.0f}%" for n in TRAINING_OBJECTS)
+        rows.append(
+            [
+                c,
+                f"{100 * np.mean(rates):.0f}%",
+                *(f"{100 * np.mean(by[n]):.0f}%" for n in TRAINING_OBJECTS),
+                own,
+            ]
         )
-        row += "   " + " ".join(f"{n} {100 * by[n][a]:.0f}%" for n in TRAINING_OBJECTS)
-        lines.append(row)
-    return "\n".join(lines)
+    return text_table(columns, rows)
 
 
 def fixation_comparison_text(run: CourseRun, variant: Results | None) -> str:
