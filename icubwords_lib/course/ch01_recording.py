@@ -123,7 +123,7 @@ def _explorer_callback(object_name: str, dx: float, dy: float, scale: float, k: 
     plt.close(fig)
 
 
-def make_explorer():
+def make_explorer() -> widgets.VBox:
     """An ipywidgets panel: object, offset (m), scale, and a Play button / slider over the cycles.
 
     Changing the object, offset or scale runs one new trial with pictures (a few seconds);

@@ -9,7 +9,7 @@ import numpy as np
 from ..bptt import ClosedLoopSpec, forward_closed_loop
 from ..network import PARAM_SHAPES
 from ..results import Results
-from ..training import Replication
+from ..training import Replication, TrainingResult
 from .display import call_safely, text_table, verdict
 
 
@@ -25,7 +25,7 @@ def parameter_table(params: dict[str, np.ndarray]) -> str:
     return text_table([("parameter", "<10"), ("shape", ">10"), ("size", ">6d")], rows)
 
 
-def training_log(result, every: int = 2000, replication: int = 0) -> str:
+def training_log(result: TrainingResult, every: int = 2000, replication: int = 0) -> str:
     """E, SSE and max |y* - y| of one replication every ``every`` epochs, from the recorded curves."""
     ep = np.asarray(result.curve_epochs)
     keep = (ep % every == 0) | (ep == ep[-1])
@@ -55,7 +55,7 @@ def _fit_rows(rows: Sequence[Replication]) -> str:
     return text_table(columns, cells)
 
 
-def fit_table(result) -> str:
+def fit_table(result: TrainingResult) -> str:
     """Per-replication epochs, converged, E, SSE, max error and whether every output is within 0.1."""
     return _fit_rows(result.summary_rows())
 

@@ -12,11 +12,12 @@ from ..analysis import spearman
 from ..experiments import (
     CONDITIONS,
     BatterySettings,
+    OpenLoopTrial,
     open_loop_trial,
     trial_conditions,
     word_success,
 )
-from ..objects import OBJECT_NAMES, get_object
+from ..objects import OBJECT_NAMES, ObjectSpec, get_object
 from ..plots_experiments import plot_word_outputs
 from ..results import Results
 from .display import call_safely, plt, show_and_close, text_table, verdict
@@ -32,8 +33,11 @@ def _params_key(params: dict[str, np.ndarray]) -> str:
 
 
 def open_loop_run(
-    params: dict[str, np.ndarray], obj="sphere", word_on: bool = True, roundness_on: bool = True
-):
+    params: dict[str, np.ndarray],
+    obj: str | ObjectSpec = "sphere",
+    word_on: bool = True,
+    roundness_on: bool = True,
+) -> OpenLoopTrial:
     """One open-loop trial (cached): ``word_on`` gives the object's own word at t = 0 (Ling).
 
     ``obj`` is a preset name or an :class:`~icubwords_lib.objects.ObjectSpec`; a probe has no word,
@@ -50,7 +54,7 @@ def open_loop_run(
     return _RUN_CACHE[key]
 
 
-def plot_open_loop(run, title: str = "") -> plt.Figure:
+def plot_open_loop(run: OpenLoopTrial, title: str = "") -> plt.Figure:
     """Left: word outputs and roundness prediction (``plot_word_outputs``). Right: shoulder and touch."""
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.2))
@@ -68,7 +72,7 @@ def plot_open_loop(run, title: str = "") -> plt.Figure:
     return fig
 
 
-def success_report(run, correct_word: int, tolerance: float = 0.1) -> str:
+def success_report(run: OpenLoopTrial, correct_word: int, tolerance: float = 0.1) -> str:
     """The success test on one run: word outputs at the last cycle next to the desired one-hot word."""
     final = run.word_outputs[-1]
     desired = np.eye(3)[correct_word]
@@ -145,7 +149,7 @@ def open_loop_view(
     return plot_open_loop(run, f"controller {controller}, {run.trial.object_name}, {word}, {rnd}")
 
 
-def make_open_loop_widget(controllers: Sequence[dict]):
+def make_open_loop_widget(controllers: Sequence[dict]) -> widgets.VBox:
     """An ipywidgets panel: controller, object, word on/off, roundness on/off -> one open-loop trial."""
 
     def callback(controller: int, obj: str, word_on: bool, roundness_on: bool) -> None:

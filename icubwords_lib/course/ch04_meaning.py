@@ -6,7 +6,7 @@ import ipywidgets as widgets
 import numpy as np
 
 from ..analysis import label_name, map_object
-from ..experiments import CONDITIONS
+from ..experiments import CONDITIONS, OpenLoopTrial
 from ..objects import TRAINING_OBJECTS
 from ..results import MeaningMap, Results
 from .ch03_open_loop import open_loop_run, plot_open_loop
@@ -139,7 +139,7 @@ def meaning_map_text(result: MeaningMap) -> str:
     return "\n".join(lines)
 
 
-def map_run(params: dict[str, np.ndarray], angle_deg: float = 0.0, mass: float = 0.2):
+def map_run(params: dict[str, np.ndarray], angle_deg: float = 0.0, mass: float = 0.2) -> OpenLoopTrial:
     """The lying cylinder at ``angle_deg`` and ``mass`` kg, no word input (cached open-loop run)."""
 
     return open_loop_run(params, map_object(float(angle_deg), float(mass)), word_on=False)
@@ -157,7 +157,7 @@ def map_view(params: dict[str, np.ndarray], angle_deg: float = 0.0, mass: float 
     return fig
 
 
-def make_map_widget(params: dict[str, np.ndarray]):
+def make_map_widget(params: dict[str, np.ndarray]) -> widgets.VBox:
     """An ipywidgets panel sweeping the lying cylinder's axis angle and mass; shows the label."""
 
     def callback(angle_deg: float, mass: float) -> None:

@@ -9,6 +9,7 @@ import numpy as np
 from ..analysis import label_name
 from ..bptt import forward_closed_loop
 from ..network import UNIT_NAMES, unstack_params
+from ..objects import ObjectSpec
 from ..training import (
     TrainingResult,
     TrainingSettings,
@@ -42,9 +43,9 @@ def train_variant(
     training_set: np.ndarray,
     replications: int = 2,
     max_epochs: int = 10_000,
-    settings=None,
+    settings: TrainingSettings | None = None,
     n_hidden: int | None = None,
-):
+) -> TrainingResult:
     """Train a few replications on a (changed) training set with the default recipe and an epoch cap.
 
     ``n_hidden``: the number of hidden units (None: the recipe's, 10 as in the paper).
@@ -68,7 +69,7 @@ def unit_errors(result: TrainingResult, training_set: np.ndarray) -> str:
     return text_table([("rep", "<4")] + [(n[:9], ">10.3f") for n in UNIT_NAMES], rows)
 
 
-def try_object(params: dict[str, np.ndarray], spec, word_on: bool = False) -> str:
+def try_object(params: dict[str, np.ndarray], spec: ObjectSpec, word_on: bool = False) -> str:
     """Run a (new) object open loop and say what happened and which label the controller gives."""
 
     run = open_loop_run(params, spec, word_on=word_on)
