@@ -365,6 +365,9 @@ def test_train_variant_and_unit_errors():
     assert result.n_replications == 2 and result.epochs.max() <= 20
     lines = course.unit_errors(result, ts).splitlines()
     assert len(lines) == 3 and lines[0].split()[1:3] == ["shoulder", "neck_pan"]
+    # in the closed loop the controllers were trained in: the largest unit error is training's max |err|
+    for r, line in enumerate(lines[1:]):
+        assert max(map(float, line.split()[1:])) == pytest.approx(result.max_abs[r], abs=5e-4)
     small = course.train_variant(ts, replications=1, max_epochs=5, n_hidden=3)
     assert small.params["w_hh"].shape == (1, 3, 3) and small.settings.n_hidden == 3
     assert small.settings.max_epochs == 5 and result.settings.n_hidden == 10
