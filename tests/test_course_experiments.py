@@ -11,8 +11,9 @@ import pytest
 from factories import make_results
 
 from icubwords_lib import course, pipeline, solutions
+from icubwords_lib.bptt import ClosedLoopSpec, forward_closed_loop
 from icubwords_lib.experiments import word_success
-from icubwords_lib.network import init_params
+from icubwords_lib.network import init_params, unstack_params
 from icubwords_lib.objects import get_object
 from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
 from icubwords_lib.training_files import save_controllers
@@ -366,8 +367,14 @@ def test_train_variant_and_unit_errors():
     lines = course.unit_errors(result, ts).splitlines()
     assert len(lines) == 3 and lines[0].split()[1:3] == ["shoulder", "neck_pan"]
     # in the closed loop the controllers were trained in: the largest unit error is training's max |err|
+    other = ClosedLoopSpec(word_after_start="recorded", mix_start_word=False)
     for r, line in enumerate(lines[1:]):
-        assert max(map(float, line.split()[1:])) == pytest.approx(result.max_abs[r], abs=5e-4)
+        params = unstack_params(result.params, r)
+        fwd = forward_closed_loop(params, ts, result.settings.closed_loop())
+        err = np.abs(fwd["target"] - fwd["y"]).max(axis=(0, 1))
+        assert err.max() == result.max_abs[r] and line.split()[1:] == [f"{e:.3f}" for e in err]
+        fwd_other = forward_closed_loop(params, ts, other)
+        assert abs(np.abs(fwd_other["target"] - fwd_other["y"]).max() - result.max_abs[r]) > 1e-6
     small = course.train_variant(ts, replications=1, max_epochs=5, n_hidden=3)
     assert small.params["w_hh"].shape == (1, 3, 3) and small.settings.n_hidden == 3
     assert small.settings.max_epochs == 5 and result.settings.n_hidden == 10
