@@ -197,3 +197,16 @@ def angular_error(
     pan = np.arctan2(mx - cx, f) - np.arctan2(mx - ax, f)  # point left of the aim -> turn left (+)
     tilt = np.arctan2(my - cy, f) - np.arctan2(my - ay, f)  # point above the aim -> look up (+)
     return float(pan), float(tilt)
+
+
+def angles_to(
+    eye: np.ndarray, forward: np.ndarray, up: np.ndarray, target: np.ndarray, below: float = 0.0
+) -> tuple[float, float]:
+    """Angles (rad) by which an eye at ``eye`` looking along ``forward`` (``up``: its up vector; world
+    frame, m) must turn left (pan) and up (tilt) to see world point ``target`` ``below`` rad under its
+    optical axis."""
+    left = np.cross(up, forward)
+    d = np.asarray(target, dtype=float) - eye
+    pan = np.arctan2(float(d @ left), float(d @ forward))
+    tilt = np.arctan2(float(d @ up), float(np.hypot(d @ forward, d @ left))) + below
+    return float(pan), float(tilt)

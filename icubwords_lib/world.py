@@ -33,130 +33,49 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import objects as objects_mod
-from . import robot, vision
-from .checks import check_float, check_int, check_type
+from . import robot
+from .checks import check_float, check_type
 from .errors import InputError
 from .objects import ObjectSpec
 from .quiet import import_pybullet, silenced_fds
+from .world_eye import WorldEye
+from .world_settings import (
+    DEFAULT_SETTINGS,
+    DESK_CENTRE_Y,
+    DESK_RGBA,
+    MAX_OFFSET,
+    NARROW_EYE,
+    SENSOR_NAMES,
+    SHOULDER_AXIS_XY,
+    WHOLE_VIEW_EYE,
+    WorldSettings,
+    check_offset,
+    check_world_settings,
+    object_anchor,
+    path_direction,
+)
+
+__all__ = [
+    "DEFAULT_SETTINGS",
+    "DESK_CENTRE_Y",
+    "DESK_RGBA",
+    "MAX_OFFSET",
+    "NARROW_EYE",
+    "SENSOR_NAMES",
+    "SHOULDER_AXIS_XY",
+    "WHOLE_VIEW_EYE",
+    "Reading",
+    "World",
+    "WorldSettings",
+    "check_display",
+    "check_offset",
+    "check_world_settings",
+    "object_anchor",
+    "p",
+    "path_direction",
+]
 
 p = import_pybullet()
-
-DESK_RGBA = (0.72, 0.6, 0.45, 1.0)
-
-#: Names of the five sensory values, in order.
-SENSOR_NAMES: tuple[str, ...] = ("shoulder", "neck_pan", "neck_tilt", "touch", "roundness")
-
-
-#: The desk's centre line (m, world y); it spans desk_size[1] across it.
-DESK_CENTRE_Y = -0.15
-
-#: Largest displacement (m) of an object in x and in y: it stays on the desk and within the hand's reach.
-MAX_OFFSET = 0.15
-
-#: Vertical axis of the right shoulder roll in the world frame (x, y), measured from the model.
-SHOULDER_AXIS_XY = (0.0106, -0.1094)
-
-
-@dataclass(frozen=True)
-class WorldSettings:
-    """Everything that fixes the physics and the geometry of a trial (SI units, radians)."""
-
-    time_step: float = 1.0 / 100.0
-    cycle: float = 0.5
-    solver_iterations: int = 30
-    gravity: float = -9.81
-    root_height: float = 0.60
-    desk_top: float = 0.775
-    desk_size: tuple[float, float] = (1.2, 1.6)
-    desk_near_edge: float = 0.20
-    desk_friction: float = 0.5
-    #: Where an object stands: at this distance (m) from the shoulder's vertical axis...
-    object_radius: float = 0.34
-    #: ...at this angle (deg) from straight ahead (negative = to the robot's right).
-    object_angle_deg: float = -15.0
-    #: Shoulder roll at the start (rad): arm out to the side.
-    shoulder_start: float = 1.4
-    shoulder_kp: float = 30.0
-    shoulder_ki: float = 15.0
-    shoulder_kd: float = 3.0
-    shoulder_max_torque: float = 6.0
-    shoulder_speed: float = 0.45
-    neck_max_speed: float = 3.0
-    neck_force: float = 20.0
-    hand_friction: float = 0.6
-    #: The point the eye fixates: "centroid", "base" or "desk" (see :mod:`icubwords_lib.vision`).
-    fixation: str = "centroid"
-    #: The eye camera: vertical field of view (degrees) and image size (pixels).
-    eye_fov_deg: float = vision.FOV_DEG
-    eye_width: int = vision.IMAGE_WIDTH
-    eye_height: int = vision.IMAGE_HEIGHT
-
-    def __post_init__(self) -> None:
-        vision.check_fixation(self.fixation)
-        vision.check_camera(self.eye_fov_deg, self.eye_width, self.eye_height)
-        check_world_settings(self)
-
-
-def check_world_settings(s: WorldSettings) -> None:
-    """Raise InputError (one line) for a WorldSettings that makes no working world (run when made)."""
-    step = check_float(
-        s.time_step, "time_step", 0, 0.05, lo_open=True, unit="s", why="Bullet is unstable above"
-    )
-    cycle = check_float(s.cycle, "cycle", step, 10, unit="s", why="20 times the paper's 0.5 s")
-    if abs(cycle / step - round(cycle / step)) > 1e-6:
-        raise InputError(f"cycle {cycle:g} s is not allowed; give a whole multiple of time_step {step:g} s")
-    check_int(
-        s.solver_iterations,
-        "solver_iterations",
-        1,
-        1000,
-        "20 times Bullet's default of 50; more costs time only",
-    )
-    check_float(
-        s.gravity, "gravity", -50, 0, hi_open=True, unit="m/s^2", why="it must pull down, as on Earth"
-    )
-    check_float(s.root_height, "root_height", 0, 2, lo_open=True, unit="m")
-    check_float(s.desk_top, "desk_top", 0, 2, lo_open=True, unit="m")
-    if not isinstance(s.desk_size, tuple) or len(s.desk_size) != 2:
-        raise InputError(f"desk_size {s.desk_size!r} is not allowed; give two lengths (m)")
-    for v in s.desk_size:
-        check_float(v, "desk_size", 0.2, 5, unit="m")
-    check_float(s.desk_near_edge, "desk_near_edge", 0, 1, unit="m")
-    check_float(s.object_angle_deg, "object_angle_deg", -90, 90, unit="deg")
-    check_float(s.object_radius, "object_radius", 0.2, 0.5, unit="m", why="within the hand's reach")
-    for name in ("desk_friction", "hand_friction"):
-        check_float(getattr(s, name), name, 0)
-    for name in ("shoulder_kp", "shoulder_ki", "shoulder_kd"):
-        check_float(getattr(s, name), name, 0)
-    check_float(s.shoulder_start, "shoulder_start", 0, 2.8, unit="rad", why="the joint's range")
-    for name in ("shoulder_max_torque", "shoulder_speed", "neck_max_speed", "neck_force"):
-        check_float(getattr(s, name), name, 0, lo_open=True)
-    x = SHOULDER_AXIS_XY[0] + s.object_radius * math.cos(math.radians(s.object_angle_deg))
-    y = SHOULDER_AXIS_XY[1] + s.object_radius * math.sin(math.radians(s.object_angle_deg))
-    x_lo, x_hi = s.desk_near_edge, s.desk_near_edge + s.desk_size[0]
-    y_lo, y_hi = DESK_CENTRE_Y - s.desk_size[1] / 2, DESK_CENTRE_Y + s.desk_size[1] / 2
-    if not (x_lo <= x <= x_hi and y_lo <= y <= y_hi):
-        raise InputError(
-            f"object_radius {s.object_radius:g} m and object_angle_deg {s.object_angle_deg:g} put the object "
-            f"at ({x:.2f}, {y:.2f}) m, off the desk "
-            f"(x {x_lo:.2f} to {x_hi:.2f}, y {y_lo:.2f} to {y_hi:.2f} m)"
-        )
-
-
-DEFAULT_SETTINGS = WorldSettings()
-
-#: The default eye camera, which keeps every object and probe whole in the image before contact:
-#: 70 degrees, 128 x 96 pixels (:mod:`icubwords_lib.vision`). Measured with desk fixation
-#: (docs/sweep.md): pre-contact roundness sphere 0.896, box 0.762, cylinder 0.377; 60 degrees cuts
-#: the rolling cylinder.
-WHOLE_VIEW_EYE: dict[str, float | int] = {
-    "eye_fov_deg": vision.FOV_DEG,
-    "eye_width": vision.IMAGE_WIDTH,
-    "eye_height": vision.IMAGE_HEIGHT,
-}
-#: Version 0.2's eye camera, 40 degrees, 64 x 48 pixels: it cuts the 25 cm cylinder at the top and
-#: the bottom (the committed runs in figures/v0.2-narrow-eye/ and figures/base-fixation/ used it).
-NARROW_EYE: dict[str, float | int] = {"eye_fov_deg": 40.0, "eye_width": 64, "eye_height": 48}
 
 
 @dataclass
@@ -182,37 +101,6 @@ class Reading:
     object_whole: bool = False
 
 
-def object_anchor(spec: ObjectSpec, settings: WorldSettings = DEFAULT_SETTINGS) -> np.ndarray:
-    """World position (m) of the object's centre when placed without offset."""
-    a = math.radians(settings.object_angle_deg)
-    x = SHOULDER_AXIS_XY[0] + settings.object_radius * math.cos(a)
-    y = SHOULDER_AXIS_XY[1] + settings.object_radius * math.sin(a)
-    return np.array([x, y, settings.desk_top + spec.height / 2])
-
-
-def path_direction(settings: WorldSettings = DEFAULT_SETTINGS) -> float:
-    """Heading (rad, world yaw) of the hand's motion where it meets the object."""
-    a = math.radians(settings.object_angle_deg)
-    return a + math.pi / 2  # roll decreasing moves the hand anticlockwise seen from above
-
-
-def check_offset(offset: tuple[float, float], settings: WorldSettings = DEFAULT_SETTINGS) -> np.ndarray:
-    """Check that an (dx, dy) offset (m) keeps the object on the desk and within the hand's reach."""
-    try:
-        off = np.array([float(v) for v in offset], dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"offset {offset!r} is not two numbers (metres)") from None
-    if off.shape != (2,) or not np.all(np.isfinite(off)):
-        raise InputError(f"offset {offset!r} must be two finite numbers DX DY in metres")
-    limit = MAX_OFFSET
-    if np.any(np.abs(off) > limit):
-        raise InputError(
-            f"offset ({off[0]:g}, {off[1]:g}) m puts the object off the desk or out of the hand's reach; "
-            f"each of DX, DY must be within +-{limit:g} m"
-        )
-    return off
-
-
 def check_display() -> None:
     """Raise InputError unless a display is there for pybullet's GUI (on Linux: DISPLAY or WAYLAND).
 
@@ -224,7 +112,7 @@ def check_display() -> None:
         raise InputError("the GUI needs a display, and DISPLAY is not set; run without --gui (or gui=False)")
 
 
-class World:
+class World(WorldEye):
     """One trial of the iCub at the desk with one object (see the module docstring).
 
     Args:
@@ -397,147 +285,6 @@ class World:
             rgba = list(shape[7])
             rgba[3] = rgba[3] if visible else 0.0
             p.changeVisualShape(self.robot, shape[1], rgbaColor=rgba, physicsClientId=self.client)
-
-    # ------------------------------------------------------------------ the eye
-    def eye_pose(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """World position of the left eye, its viewing direction and its up vector."""
-        state = p.getLinkState(
-            self.robot, self.head_link, computeForwardKinematics=1, physicsClientId=self.client
-        )
-        pos, orn = np.array(state[4]), state[5]
-        rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
-        return pos + rot @ vision.EYE_OFFSET, rot @ vision.HEAD_FORWARD, rot @ vision.HEAD_UP
-
-    def eye_frame(self, width: int | None = None, height: int | None = None) -> vision.EyeFrame:
-        """Render the left eye's image and measure the object's silhouette in it.
-
-        ``width`` x ``height`` pixels (default: the settings' eye image, which is the one
-        the sensors are measured on).
-        """
-        s = self.settings
-        width = s.eye_width if width is None else width
-        height = s.eye_height if height is None else height
-        eye, fwd, up = self.eye_pose()
-        view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist())
-        proj = p.computeProjectionMatrixFOV(s.eye_fov_deg, width / height, vision.NEAR, vision.FAR)
-        _, _, rgb, _, seg = p.getCameraImage(
-            width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=self.client
-        )
-        rgb = np.reshape(np.asarray(rgb, dtype=np.uint8), (height, width, 4))[..., :3]
-        mask = np.reshape(np.asarray(seg), (height, width)) == self.obj
-        return vision.EyeFrame(
-            rgb=rgb,
-            mask=mask,
-            centroid_px=vision.centroid(mask),
-            roundness=vision.roundness(mask),
-            base_px=vision.base_point(mask),
-        )
-
-    def _aim(self, mode: str) -> tuple[float, float]:
-        """(column, row) pixel at which fixation ``mode`` holds its point, in this world's eye image."""
-        s = self.settings
-        return vision.aim_px(mode, s.eye_width, s.eye_height, s.eye_fov_deg)
-
-    def _angles_to(self, target: np.ndarray, below: float) -> tuple[float, float]:
-        """Angles (rad) to turn the eye left (pan) and up (tilt) to see world point ``target`` (m)
-        ``below`` rad under the optical axis."""
-        eye, fwd, up = self.eye_pose()
-        left = np.cross(up, fwd)
-        d = target - eye
-        d_pan = math.atan2(float(d @ left), float(d @ fwd))
-        d_tilt = math.atan2(float(d @ up), float(math.hypot(d @ fwd, d @ left))) + below
-        return d_pan, d_tilt
-
-    def _desk_point(self) -> np.ndarray:
-        """World point (m) of the desk under the object's centre now ("desk" fixation's target)."""
-        pos = p.getBasePositionAndOrientation(self.obj, physicsClientId=self.client)[0]
-        return np.array([pos[0], pos[1], self.settings.desk_top])
-
-    def _below_axis(self, mode: str) -> float:
-        """Angle (rad) below the optical axis at which fixation ``mode`` holds its point."""
-        s = self.settings
-        centre_row = self._aim("centroid")[1]
-        return math.atan2(self._aim(mode)[1] - centre_row, vision.focal_px(s.eye_height, s.eye_fov_deg))
-
-    def _aim_eye_at_object(self) -> None:
-        """Before t = 0: turn the neck so that the eye fixates the object.
-
-        Four passes of the same correction the fixation routine uses, computed from the
-        object's known position instead of the image (at t = 0 the object may be outside
-        the field of view): its centre for ``"centroid"`` fixation, the desk point under
-        its centre, held the aim row's angle below the optical axis, for ``"base"`` and
-        ``"desk"``. ``"base"`` then settles on the image with three passes of the
-        fixation routine itself, so that the first cycle starts fixated; ``"desk"`` is
-        the same geometric correction at every cycle (see :mod:`icubwords_lib.vision`).
-        """
-        mode = self.settings.fixation
-        base = mode == "base"
-        target = self.object_start.copy()
-        below = 0.0
-        if mode in ("base", "desk"):
-            target[2] = self.settings.desk_top
-            below = self._below_axis(mode)
-        for _ in range(4):
-            d_pan, d_tilt = self._angles_to(target, below)
-            pan = float(np.clip(self._angle(self.j_pan) + d_pan, *self._limits[self.j_pan]))
-            tilt = float(np.clip(self._angle(self.j_tilt) + d_tilt, *self._limits[self.j_tilt]))
-            p.resetJointState(self.robot, self.j_pan, pan, physicsClientId=self.client)
-            p.resetJointState(self.robot, self.j_tilt, tilt, physicsClientId=self.client)
-        if base:
-            for _ in range(3):
-                frame = self.eye_frame()
-                if frame.base_px is None:
-                    break
-                pan, tilt = self._fixation_targets(frame)
-                p.resetJointState(self.robot, self.j_pan, pan, physicsClientId=self.client)
-                p.resetJointState(self.robot, self.j_tilt, tilt, physicsClientId=self.client)
-        self._neck_targets = (self._angle(self.j_pan), self._angle(self.j_tilt))
-        self._apply_neck()
-
-    def _fixated_point(self, frame: vision.EyeFrame) -> tuple[float, float] | None:
-        """The image point (column, row) the fixation routine holds at its aim, or None.
-
-        For ``"desk"`` fixation: where the desk point under the object projects in the image.
-        """
-        mode = self.settings.fixation
-        if mode == "desk":
-            s = self.settings
-            d_pan, d_tilt = self._angles_to(self._desk_point(), 0.0)
-            f = vision.focal_px(s.eye_height, s.eye_fov_deg)
-            return (s.eye_width - 1) / 2 - f * math.tan(d_pan), (s.eye_height - 1) / 2 - f * math.tan(d_tilt)
-        return frame.base_px if mode == "base" else frame.centroid_px
-
-    def _fixation_targets(self, frame: vision.EyeFrame) -> tuple[float, float]:
-        """Neck pan and tilt targets (rad) for the next cycle: the proportional visual servo."""
-        s = self.settings
-        if s.fixation == "desk":
-            d_pan, d_tilt = self._angles_to(self._desk_point(), self._below_axis("desk"))
-        else:
-            d_pan, d_tilt = vision.angular_error(
-                self._fixated_point(frame),
-                s.eye_width,
-                s.eye_height,
-                aim=self._aim(s.fixation),
-                fov_deg=s.eye_fov_deg,
-            )
-        pan = self._angle(self.j_pan) + vision.FIXATION_GAIN * d_pan
-        tilt = self._angle(self.j_tilt) + vision.FIXATION_GAIN * d_tilt
-        lo_p, hi_p = self._limits[self.j_pan]
-        lo_t, hi_t = self._limits[self.j_tilt]
-        return float(np.clip(pan, lo_p, hi_p)), float(np.clip(tilt, lo_t, hi_t))
-
-    def _apply_neck(self) -> None:
-        s, c = self.settings, self.client
-        for j, target in zip((self.j_pan, self.j_tilt), self._neck_targets, strict=True):
-            p.setJointMotorControl2(
-                self.robot,
-                j,
-                p.POSITION_CONTROL,
-                targetPosition=target,
-                force=s.neck_force,
-                maxVelocity=s.neck_max_speed,
-                physicsClientId=c,
-            )
 
     # ------------------------------------------------------------------ stepping
     def _angle(self, j: int) -> float:

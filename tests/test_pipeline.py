@@ -14,28 +14,20 @@ import matplotlib.pyplot as plt
 import numpy as np
 import psutil
 import pytest
+from conftest import TINY
 from factories import make_results
 
 from icubwords_lib import analysis, pipeline, report
 from icubwords_lib.errors import InputError
-from icubwords_lib.pipeline import ReproduceSettings, Stages
+from icubwords_lib.pipeline import Stages
 from icubwords_lib.plots_experiments import figure6
-from icubwords_lib.results import Results
-
-TINY = ReproduceSettings(replications=2, trials=1, probe_trials=1, max_epochs=30, quick=True)
+from icubwords_lib.results import Meaning, Results
 
 
 def strip_timings(path) -> dict:
     data = json.loads(path.read_text())
     data.pop("timings")
     return data
-
-
-@pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("run")
-    results = pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=lambda s: None)
-    return out, results
 
 
 def test_pipeline_writes_everything(tiny_run):
@@ -57,16 +49,17 @@ def test_pipeline_writes_everything(tiny_run):
         "fig_hidden_pca.png",
     ):
         assert (out / name).exists(), name
-    r = json.loads((out / "results.json").read_text())
-    assert r["quick"] is True and "QUICK" in (out / "REPRODUCTION.md").read_text()
-    assert len(r["training"]["replications"]) == 2
-    assert {"epochs", "converged"} <= set(r["training"]["replications"][0])
-    assert all(len(r["generalization"][c]) == 2 for c in ("ling", "noling", "position", "size"))
-    assert r["analysis_controller"] in (0, 1)
+    r = Results.from_json(json.loads((out / "results.json").read_text()))
+    assert r == results  # the file holds what reproduce returned
+    assert r.quick is True and "QUICK" in (out / "REPRODUCTION.md").read_text()
+    assert [rep.index for rep in r.training.replications] == [0, 1]
+    assert all(len(r.generalization.rates[c]) == 2 for c in ("ling", "noling", "position", "size"))
+    assert r.meaning.analysis_controller in (0, 1)
+    assert Meaning.from_json(json.loads((out / "probes.json").read_text())) == r.meaning
     for probe in ("rolling-cylinder", "sliding-cylinder", "fixed-box"):
-        assert r["probes"][probe]["label"] in (1, 2, 3)
-        assert probe in r["probe_statistics"]
-    assert set(r["timings"]) >= {"record", "train", "test", "meaning", "total"}
+        assert r.meaning.probes[probe].label in (1, 2, 3)
+        assert sum(r.meaning.probe_statistics[probe].counts) == 2  # 1 trial x 2 controllers
+    assert set(r.timings) >= {"record", "train", "test", "meaning", "total"}
 
 
 def test_second_run_reuses_and_gives_identical_results(tiny_run):
@@ -182,6 +175,32 @@ def test_a_damaged_results_json_names_itself(content, fragment, tmp_path):
     with pytest.raises(InputError, match=fragment):
         pipeline.results_world(tmp_path)
     assert pipeline.results_world(tmp_path, if_damaged=pipeline.DEFAULT_WORLD) == pipeline.DEFAULT_WORLD
+
+
+def test_interrupted_run_resumes_with_the_same_results(tiny_run, tmp_path, monkeypatch):
+    """A copy of the tiny run whose meaning stage was interrupted: only that stage is redone."""
+    reference = strip_timings(tiny_run[0] / "results.json")
+    folder = tmp_path / "run"
+    shutil.copytree(tiny_run[0], folder)
+    for name in ("results.json", "probes.json", ".stage-meaning.json"):
+        (folder / name).unlink()
+    real = pipeline.meaning_stage
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pipeline, "meaning_stage", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        pipeline.reproduce(folder, TINY, workers=1, show_progress=False, log=lambda s: None)
+    assert not (folder / "results.json").exists() and not (folder / ".stage-meaning.json").exists()
+    monkeypatch.setattr(pipeline, "meaning_stage", real)
+    messages = []
+    pipeline.reproduce(folder, TINY, workers=1, show_progress=False, log=messages.append)
+    assert [m for m in messages if "up to date" in m] == [
+        f"[{s}] up to date, reused" for s in ("record", "train", "test")
+    ]
+    assert any("[meaning] running" in m for m in messages)
+    assert strip_timings(folder / "results.json") == reference
 
 
 def test_stage_key_change_and_force(tmp_path):

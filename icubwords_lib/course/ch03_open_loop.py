@@ -12,15 +12,16 @@ from ..analysis import spearman
 from ..experiments import (
     CONDITIONS,
     BatterySettings,
+    OpenLoopTrial,
     open_loop_trial,
     trial_conditions,
     word_success,
 )
-from ..objects import OBJECT_NAMES, get_object
+from ..objects import OBJECT_NAMES, ObjectSpec, get_object
 from ..plots_experiments import plot_word_outputs
 from ..results import Results
 from ..world import DEFAULT_SETTINGS, WorldSettings
-from .display import call_safely, plt, show_and_close, verdict
+from .display import call_safely, plt, show_and_close, text_table, verdict
 
 _RUN_CACHE: dict[tuple, object] = {}
 
@@ -34,12 +35,12 @@ def _params_key(params: dict[str, np.ndarray]) -> str:
 
 def open_loop_run(
     params: dict[str, np.ndarray],
-    obj="sphere",
+    obj: str | ObjectSpec = "sphere",
     word_on: bool = True,
     roundness_on: bool = True,
     world: WorldSettings = DEFAULT_SETTINGS,
     word_feedback: bool = True,
-):
+) -> OpenLoopTrial:
     """One open-loop trial (cached): ``word_on`` gives the object's own word at t = 0 (Ling).
 
     ``obj`` is a preset name or an :class:`~icubwords_lib.objects.ObjectSpec`; a probe has no word,
@@ -64,7 +65,7 @@ def open_loop_run(
     return _RUN_CACHE[key]
 
 
-def plot_open_loop(run, title: str = "") -> plt.Figure:
+def plot_open_loop(run: OpenLoopTrial, title: str = "") -> plt.Figure:
     """Left: word outputs and roundness prediction (``plot_word_outputs``). Right: shoulder and touch."""
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.2))
@@ -82,38 +83,45 @@ def plot_open_loop(run, title: str = "") -> plt.Figure:
     return fig
 
 
-def success_report(run, correct_word: int, tolerance: float = 0.1) -> str:
+def success_report(run: OpenLoopTrial, correct_word: int, tolerance: float = 0.1) -> str:
     """The success test on one run: word outputs at the last cycle next to the desired one-hot word."""
     final = run.word_outputs[-1]
     desired = np.eye(3)[correct_word]
-    lines = [f"{'unit':<8}{'output':>8}{'desired':>9}{'|diff|':>8}"]
-    for i in range(3):
-        lines.append(f"word{i + 1:<4}{final[i]:>8.3f}{desired[i]:>9.0f}{abs(final[i] - desired[i]):>8.3f}")
+    columns = [("unit", "<8"), ("output", ">8.3f"), ("desired", ">9.0f"), ("|diff|", ">8.3f")]
+    rows = [[f"word{i + 1}", final[i], desired[i], abs(final[i] - desired[i])] for i in range(3)]
     ok = run.success(correct_word, tolerance)
-    lines.append(f"label {run.label}; success (every |diff| <= {tolerance:g}): {ok}")
-    return "\n".join(lines)
+    return text_table(columns, rows) + f"\nlabel {run.label}; success (every |diff| <= {tolerance:g}): {ok}"
 
 
 def conditions_table(condition: str, controller: int = 0, n: int = 6, test=None) -> str:
     """Object, offset (mm) and scale of the first ``n`` trials of a battery condition for one controller."""
 
     test = test or BatterySettings()
-    lines = [f"{'trial':>5}  {'object':<9}{'dx (mm)':>9}{'dy (mm)':>9}{'scale':>7}"]
+    rows = []
     for i in range(n):
         name, (dx, dy), scale = trial_conditions(condition, controller, i, test)
-        lines.append(f"{i:>5}  {name:<9}{1000 * dx:>9.1f}{1000 * dy:>9.1f}{scale:>7.3f}")
-    return "\n".join(lines)
+        rows.append([i, f"  {name}", 1000 * dx, 1000 * dy, scale])
+    columns = [
+        ("trial", ">5"),
+        ("  object", "<11"),
+        ("dx (mm)", ">9.1f"),
+        ("dy (mm)", ">9.1f"),
+        ("scale", ">7.3f"),
+    ]
+    return text_table(columns, rows)
 
 
 def replication_table(results: Results) -> str:
     """Success (%) per replication and condition, with the epochs of training."""
     g = results.generalization.rates
-    lines = [f"{'rep':>3}{'epochs':>8}" + "".join(f"{c:>10}" for c in CONDITIONS)]
-    for r, rep in enumerate(results.training.replications):
-        lines.append(f"{r:>3}{rep.epochs:>8d}" + "".join(f"{100 * g[c][r]:>9.0f}%" for c in CONDITIONS))
-    lines.append(f"{'mean':>11}" + "".join(f"{100 * np.mean(g[c]):>9.1f}%" for c in CONDITIONS))
-    lines.append(f"{'sd':>11}" + "".join(f"{100 * np.std(g[c]):>9.1f}%" for c in CONDITIONS))
-    return "\n".join(lines)
+    columns = [("rep", ">3"), ("epochs", ">8d")] + [(c, ">10") for c in CONDITIONS]
+    rows = [
+        [r, rep.epochs, *(f"{100 * g[c][r]:.0f}%" for c in CONDITIONS)]
+        for r, rep in enumerate(results.training.replications)
+    ]
+    rows.append(["", "mean", *(f"{100 * np.mean(g[c]):.1f}%" for c in CONDITIONS)])
+    rows.append(["", "sd", *(f"{100 * np.std(g[c]):.1f}%" for c in CONDITIONS)])
+    return text_table(columns, rows)
 
 
 def speed_vs_success(results: Results, condition: str = "position") -> str:
@@ -152,7 +160,7 @@ def open_loop_view(
     return plot_open_loop(run, f"controller {controller}, {run.trial.object_name}, {word}, {rnd}")
 
 
-def make_open_loop_widget(controllers: Sequence[dict]):
+def make_open_loop_widget(controllers: Sequence[dict]) -> widgets.VBox:
     """An ipywidgets panel: controller, object, word on/off, roundness on/off -> one open-loop trial."""
 
     def callback(controller: int, obj: str, word_on: bool, roundness_on: bool) -> None:

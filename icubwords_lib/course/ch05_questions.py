@@ -9,6 +9,7 @@ import numpy as np
 from ..analysis import label_name
 from ..bptt import forward_closed_loop
 from ..network import UNIT_NAMES, unstack_params
+from ..objects import ObjectSpec
 from ..training import (
     TrainingResult,
     TrainingSettings,
@@ -16,7 +17,7 @@ from ..training import (
 )
 from .ch00_question import summarise
 from .ch03_open_loop import open_loop_run
-from .display import call_safely, verdict
+from .display import call_safely, text_table, verdict
 
 
 def zero_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
@@ -42,9 +43,9 @@ def train_variant(
     training_set: np.ndarray,
     replications: int = 2,
     max_epochs: int = 10_000,
-    settings=None,
+    settings: TrainingSettings | None = None,
     n_hidden: int | None = None,
-):
+) -> TrainingResult:
     """Train a few replications on a (changed) training set with the default recipe and an epoch cap.
 
     ``n_hidden``: the number of hidden units (None: the recipe's, 10 as in the paper).
@@ -60,17 +61,15 @@ def train_variant(
 def unit_errors(result: TrainingResult, training_set: np.ndarray) -> str:
     """Largest |y* - y| of each output unit, per replication, in the closed loop it was trained in."""
 
-    lines = ["rep " + "".join(f"{n[:9]:>10}" for n in UNIT_NAMES)]
+    loop = result.settings.closed_loop()
+    rows = []
     for r in range(result.n_replications):
-        fwd = forward_closed_loop(
-            unstack_params(result.params, r), training_set, result.settings.closed_loop()
-        )
-        err = np.abs(fwd["target"] - fwd["y"]).max(axis=(0, 1))
-        lines.append(f"{r:>3} " + "".join(f"{e:>10.3f}" for e in err))
-    return "\n".join(lines)
+        fwd = forward_closed_loop(unstack_params(result.params, r), training_set, loop)
+        rows.append([f"{r:>3}", *np.abs(fwd["target"] - fwd["y"]).max(axis=(0, 1))])
+    return text_table([("rep", "<4")] + [(n[:9], ">10.3f") for n in UNIT_NAMES], rows)
 
 
-def try_object(params: dict[str, np.ndarray], spec, word_on: bool = False) -> str:
+def try_object(params: dict[str, np.ndarray], spec: ObjectSpec, word_on: bool = False) -> str:
     """Run a (new) object open loop and say what happened and which label the controller gives."""
 
     run = open_loop_run(params, spec, word_on=word_on)
