@@ -17,7 +17,8 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from icubwords_lib.experiments import CONDITIONS, BatterySettings, check_workers, run_battery  # noqa: E402
+from icubwords_lib.checks import check_workers  # noqa: E402
+from icubwords_lib.experiments import CONDITIONS, BatterySettings, run_battery  # noqa: E402
 from icubwords_lib.training_files import load_controller_list  # noqa: E402
 
 

@@ -18,7 +18,7 @@ import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from icubwords_lib.experiments import check_workers  # noqa: E402
+from icubwords_lib.checks import check_workers  # noqa: E402
 from icubwords_lib.readings import PaperReading  # noqa: E402
 from icubwords_lib.sweep import SweepSettings  # noqa: E402
 from icubwords_lib.sweep_run import run_sweep  # noqa: E402

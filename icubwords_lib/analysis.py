@@ -31,10 +31,10 @@ from .experiments import (
     BatterySettings,
     OpenLoopTrial,
     open_loop_trial,
-    run_tasks,
 )
 from .objects import PROBE_OBJECTS, ROLLING_CYLINDER, TRAINING_OBJECTS, ObjectSpec
 from .results import HiddenStates, LabelRun, ProbeRun, StaticCues
+from .workers import run_tasks
 from .world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSettings
 
 

@@ -133,3 +133,21 @@ def check_workers(workers: object) -> int:
     return check_int(
         workers, "worker count", 1, MAX_WORKERS, "each worker is a process with its own pybullet"
     )
+
+
+#: Most epochs a run may be capped at: 10 times the default cap; the full run's slowest
+#: replication stops after 94,199. The error curves grow with it.
+MAX_EPOCHS = 1_000_000
+_EPOCHS_WHY = "10 times the default cap of 100,000"
+#: Most replications trained together: 10 times the paper's 10 (memory grows with their number).
+MAX_REPLICATIONS = 100
+
+
+def check_max_epochs(n: object) -> int:
+    """Return ``n`` if it is a whole number in [0, :data:`MAX_EPOCHS`], else raise InputError."""
+    return check_int(n, "max epochs", 0, MAX_EPOCHS, _EPOCHS_WHY)
+
+
+def check_replications(n: object) -> int:
+    """Return ``n`` if it is a whole number in [1, :data:`MAX_REPLICATIONS`], else raise InputError."""
+    return check_int(n, "number of replications", 1, MAX_REPLICATIONS, "10 times the paper's 10")

@@ -15,20 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from .bptt import NORMALISATIONS
-from .checks import check_seed
+from .checks import MAX_EPOCHS, MAX_REPLICATIONS, check_max_epochs, check_replications, check_seed
 from .cli_args import checked_int, nonneg_float, path_text, positive_float
 from .errors import InputError
 from .fileio import ensure_writable_dir
 from .network import MAX_HIDDEN, check_hidden
 from .tables import text_table
-from .training import (
-    MAX_EPOCHS,
-    MAX_REPLICATIONS,
-    TrainingSettings,
-    check_max_epochs,
-    check_replications,
-    train_replications,
-)
+from .training import TrainingSettings, train_replications
 from .training_files import load_training_set, save_controllers
 
 

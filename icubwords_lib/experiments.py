@@ -44,28 +44,20 @@ at the last cycle is recorded beside (``final_prediction_error``).
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import math
-import multiprocessing
 import os
-import signal
-import sys
-import threading
-import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .checks import check_cycles, check_float, check_seed, check_trials, check_type, check_workers
+from .checks import check_cycles, check_float, check_seed, check_trials, check_type
 from .errors import InputError
 from .fileio import read_json
 from .network import hidden_size, initial_hidden, step
 from .objects import MAX_SCALE, MIN_SCALE, TRAINING_OBJECTS, ObjectSpec, get_object
 from .recording import N_CYCLES, Trial, run_trial
+from .workers import run_tasks
 from .world import DEFAULT_SETTINGS, MAX_OFFSET, SENSOR_NAMES, Reading, WorldSettings, path_direction
 
 CONDITIONS: tuple[str, ...] = ("ling", "noling", "position", "size")
@@ -319,82 +311,6 @@ def _run_task(task: tuple) -> TrialOutcome:
         final_prediction_error=result.final_prediction_error,
         first_contact=result.trial.first_contact,
     )
-
-
-def _end_with_parent(parent: int) -> None:
-    """Pool initializer: make this worker end when its parent process ``parent`` ends.
-
-    On Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel kill the worker when
-    the parent dies, even by SIGKILL; a daemon thread that checks the parent's id every
-    second is the fallback elsewhere (and covers the race of a parent dying before the
-    prctl call). Ctrl-C is left to the parent, which stops the pool; SIGTERM ends the worker.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent's handler (cli.main) is not for workers
-    if sys.platform.startswith("linux"):
-        with contextlib.suppress(OSError, AttributeError):
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(1.0)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="end-with-parent", daemon=True).start()
-
-
-#: prctl option: the signal a process gets when its parent dies (linux/prctl.h).
-_PR_SET_PDEATHSIG = 1
-
-
-def run_tasks(
-    fn: Callable, tasks: Sequence, workers: int = 1, progress: Callable[[int], None] | None = None
-) -> list:
-    """Run ``fn`` over ``tasks`` in order, in ``workers`` processes; results in task order.
-
-    Each task builds its own pybullet client inside the worker, so the results are
-    the same whatever the number of workers. The workers end with this process (also
-    when it is killed), and an error or Ctrl-C here stops them at once.
-    """
-    workers = check_workers(workers)
-    results = []
-    if workers == 1 or len(tasks) <= 1:
-        for t in tasks:
-            results.append(fn(t))
-            if progress:
-                progress(1)
-        return results
-    # fork: works from scripts without a __main__ guard and from notebooks; no pybullet client is
-    # open in the parent at this point (every trial connects and disconnects its own).
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-    chunk = max(1, min(16, len(tasks) // (4 * workers)))
-    pool = ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=_end_with_parent, initargs=(os.getpid(),)
-    )
-    processes = []
-    try:
-        outcomes = pool.map(fn, tasks, chunksize=chunk)  # submits every task: the workers have started
-        processes = list((getattr(pool, "_processes", None) or {}).values())  # no public API before 3.14
-        for r in outcomes:
-            results.append(r)
-            if progress:
-                progress(1)
-    except BaseException as exc:  # an error, Ctrl-C: stop the workers now rather than after their chunks
-        pool.shutdown(wait=False, cancel_futures=True)
-        for proc in processes:
-            proc.terminate()
-        for proc in processes:
-            proc.join()
-        if isinstance(exc, BrokenProcessPool):
-            raise InputError(
-                "a worker process ended before its trials were done (killed, or out of memory?); "
-                "nothing was written; run again, perhaps with fewer --workers"
-            ) from None
-        raise
-    pool.shutdown()
-    return results
 
 
 @dataclass

@@ -35,13 +35,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .checks import MAX_CYCLES, MIN_CYCLES, check_int, check_seed
+from .checks import MAX_CYCLES, MAX_EPOCHS, MIN_CYCLES, check_int, check_replications, check_seed
 from .errors import InputError
 from .objects import PROBE_OBJECTS
 from .readings import PaperReading
 from .recording import N_CYCLES
 from .scores import Scores, distances, overall_distance
-from .training import MAX_EPOCHS, check_replications
 from .world import SENSOR_NAMES, WHOLE_VIEW_EYE
 
 #: Format version of the cell files.

@@ -8,20 +8,19 @@ stage file is written atomically and reused on a restart when it matches (see
 
 from __future__ import annotations
 
-import contextlib
 import json
-import multiprocessing
 import time
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, as_completed, wait
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, as_completed, wait
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from .analysis import probe_offset
+from .checks import check_workers
 from .errors import InputError
-from .experiments import check_workers, open_loop_trial, trial_conditions
+from .experiments import open_loop_trial, trial_conditions
 from .fileio import ensure_writable_dir, read_npz, save_json, save_npz, save_text
 from .objects import PROBE_OBJECTS, get_object
 from .plots_sweep import draw_sweep_map
@@ -39,6 +38,7 @@ from .sweep import (
 )
 from .training import TrainingResult, train_replications
 from .training_files import load_controllers, save_controllers
+from .workers import executor
 from .world import WorldSettings
 
 
@@ -182,36 +182,6 @@ def load_cell_runs(data: dict[str, np.ndarray]) -> tuple[list[RunRecord], float]
 
 
 # --------------------------------------------------------------------------- running
-@contextlib.contextmanager
-def executor(workers: int = 1, scheduler: str | None = None) -> Iterator[Executor | None]:
-    """Where the tasks run: None (this process) for one worker, else a process pool, or the Dask
-    cluster at ``scheduler`` (``dask.distributed``: ``Client(address).get_executor()``)."""
-    if scheduler:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise InputError(
-                "--scheduler needs the dask.distributed package (pip install distributed)"
-            ) from None
-        try:
-            client = Client(scheduler, timeout="20s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise InputError(f"cannot reach the Dask scheduler at {scheduler!r} ({exc})") from None
-        try:
-            yield client.get_executor()
-        finally:
-            client.close()
-        return
-    workers = check_workers(workers)
-    if workers == 1:
-        yield None
-        return
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        yield pool
-
-
 class _Jobs:
     """Tasks on a pool (or run here, in order, without one), tagged; results as they finish.
 

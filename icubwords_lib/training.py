@@ -45,7 +45,18 @@ import numpy as np
 
 from .bptt import DEFAULT_LOOP, LOSSES, NORMALISATIONS, WORD_MODES, ClosedLoopSpec
 from .bptt_batched import BatchedBPTT, fuse_params, split_params
-from .checks import MAX_CYCLES, MIN_CYCLES, check_choice, check_float, check_int, check_seed, check_type
+from .checks import (
+    MAX_CYCLES,
+    MAX_EPOCHS,
+    MIN_CYCLES,
+    check_choice,
+    check_float,
+    check_int,
+    check_max_epochs,
+    check_replications,
+    check_seed,
+    check_type,
+)
 from .errors import InputError
 from .network import (
     N_HIDDEN,
@@ -66,12 +77,6 @@ PAPER_EPOCHS_MOST = 28_000
 NOISE_STREAM = 1
 #: Stop rules: the paper's E < threshold, or every output within fit_tolerance of its target.
 STOP_RULES: tuple[str, ...] = ("E", "fit")
-#: Most epochs a run may be capped at: 10 times the default cap; the full run's slowest
-#: replication stops after 94,199. The error curves grow with it.
-MAX_EPOCHS = 1_000_000
-_EPOCHS_WHY = "10 times the default cap of 100,000"
-#: Most replications trained together: 10 times the paper's 10 (memory grows with their number).
-MAX_REPLICATIONS = 100
 
 
 @dataclass(frozen=True)
@@ -273,16 +278,6 @@ def stop_mask(n_given: int, n_wordless: int, n_steps: int) -> np.ndarray:
     mask = np.ones((N_INPUT, n_steps - 1, n_given + n_wordless), dtype=bool)
     mask[WORD_UNITS, :-1, n_given:] = False
     return mask
-
-
-def check_max_epochs(n: object) -> int:
-    """Return ``n`` if it is a whole number in [0, :data:`MAX_EPOCHS`], else raise InputError."""
-    return check_int(n, "max epochs", 0, MAX_EPOCHS, _EPOCHS_WHY)
-
-
-def check_replications(n: object) -> int:
-    """Return ``n`` if it is a whole number in [1, :data:`MAX_REPLICATIONS`], else raise InputError."""
-    return check_int(n, "number of replications", 1, MAX_REPLICATIONS, "10 times the paper's 10")
 
 
 def initial_params(

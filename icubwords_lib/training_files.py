@@ -13,11 +13,11 @@ from dataclasses import asdict, fields
 
 import numpy as np
 
-from .checks import check_seed
+from .checks import MAX_EPOCHS, check_seed
 from .errors import InputError
 from .fileio import read_npz, save_npz
 from .network import param_shapes, unstack_params
-from .training import MAX_EPOCHS, TrainingResult, TrainingSettings, check_training_set
+from .training import TrainingResult, TrainingSettings, check_training_set
 
 #: Format version written into controller files.
 CONTROLLERS_FORMAT = 1

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from icubwords_lib import experiments as E
+from icubwords_lib.checks import check_workers
 from icubwords_lib.errors import InputError
 from icubwords_lib.network import init_params
 from icubwords_lib.world import path_direction
@@ -128,7 +129,7 @@ def test_battery_counts_the_trials_in_which_the_hand_touched_the_object():
         lambda: E.BatterySettings(trials=0).validate(),
         lambda: E.BatterySettings(jitter=float("nan")).validate(),
         lambda: E.trial_conditions("sideways", 0, 0, E.BatterySettings()),
-        lambda: E.check_workers(0),
+        lambda: check_workers(0),
         lambda: E.run_battery([], E.BatterySettings(trials=1), conditions=("nope",)),
     ],
 )

@@ -1,0 +1,121 @@
+"""What a reproduction run is asked to do: :class:`ReproduceSettings` (the ``settings`` of
+``results.json``), its world and its reading of the protocol.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from typing import Any, TypeVar
+
+from .checks import (
+    check_choice,
+    check_float,
+    check_max_epochs,
+    check_replications,
+    check_seed,
+    check_trials,
+    check_type,
+)
+from .experiments import BatterySettings
+from .readings import NOLING_WORDS, PaperReading
+from .training import TrainingSettings
+from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
+from .world import WorldSettings
+
+S = TypeVar("S")
+
+
+def settings_from_json(cls: type[S], data: Mapping[str, Any]) -> S:
+    """A settings dataclass from its ``asdict`` JSON: unknown keys dropped, lists back to tuples."""
+    known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items() if k in known})
+
+
+@dataclass(frozen=True)
+class ReproduceSettings:
+    """What a reproduction run does (the full run: the paper's sizes)."""
+
+    replications: int = 10
+    seed: int = 0
+    trials: int = 100
+    probe_trials: int = 10
+    max_epochs: int | None = None  # None: the training recipe's own cap
+    quick: bool = False
+    #: The simulated world of every stage (the default: the library's default world).
+    world: WorldSettings = DEFAULT_WORLD
+    #: The word input of every run without a word (NoLing, the variations, Figures 7 and 8, the
+    #: probes): "feedback" or "zero" (:data:`icubwords_lib.readings.NOLING_WORDS`).
+    noling_word: str = "feedback"
+    #: Train also on word-less copies of the sequences (goes past the paper; docs/sweep.md).
+    wordless_training: bool = False
+    #: sd of the noise on the sensory inputs in training (0: the paper).
+    input_noise: float = 0.0
+
+    @classmethod
+    def of_reading(cls, reading: PaperReading, **overrides: Any) -> ReproduceSettings:
+        """A full run in ``reading``'s world and protocol (``overrides`` replace other fields)."""
+        return cls(
+            world=reading.world(),
+            noling_word=reading.noling_word,
+            wordless_training=reading.wordless_training,
+            input_noise=reading.input_noise,
+            **overrides,
+        )
+
+    @property
+    def training(self) -> TrainingSettings:
+        """The training recipe: the default one, with this run's epoch cap, copies and noise."""
+        extra = {} if self.max_epochs is None else {"max_epochs": self.max_epochs}
+        return TrainingSettings(wordless_copies=self.wordless_training, input_noise=self.input_noise, **extra)
+
+    @property
+    def battery(self) -> BatterySettings:
+        """The open-loop settings: this run's trials, seed and word input of the no-word runs."""
+        return BatterySettings(
+            trials=self.trials, seed=self.seed, noling_word_feedback=self.noling_word == "feedback"
+        )
+
+    def __post_init__(self) -> None:
+        check_replications(self.replications)
+        check_seed(self.seed)
+        check_trials(self.trials)
+        check_trials(self.probe_trials, "probe trial count")
+        if self.max_epochs is not None:
+            check_max_epochs(self.max_epochs)
+        check_type(self.quick, "quick", bool, "true or false")
+        check_type(self.world, "world", WorldSettings, "a WorldSettings")
+        check_choice(self.noling_word, "noling_word", NOLING_WORDS)
+        check_type(self.wordless_training, "wordless_training", bool, "true or false")
+        check_float(self.input_noise, "input_noise", 0, 1, why="the inputs themselves are in [0, 1]")
+
+    @staticmethod
+    def quick_settings(world: WorldSettings = DEFAULT_WORLD) -> ReproduceSettings:
+        """The reduced run of ``--quick``: 3 trials per condition, 2,000 epochs at most, 1 probe trial."""
+        return ReproduceSettings(world=world).reduced()
+
+    def reduced(self) -> ReproduceSettings:
+        """These settings as a quick run (the world and protocol kept; see :meth:`quick_settings`)."""
+        return dataclasses.replace(self, trials=3, probe_trials=1, max_epochs=2000, quick=True)
+
+    def full(self) -> ReproduceSettings:
+        """These settings as a full run: the paper's sizes, the world and protocol kept."""
+        return dataclasses.replace(
+            ReproduceSettings(),
+            world=self.world,
+            noling_word=self.noling_word,
+            wordless_training=self.wordless_training,
+            input_noise=self.input_noise,
+        )
+
+    def to_json(self) -> dict:
+        """Plain JSON (the world's tuples become lists)."""
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> ReproduceSettings:
+        """Inverse of :meth:`to_json`; a missing world is the default world."""
+        fields = {k: v for k, v in data.items() if k != "world"}
+        world = settings_from_json(WorldSettings, data["world"]) if data.get("world") else DEFAULT_WORLD
+        return dataclasses.replace(settings_from_json(cls, fields), world=world)
