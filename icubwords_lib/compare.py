@@ -85,7 +85,7 @@ def json_differences(ours: object, theirs: object, path: str = "") -> list[str]:
 
 
 def _params(folder: Path) -> dict[str, np.ndarray]:
-    from .training import load_controllers  # noqa: PLC0415
+    from .training_files import load_controllers  # noqa: PLC0415
 
     return load_controllers(folder / "controllers.npz").params
 

@@ -50,14 +50,8 @@ from .results import (
     TrainingSummary,
     read_results_file,
 )
-from .training import (
-    TrainingResult,
-    TrainingSettings,
-    load_controller_list,
-    load_training_set,
-    save_controllers,
-    train_replications,
-)
+from .training import TrainingResult, TrainingSettings, train_replications
+from .training_files import load_controller_list, load_training_set, save_controllers
 from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
 from .world import WorldSettings
 

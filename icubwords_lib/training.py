@@ -16,7 +16,7 @@ the weights meet the stop rule: E < threshold (the paper's) or every output with
 ``fit_tolerance`` of its target (the default), evaluated on the weights before each
 update; a replication whose initial weights already met it would have 0 epochs.
 
-The R replications are trained together: one :class:`~icubwords_lib.bptt.BatchedBPTT`
+The R replications are trained together: one :class:`~icubwords_lib.bptt_batched.BatchedBPTT`
 pass computes all of them per epoch. A replication that meets the stop rule is
 frozen (its weights, epochs and errors recorded) and removed from the batch; the
 others go on, up to ``max_epochs``. Replication i's initial weights come from
@@ -27,43 +27,33 @@ it is trained alone or with nine others.
 The decisions where the paper is silent or garbled (E's normalisation, gradients
 through the feedback, the word after t = 0, h(-1)) are listed and measured in
 ``docs/training_decisions.md``; the defaults of :class:`TrainingSettings` are the
-decisions taken there. The recipe as printed does not fit the real training set (it
-stops on outputs saturated at the wrong value); :meth:`TrainingSettings.printed` keeps
-it available, and the defaults are the smallest measured change that makes all 10
-replications fit: cross-entropy output delta y* - y, learning rate 0.004, gradient
-norm clipped at 10, no gradient through the fed-back output, stop when every output is
-within 0.1 of its target. Optionally (``clip_norm > 0``) each replication's gradient is
-rescaled before Eq. 4 to norm at most ``clip_norm``::
+decisions taken there; how they differ from the recipe as printed
+(:meth:`TrainingSettings.printed`) is said once, in the docstring of
+:class:`TrainingSettings`. With ``clip_norm > 0`` each replication's gradient is rescaled
+before Eq. 4 to norm at most ``clip_norm``::
 
     g <- g min(1, clip_norm / ||g||)        (||g|| over all 278 weights and biases)
 """
 
 from __future__ import annotations
 
-import json
-import os
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .bptt import LOSSES, NORMALISATIONS, WORD_MODES, BatchedBPTT, fuse_params, split_params
+from .bptt import DEFAULT_LOOP, LOSSES, NORMALISATIONS, WORD_MODES, ClosedLoopSpec
+from .bptt_batched import BatchedBPTT, fuse_params, split_params
 from .checks import MAX_CYCLES, MIN_CYCLES, check_choice, check_float, check_int, check_seed, check_type
 from .errors import InputError
-from .fileio import read_npz, save_npz
 from .network import (
     N_HIDDEN,
     N_INPUT,
     check_hidden,
     init_params,
-    param_shapes,
     stack_params,
-    unstack_params,
 )
-
-#: Format version written into controller files.
-CONTROLLERS_FORMAT = 1
 
 #: Epochs to threshold reported by the paper (fastest, slowest, "most below by").
 PAPER_EPOCHS_FASTEST = 22_695
@@ -102,14 +92,13 @@ class TrainingSettings:
     threshold: float = 0.001  #: E threshold of the paper's stop rule (paper: 0.001)
     max_epochs: int = 100_000  #: cap; a replication not stopped by then is "not converged"
     init_scale: float = 0.01  #: initial weights uniform in [-init_scale, init_scale] (paper: 0.01)
-    normalisation: str = "sum"  #: factor c of L and E: "sum", "sequence" or "mean" (see bptt)
-    feedback_gradient: bool = False  #: BPTT through the fed-back 0.9 y(t) (printed recipe: True)
-    #: m* after t = 0: "zero" (the word is given only at the start; see docs) or "recorded"
-    word_after_start: str = "zero"
-    #: x(0) word = 0.1 m*(0), the paper's m = 0.1 m* + 0.9 m+ at t = 0 with nothing self-generated yet
-    mix_start_word: bool = True
+    # The five fields of the closed loop (bptt.ClosedLoopSpec, whose defaults these are; see closed_loop):
+    normalisation: str = DEFAULT_LOOP.normalisation  #: factor c of L and E: "sum", "sequence" or "mean"
+    feedback_gradient: bool = DEFAULT_LOOP.feedback_gradient  #: BPTT through the fed-back 0.9 y(t)
+    word_after_start: str = DEFAULT_LOOP.word_after_start  #: m* after t = 0: "zero" or "recorded"
+    mix_start_word: bool = DEFAULT_LOOP.mix_start_word  #: x(0) word = 0.1 m*(0)
     record_every: int = 10  #: record the error curves every this many epochs
-    loss: str = "cross_entropy"  #: minimised loss: "squared" (the paper's delta) or "cross_entropy"
+    loss: str = DEFAULT_LOOP.loss  #: minimised loss: "squared" (the paper's delta) or "cross_entropy"
     stop: str = "fit"  #: stop when "E" < threshold (paper) or when max |err| < fit_tolerance ("fit")
     fit_tolerance: float = 0.1  #: "fit": every output within this of its target (paper's test: 0.1)
     clip_norm: float = 10.0  #: rescale a replication's gradient to at most this norm (0: no clipping)
@@ -135,6 +124,16 @@ class TrainingSettings:
 
     def __post_init__(self) -> None:
         self.validate()
+
+    def closed_loop(self) -> ClosedLoopSpec:
+        """The closed loop these controllers are trained in (and must be evaluated in)."""
+        return ClosedLoopSpec(
+            normalisation=self.normalisation,
+            feedback_gradient=self.feedback_gradient,
+            word_after_start=self.word_after_start,
+            loss=self.loss,
+            mix_start_word=self.mix_start_word,
+        )
 
     def validate(self) -> None:
         """Raise :class:`InputError` with one line if a setting is out of range (checked when made)."""
@@ -308,16 +307,7 @@ def train_replications(
     last_E = np.full(n_rep, np.nan)
 
     def make_engine(n: int) -> BatchedBPTT:
-        return BatchedBPTT(
-            s_star,
-            n,
-            normalisation=settings.normalisation,
-            feedback_gradient=settings.feedback_gradient,
-            word_after_start=settings.word_after_start,
-            loss=settings.loss,
-            mix_start_word=settings.mix_start_word,
-            n_hidden=settings.n_hidden,
-        )
+        return BatchedBPTT(s_star, n, settings.closed_loop(), n_hidden=settings.n_hidden)
 
     active = np.arange(n_rep)  # replications still training, in order
     w_h, w_y = w_h_all.copy(), w_y_all.copy()
@@ -419,124 +409,6 @@ def train_replications(
     )
 
 
-# ----------------------------------------------------------------------------------
-# Files
-# ----------------------------------------------------------------------------------
-
-_PER_REP = ("epochs", "converged", "E", "sse", "mse", "max_abs", "replication_ids")
-_CURVES = ("curve_E", "curve_sse", "curve_max_abs")
-#: The dtype kinds a controllers file must hold: (names, numpy kinds, what to say).
-_KINDS = (
-    (("epochs", "replication_ids", "curve_epochs"), "iu", "whole numbers"),
-    (("converged",), "b", "true/false values"),
-    (("E", "sse", "mse", "max_abs", *_CURVES), "f", "floats"),
-)
-
-
-def save_controllers(path: str | os.PathLike[str], result: TrainingResult) -> None:
-    """Save trained controllers, settings, seed, epochs and errors to ``path`` (.npz, atomic).
-
-    The file loads with ``numpy.load(path, allow_pickle=False)``; settings are stored as
-    a JSON string.
-    """
-    arrays: dict[str, np.ndarray] = {
-        f"param_{k}": np.asarray(v, dtype=np.float64) for k, v in result.params.items()
-    }
-    for name in _PER_REP:
-        arrays[name] = np.asarray(getattr(result, name))
-    arrays["curve_epochs"] = np.asarray(result.curve_epochs, dtype=np.int64)
-    for name in _CURVES:
-        arrays[name] = np.asarray(getattr(result, name), dtype=np.float64)
-    arrays["seed"] = np.asarray(result.seed, dtype=np.int64)
-    arrays["settings_json"] = np.asarray(json.dumps(asdict(result.settings), sort_keys=True))
-    arrays["format_version"] = np.asarray(CONTROLLERS_FORMAT, dtype=np.int64)
-    save_npz(path, **arrays)
-
-
-def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
-    """Load controllers saved by :func:`save_controllers`, checking everything at once.
-
-    Raises :class:`InputError` (one line) for a missing, truncated or corrupt file,
-    missing keys, wrong shapes or dtypes, and NaN or infinite values.
-    """
-    data = read_npz(path, "controllers")
-    where = f"controllers file {str(path)!r}"
-    needed = (
-        [f"param_{k}" for k in param_shapes()]
-        + list(_PER_REP)
-        + ["curve_epochs", *_CURVES, "seed", "settings_json"]
-    )
-    missing = [k for k in needed if k not in data]
-    if missing:
-        raise InputError(f"{where} lacks {', '.join(missing)}; is it a file written by 'train'?")
-    n_rep = data["epochs"].shape[0] if data["epochs"].ndim == 1 else -1
-    if n_rep < 1:
-        raise InputError(f"{where}: 'epochs' must be a 1-d array with one entry per replication")
-    settings_json = data["settings_json"]
-    try:
-        if settings_json.ndim != 0 or settings_json.dtype.kind != "U":
-            raise ValueError("settings_json is not a text")
-        raw = json.loads(str(settings_json))
-        if not isinstance(raw, dict):
-            raise ValueError(f"settings_json holds {type(raw).__name__}, not an object")
-        known = {f.name for f in fields(TrainingSettings)}
-        settings = TrainingSettings(**{k: v for k, v in raw.items() if k in known})
-    except (ValueError, TypeError) as exc:  # InputError is a ValueError
-        raise InputError(f"{where}: settings are unreadable ({exc})") from None
-    seed = data["seed"]
-    if seed.ndim != 0 or seed.dtype.kind not in "iu":
-        raise InputError(f"{where}: seed must be one whole number, not {seed.dtype} of shape {seed.shape}")
-    check_seed(int(seed), f"{where}: seed")
-    for names, kinds, what in _KINDS:
-        for name in names:
-            if data[name].dtype.kind not in kinds:
-                raise InputError(f"{where}: {name} has dtype {data[name].dtype}, expected {what}")
-    if np.any(data["epochs"] < 0) or np.any(data["epochs"] > MAX_EPOCHS):
-        raise InputError(f"{where}: epochs must be whole numbers from 0 to {MAX_EPOCHS:,}")
-    params = {}
-    for k, shape in param_shapes(settings.n_hidden).items():
-        a = data[f"param_{k}"]
-        if a.shape != (n_rep, *shape) or a.dtype.kind != "f":
-            raise InputError(
-                f"{where}: {k} has shape {a.shape} ({a.dtype}), expected {(n_rep, *shape)} floats"
-            )
-        if not np.all(np.isfinite(a)):
-            raise InputError(f"{where}: {k} contains NaN or infinite values")
-        params[k] = a.astype(np.float64)
-    for name in _PER_REP:
-        if data[name].shape != (n_rep,):
-            raise InputError(f"{where}: {name} has shape {data[name].shape}, expected ({n_rep},)")
-    for name in ("E", "sse", "mse", "max_abs"):
-        if not np.all(np.isfinite(data[name])):
-            raise InputError(f"{where}: {name} contains NaN or infinite values")
-    n_k = data["curve_epochs"].shape[0] if data["curve_epochs"].ndim == 1 else -1
-    for name in _CURVES:
-        if data[name].shape != (n_k, n_rep):
-            raise InputError(f"{where}: {name} has shape {data[name].shape}, expected ({n_k}, {n_rep})")
-    return TrainingResult(
-        params=params,
-        epochs=data["epochs"].astype(np.int64),
-        converged=data["converged"].astype(bool),
-        E=data["E"].astype(float),
-        sse=data["sse"].astype(float),
-        mse=data["mse"].astype(float),
-        max_abs=data["max_abs"].astype(float),
-        curve_epochs=data["curve_epochs"].astype(np.int64),
-        curve_E=data["curve_E"].astype(float),
-        curve_sse=data["curve_sse"].astype(float),
-        curve_max_abs=data["curve_max_abs"].astype(float),
-        settings=settings,
-        seed=int(seed),
-        replication_ids=data["replication_ids"].astype(np.int64),
-    )
-
-
-def load_controller_list(path: str | os.PathLike[str]) -> tuple[list[dict[str, np.ndarray]], TrainingResult]:
-    """Load a controllers file: one parameter dict per controller (``w_hx`` (H, 8), ...), and the result."""
-    result = load_controllers(path)
-    return [unstack_params(result.params, r) for r in range(result.n_replications)], result
-
-
 def check_training_set(s_star: np.ndarray, where: str = "training set") -> None:
     """Raise :class:`InputError` unless ``s_star`` is a finite array (S >= 1, T, 8) in [0, 1],
     with T from :data:`~icubwords_lib.checks.MIN_CYCLES` to :data:`~icubwords_lib.checks.MAX_CYCLES`."""
@@ -552,22 +424,6 @@ def check_training_set(s_star: np.ndarray, where: str = "training set") -> None:
         raise InputError(
             f"{where} has values in [{s_star.min():.3g}, {s_star.max():.3g}]; all must be in [0, 1]"
         )
-
-
-def load_training_set(path: str | os.PathLike[str]) -> np.ndarray:
-    """Load and check a training set .npz (key ``"training_set"``); return float64 (S, T, 8)."""
-    data = read_npz(path, "training-set")
-    where = f"training set in {str(path)!r}"
-    if "training_set" not in data:
-        raise InputError(
-            f"{str(path)!r} has no array 'training_set' (it has: {', '.join(sorted(data)) or 'none'})"
-        )
-    a = data["training_set"]
-    if a.dtype.kind not in "fiub":
-        raise InputError(f"{where} has dtype {a.dtype}; expected numbers")
-    a = a.astype(np.float64)
-    check_training_set(a, where)
-    return a
 
 
 def synthetic_training_set(n_steps: int = 30) -> np.ndarray:

@@ -8,7 +8,8 @@ import pytest
 
 from icubwords_lib.compare import REFERENCE_RUNS, compare_runs, json_differences
 from icubwords_lib.errors import InputError
-from icubwords_lib.training import save_controllers, synthetic_training_set, train_replications
+from icubwords_lib.training import synthetic_training_set, train_replications
+from icubwords_lib.training_files import save_controllers
 
 
 @pytest.fixture(scope="module")

@@ -22,12 +22,8 @@ import pytest
 from icubwords_lib import fileio, robot
 from icubwords_lib.cli import main
 from icubwords_lib.errors import InputError
-from icubwords_lib.training import (
-    load_controllers,
-    save_controllers,
-    synthetic_training_set,
-    train_replications,
-)
+from icubwords_lib.training import synthetic_training_set, train_replications
+from icubwords_lib.training_files import load_controllers, save_controllers
 
 ROOT = Path(__file__).resolve().parents[1]
 

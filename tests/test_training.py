@@ -1,5 +1,6 @@
 """Tests of training: error decreases, freezing at threshold, 1 vs 10 replications, files."""
 
+import dataclasses
 import json
 import zipfile
 
@@ -7,7 +8,12 @@ import numpy as np
 import pytest
 
 from icubwords_lib import training as tr
+from icubwords_lib import training_files as tf
+from icubwords_lib.bptt import ClosedLoopSpec, forward_closed_loop, gradient_check, loss_and_gradients
+from icubwords_lib.bptt_batched import batched_loss_and_gradients
 from icubwords_lib.errors import InputError
+from icubwords_lib.experiments import open_loop_trial
+from icubwords_lib.network import init_params, stack_params
 
 
 @pytest.fixture(scope="module")
@@ -80,15 +86,12 @@ def test_replication_freezes_at_its_threshold_epoch(s_star):
 
 
 def test_momentum_update_matches_eq4(s_star):
-    from icubwords_lib import bptt
-
     printed = tr.TrainingSettings.printed()
     res = tr.train_replications(s_star, 1, seed=3, settings=printed, max_epochs=2)
-    word = {"word_after_start": printed.word_after_start, "mix_start_word": printed.mix_start_word}
     p0 = tr.initial_params(1, 3)
-    _, g0 = bptt.batched_loss_and_gradients(p0, s_star, **word)
+    _, g0 = batched_loss_and_gradients(p0, s_star, printed.closed_loop())
     p1 = {k: p0[k] - 0.2 * g0[k] for k in p0}
-    _, g1 = bptt.batched_loss_and_gradients(p1, s_star, **word)
+    _, g1 = batched_loss_and_gradients(p1, s_star, printed.closed_loop())
     p2 = {k: p1[k] + (-0.2 * g1[k] + 0.3 * (-0.2 * g0[k])) for k in p0}
     for k in p0:
         np.testing.assert_allclose(res.params[k], p2[k], rtol=1e-12, atol=1e-15)
@@ -96,10 +99,10 @@ def test_momentum_update_matches_eq4(s_star):
 
 def test_save_load_roundtrip(tmp_path, short_run):
     path = tmp_path / "c.npz"
-    tr.save_controllers(path, short_run)
+    tf.save_controllers(path, short_run)
     with np.load(path, allow_pickle=False) as d:
         assert "settings_json" in d.files
-    back = tr.load_controllers(path)
+    back = tf.load_controllers(path)
     for k in short_run.params:
         assert np.array_equal(back.params[k], short_run.params[k])
     assert np.array_equal(back.epochs, short_run.epochs)
@@ -116,49 +119,49 @@ def _resave(src, dst, **changes):
 
 def test_load_errors(tmp_path, short_run):
     good = tmp_path / "good.npz"
-    tr.save_controllers(good, short_run)
+    tf.save_controllers(good, short_run)
     raw = good.read_bytes()
     (tmp_path / "trunc.npz").write_bytes(raw[: len(raw) // 2])
     with pytest.raises(InputError, match="truncated or corrupt"):
-        tr.load_controllers(tmp_path / "trunc.npz")
+        tf.load_controllers(tmp_path / "trunc.npz")
     bad = short_run.params["w_hx"].copy()
     bad[0, 0, 0] = np.nan
     _resave(good, tmp_path / "nan.npz", param_w_hx=bad)
     with pytest.raises(InputError, match="NaN"):
-        tr.load_controllers(tmp_path / "nan.npz")
+        tf.load_controllers(tmp_path / "nan.npz")
     _resave(good, tmp_path / "shape.npz", param_w_hh=np.zeros((3, 10, 9)))
     with pytest.raises(InputError, match="w_hh has shape"):
-        tr.load_controllers(tmp_path / "shape.npz")
+        tf.load_controllers(tmp_path / "shape.npz")
     with pytest.raises(InputError, match="does not exist"):
-        tr.load_controllers(tmp_path / "missing.npz")
+        tf.load_controllers(tmp_path / "missing.npz")
     np.savez(tmp_path / "other.npz", a=np.zeros(3))
     with pytest.raises(InputError, match="lacks"):
-        tr.load_controllers(tmp_path / "other.npz")
+        tf.load_controllers(tmp_path / "other.npz")
     _resave(good, tmp_path / "settings.npz", settings_json=np.asarray(json.dumps({"momentum": 5.0})))
     with pytest.raises(InputError, match="settings"):
-        tr.load_controllers(tmp_path / "settings.npz")
+        tf.load_controllers(tmp_path / "settings.npz")
     assert zipfile.is_zipfile(good)
 
 
 def test_load_training_set(tmp_path, s_star):
     np.savez(tmp_path / "ok.npz", training_set=s_star)
-    np.testing.assert_array_equal(tr.load_training_set(tmp_path / "ok.npz"), s_star)
+    np.testing.assert_array_equal(tf.load_training_set(tmp_path / "ok.npz"), s_star)
     np.savez(tmp_path / "shape.npz", training_set=s_star[:, :, :7])
     with pytest.raises(InputError, match="shape"):
-        tr.load_training_set(tmp_path / "shape.npz")
+        tf.load_training_set(tmp_path / "shape.npz")
     high = s_star.copy()
     high[0, 0, 0] = 1.5
     np.savez(tmp_path / "high.npz", training_set=high)
     with pytest.raises(InputError, match=r"\[0, 1\]"):
-        tr.load_training_set(tmp_path / "high.npz")
+        tf.load_training_set(tmp_path / "high.npz")
     nan = s_star.copy()
     nan[1, 2, 3] = np.nan
     np.savez(tmp_path / "nan.npz", training_set=nan)
     with pytest.raises(InputError, match="NaN"):
-        tr.load_training_set(tmp_path / "nan.npz")
+        tf.load_training_set(tmp_path / "nan.npz")
     np.savez(tmp_path / "key.npz", data=s_star)
     with pytest.raises(InputError, match="no array 'training_set'"):
-        tr.load_training_set(tmp_path / "key.npz")
+        tf.load_training_set(tmp_path / "key.npz")
 
 
 def test_bad_settings_raise(s_star):
@@ -223,22 +226,20 @@ def test_gradient_clipping_bounds_the_step(s_star):
 
 def test_mix_start_word_option(s_star):
     """mix_start_word: x(0) word = 0.1 m*(0), sensors in full; gradients still exact; the default."""
-    from icubwords_lib import bptt
-    from icubwords_lib.network import init_params, stack_params
-
     assert tr.TrainingSettings().mix_start_word is True  # the decision (docs/training_decisions.md)
     p = init_params(np.random.default_rng(3), scale=1.0)
     short = s_star[:, :10]
-    fwd = bptt.forward_closed_loop(p, short, mix_start_word=True)
+    mixed = ClosedLoopSpec(feedback_gradient=True, word_after_start="recorded", loss="squared")
+    unmixed = dataclasses.replace(mixed, mix_start_word=False)
+    fwd = forward_closed_loop(p, short, mixed)
     np.testing.assert_array_equal(fwd["x"][:, 0, :5], short[:, 0, :5])
     np.testing.assert_allclose(fwd["x"][:, 0, 5:], 0.1 * short[:, 0, 5:])
-    np.testing.assert_array_equal(bptt.forward_closed_loop(p, short)["x"][:, 0], short[:, 0])
-    assert bptt.gradient_check(p, short, mix_start_word=True) < 1e-6
+    np.testing.assert_array_equal(forward_closed_loop(p, short, unmixed)["x"][:, 0], short[:, 0])
+    assert gradient_check(p, short, mixed) < 1e-6
     ps = [p, init_params(np.random.default_rng(4), scale=0.01)]
-    kw = {"feedback_gradient": True, "mix_start_word": True}
-    losses, grads = bptt.batched_loss_and_gradients(stack_params(ps), short, **kw)
+    losses, grads = batched_loss_and_gradients(stack_params(ps), short, mixed)
     for r, pr in enumerate(ps):
-        loss, g = bptt.loss_and_gradients(pr, short, **kw)
+        loss, g = loss_and_gradients(pr, short, mixed)
         assert losses[r] == pytest.approx(loss, rel=1e-12)
         for k in pr:
             np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-10, atol=1e-13 * np.abs(g[k]).max())
@@ -249,13 +250,11 @@ def test_mix_start_word_option(s_star):
 
 
 def test_another_network_size_trains_saves_and_runs_open_loop(tmp_path, s_star):
-    from icubwords_lib.experiments import open_loop_trial  # noqa: PLC0415
-
     result = tr.train_replications(s_star, 2, seed=0, max_epochs=50, n_hidden=4)
     assert result.params["w_hh"].shape == (2, 4, 4) and result.settings.n_hidden == 4
     assert result.curve_E[-1, 0] < result.curve_E[0, 0]  # it learns
-    tr.save_controllers(tmp_path / "c.npz", result)
-    back = tr.load_controllers(tmp_path / "c.npz")
+    tf.save_controllers(tmp_path / "c.npz", result)
+    back = tf.load_controllers(tmp_path / "c.npz")
     assert back.settings.n_hidden == 4
     assert all(np.array_equal(back.params[k], result.params[k]) for k in result.params)
     params = {k: v[0] for k, v in back.params.items()}
@@ -268,14 +267,14 @@ def test_another_network_size_trains_saves_and_runs_open_loop(tmp_path, s_star):
 def test_default_network_size_is_the_papers_and_old_files_load(tmp_path, short_run):
     assert tr.TrainingSettings().n_hidden == 10 == short_run.params["w_hh"].shape[-1]
     # A file written before n_hidden existed (version 0.1.0) loads as 10 hidden units.
-    tr.save_controllers(tmp_path / "c.npz", short_run)
+    tf.save_controllers(tmp_path / "c.npz", short_run)
     with np.load(tmp_path / "c.npz", allow_pickle=False) as data:
         arrays = {k: data[k] for k in data.files}
     settings = json.loads(str(arrays["settings_json"]))
     del settings["n_hidden"]
     arrays["settings_json"] = np.asarray(json.dumps(settings))
     np.savez(tmp_path / "old.npz", **arrays)
-    assert tr.load_controllers(tmp_path / "old.npz").settings.n_hidden == 10
+    assert tf.load_controllers(tmp_path / "old.npz").settings.n_hidden == 10
 
 
 def test_input_noise_is_seeded_per_replication_and_changes_training(s_star):
