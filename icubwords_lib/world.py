@@ -95,7 +95,7 @@ class WorldSettings:
 def check_world_settings(s: WorldSettings) -> None:
     """Raise InputError (one line) for a WorldSettings that makes no working world (run when made)."""
     step = check_float(
-        s.time_step, "time_step", 0, 0.05, lo_open=True, unit="s", why="Bullet is unstable above"
+        s.time_step, "time_step", 0, 0.05, lo_open=True, unit="s", why="contacts need small steps"
     )
     cycle = check_float(s.cycle, "cycle", step, 10, unit="s", why="20 times the paper's 0.5 s")
     if abs(cycle / step - round(cycle / step)) > 1e-6:
