@@ -19,7 +19,7 @@ from .training_files import load_controller_list
 def cmd_test(args: argparse.Namespace) -> int:
     """Run the four conditions (Ling, NoLing, position, size) for every controller; draw Figure 6."""
     out = ensure_writable_dir(args.out)
-    workers = experiments.check_workers(args.workers)
+    workers = check_workers(args.workers)
     controllers, training = load_controller_list(args.controllers)
     test = experiments.BatterySettings(trials=args.trials, seed=args.seed)
     test.validate()
@@ -38,7 +38,7 @@ def cmd_test(args: argparse.Namespace) -> int:
 def cmd_probe(args: argparse.Namespace) -> int:
     """Figures 7 and 8 for one controller, the probe table for all, the meaning map and hidden states."""
     out = ensure_writable_dir(args.out)
-    workers = experiments.check_workers(args.workers)
+    workers = check_workers(args.workers)
     controllers, _ = load_controller_list(args.controllers)
     if args.controller is not None:
         if args.controller >= len(controllers):

@@ -32,6 +32,7 @@ from functools import cached_property
 from pathlib import Path
 
 from . import __version__, analysis, experiments, plots_experiments, plots_training, plots_world
+from .checks import check_workers
 from .errors import InputError
 from .fileio import ensure_writable_dir, read_json, save_json, save_text
 from .objects import PROBE_OBJECTS, TRAINING_OBJECTS
@@ -468,7 +469,7 @@ def reproduce(
             f"{str(out)!r} holds a full run, and a quick run would replace it; "
             "give another folder (reproduce --quick alone uses runs/quick), or --force"
         )
-    run = Run(out, settings, experiments.check_workers(workers), show_progress)
+    run = Run(out, settings, check_workers(workers), show_progress)
     log = log or (lambda s: print(s, file=sys.stderr))
     stages = Stages(out, force, log, quick=settings.quick)
     for stage in STAGES:
