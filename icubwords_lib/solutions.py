@@ -31,7 +31,7 @@ def ex1_1_touch_counter(trial: Trial) -> int:
     return int((trial.sensors[:, 3] > 0.5).sum())
 
 
-def ex1_2_disc_mask(radius: float = 15.0, height: int = 48, width: int = 64) -> np.ndarray:
+def ex1_2_disc_mask(radius: float = 15.0, height: int = 96, width: int = 128) -> np.ndarray:
     """Exercise 1.2: a (height, width) boolean mask holding a disc of ``radius`` px at the centre."""
     rows, cols = np.mgrid[0:height, 0:width]
     return (rows - (height - 1) / 2) ** 2 + (cols - (width - 1) / 2) ** 2 <= radius**2

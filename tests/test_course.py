@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from icubwords_lib import course, solutions
+from icubwords_lib import course, solutions, vision
 from icubwords_lib.objects import TRAINING_OBJECTS
 
 
@@ -63,8 +63,9 @@ def test_plots_return_figures(training):
 
 def test_eye_at_start_and_plot():
     frame = course.eye_at_start("sphere")
-    assert frame.rgb.shape == (48, 64, 3) and frame.mask.shape == (48, 64)
-    assert frame.roundness == pytest.approx(0.869, abs=0.01)
+    size = (vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH)
+    assert frame.rgb.shape == (*size, 3) and frame.mask.shape == size
+    assert frame.roundness == pytest.approx(0.892, abs=0.01)  # the sphere at t = 0 (paper 0.87)
     fig = course.plot_eye(frame, "sphere")
     assert isinstance(fig, plt.Figure)
     plt.close(fig)
@@ -84,7 +85,11 @@ def test_roundness_report(training):
 def test_explore_trial_is_cached_and_has_frames(short_frames_trial):
     assert len(short_frames_trial.frames) == 8
     viewer, eye = short_frames_trial.frames[0]
-    assert viewer.shape == (course.FRAME_SIZE[1], course.FRAME_SIZE[0], 3) and eye.shape == (48, 64, 3)
+    assert viewer.shape == (course.FRAME_SIZE[1], course.FRAME_SIZE[0], 3) and eye.shape == (
+        vision.IMAGE_HEIGHT,
+        vision.IMAGE_WIDTH,
+        3,
+    )
     assert course.explore_trial("box", 0.0, 0.0, 1.0, cycles=8) is short_frames_trial
 
 
@@ -151,15 +156,15 @@ def test_check_touch_counter(training, capsys):
 
 def test_check_disc_mask(capsys):
     mask = solutions.ex1_2_disc_mask()
-    assert mask.shape == (48, 64) and mask.dtype == bool
+    assert mask.shape == (vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH) and mask.dtype == bool
     assert course.check_disc_mask(mask) is True
     assert course.check_disc_mask(None) is False
     assert course.check_disc_mask(np.zeros((10, 10), bool)) is False
-    assert course.check_disc_mask(np.ones((48, 64), bool)) is False
-    square = np.zeros((48, 64), bool)
+    assert course.check_disc_mask(np.ones((vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH), bool)) is False
+    square = np.zeros((vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH), bool)
     square[10:38, 18:46] = True  # area 784 ~ pi 15^2 = 707 (+11 %): wrong area
     assert course.check_disc_mask(square) is False
-    thin = np.zeros((48, 64), bool)
-    thin[:, 20:35] = True  # 720 px but a long strip: roundness too low
+    thin = np.zeros((vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH), bool)
+    thin[:48, 20:35] = True  # 720 px but a long strip: roundness too low
     assert course.check_disc_mask(thin) is False
     assert capsys.readouterr().out.count("not yet") == 5

@@ -373,7 +373,7 @@ def test_a_diverged_training_writes_nothing(files, tmp_path, monkeypatch, capsys
         result.params["w_hh"][:] = np.nan
         return result
 
-    monkeypatch.setattr(training, "train_replications", diverging)
+    monkeypatch.setattr("icubwords_lib.cli_train.train_replications", diverging)
     argv = ["train", "--data", str(files["ts"]), "--out", str(tmp_path), "--max-epochs", "2", "--no-progress"]
     assert "training diverged" in one_line_exit_2(argv, capsys)
     assert list(tmp_path.iterdir()) == []

@@ -170,12 +170,14 @@ def check_touch_counter(fn: Callable[[Trial], object] | None, trials: Sequence[T
 
 
 def check_disc_mask(mask: object, radius: float = 15.0) -> bool:
-    """Exercise 1.2: a (48, 64) boolean mask holding one disc of ``radius`` px; its roundness is shown."""
+    """Exercise 1.2: a boolean mask the size of the eye image holding one disc of ``radius`` px; its
+    roundness is shown."""
+    shape = (vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH)
     if mask is None:
-        return verdict(False, "", "set `mask` to a (48, 64) boolean array holding a disc of radius 15 px")
+        return verdict(False, "", f"set `mask` to a {shape} boolean array holding a disc of radius 15 px")
     arr = np.asarray(mask)
     if arr.shape != (vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH):
-        return verdict(False, "", f"the mask has shape {arr.shape}; it must be (48, 64) like the eye image")
+        return verdict(False, "", f"the mask has shape {arr.shape}; it must be {shape} like the eye image")
     area = int(arr.astype(bool).sum())
     expected = np.pi * radius**2
     if abs(area - expected) > 0.1 * expected:
