@@ -1,9 +1,9 @@
 """Benchmark: one sweep cell from scratch (record, train 10 controllers, every open-loop run), timed.
 
 Runs ``sweep`` for one reading into a fresh temporary folder (default: the paper's reading with
-desk fixation, ``desk-given-noise0-zero``) and prints the wall time of the whole cell and the CPU
+desk fixation, ``desk-given-noise0-zero``) and prints the wall time of the whole cell and the worker
 seconds of its training and of its runs. Target (issue 10): at most 3 minutes on this 2-core
-machine. It also prints how a sweep of many cells spreads over a cluster: the CPU per cell and
+machine. It also prints how a sweep of many cells spreads over a cluster: the worker time per cell and
 the wall time for N cells on W workers when the work divides evenly.
 
     python benchmarks/bench_sweep_cell.py [--cell ID] [--trials N] [--workers N]
@@ -41,8 +41,8 @@ def main() -> None:
     cpu = cell.train_seconds + cell.test_seconds
     print(f"cell {args.cell}: {settings.trials} runs per condition per controller, {workers} workers")
     print(f"  wall time           {wall:7.1f} s  ({wall / 60:.2f} min; target 3 min)")
-    print(f"  training (CPU)      {cell.train_seconds:7.1f} s  ({sum(cell.converged)}/10 fit)")
-    print(f"  open-loop runs (CPU){cell.test_seconds:7.1f} s")
+    print(f"  training (worker)   {cell.train_seconds:7.1f} s  ({sum(cell.converged)}/10 fit)")
+    print(f"  open-loop runs (wkr){cell.test_seconds:7.1f} s")
     for n, w in ((24, 2), (200, 2), (200, 32), (200, 128)):
         print(f"  {n} cells on {w:3d} workers: about {n * cpu / w / 60:6.1f} min (evenly divided)")
 

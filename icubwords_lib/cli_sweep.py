@@ -37,7 +37,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     cost = cell_cost(result)
     print(
         f"sweep of {len(result.cells)} cells written to {args.out} in {result.wall_seconds / 60:.1f} min "
-        f"({result.workers}); CPU per training {cost['train_seconds_per_training']:.0f} s, "
+        f"({result.workers}); worker time per training {cost['train_seconds_per_training']:.0f} s, "
         f"per cell's runs {cost['test_seconds_per_cell']:.0f} s"
     )
     choice = result.to_json()["choice"]

@@ -262,7 +262,7 @@ def sweep_table(result: SweepResult) -> str:
 
 
 def cell_cost(result: SweepResult) -> dict[str, float]:
-    """CPU seconds per cell: training (shared by the two cells of a training) and open-loop runs."""
+    """Worker seconds (wall time of the tasks in the workers) per training and per cell's open-loop runs."""
     train = {c.reading.training_id: c.train_seconds for c in result.cells}
     test = [c.test_seconds for c in result.cells]
     return {
