@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -441,3 +442,11 @@ def test_check_relabel(capsys):
     assert course.check_relabel(lambda a, w: a, ts) is False
     assert course.check_relabel(lambda a, w: 1 / 0, ts) is False
     assert capsys.readouterr().out.count("not yet") == 3
+
+
+def test_load_stored_run_reads_a_committed_run_without_computing(tmp_path):
+    root = course.CourseRun(None, [], None, Path(__file__).resolve().parents[1] / "figures")
+    v02 = course.load_stored_run(root, course.V02_DIR)
+    assert len(v02.controllers) == 10 and v02.world.eye_width == 64 and v02.word_feedback
+    assert v02.folder.name == course.V02_DIR
+    assert course.load_stored_run(course.CourseRun(None, [], None, tmp_path), "nothing") is None

@@ -108,3 +108,20 @@ def load_variant(run: CourseRun, name: str = VARIANT_DIR) -> Results | None:
     if not path.is_file():
         return None
     return read_results_file(Results, path, "results")
+
+
+#: Sub-folder of the results folder holding version 0.2's default run (the narrow eye).
+V02_DIR = "v0.2-narrow-eye"
+
+
+def load_stored_run(run: CourseRun, name: str) -> CourseRun | None:
+    """A finished run stored in ``<results folder>/<name>`` (results and controllers), or None if absent.
+
+    Nothing is computed: the folder must hold a whole run (``results.json`` and ``controllers.npz``).
+    """
+    folder = run.folder / name
+    if not (folder / "results.json").is_file() or not (folder / "controllers.npz").is_file():
+        return None
+    results = read_results_file(Results, folder / "results.json", "results")
+    controllers, training = load_controller_list(folder / "controllers.npz")
+    return CourseRun(results, controllers, training, folder)
