@@ -7,7 +7,8 @@ from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")
+if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+    matplotlib.use("Agg")  # no display: draw to files (a notebook keeps its inline backend)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
