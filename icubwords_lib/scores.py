@@ -209,19 +209,12 @@ class Scores:
 
     def to_json(self) -> dict:
         """Plain JSON: the issue's keys, plus the difference, the probes without roundness and the dip."""
-        return {
-            "ling": self.ling,
-            "noling": self.noling,
-            "ling_noling_difference": self.ling_noling_difference,
-            "touch_noling": self.touch_noling,
-            "named_before_contact": self.named_before_contact,
-            "switch_after_contact": self.switch_after_contact,
-            "probes": {k: list(v) for k, v in self.probes.items()},
-            "probes_no_roundness": {k: list(v) for k, v in self.probes_no_roundness.items()},
-            "probe_agreement": self.probe_agreement,
-            "roundness_dip": self.roundness_dip,
-            "distance": overall_distance(self),
-        }
+        out: dict = {k: v for k, v in self.values().items() if k != "probes"}
+        out["probes"] = {k: list(v) for k, v in self.probes.items()}
+        out["probes_no_roundness"] = {k: list(v) for k, v in self.probes_no_roundness.items()}
+        out["probe_agreement"] = self.probe_agreement
+        out["distance"] = overall_distance(self)
+        return out
 
     @classmethod
     def from_json(cls, data: dict) -> Scores:
