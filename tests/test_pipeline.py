@@ -293,7 +293,7 @@ def test_the_report_of_the_committed_run_is_the_committed_report():
         results = Results.from_json(data)
         assert json.loads(json.dumps(results.to_json())) == data
         assert Results.from_json(results.to_json()) == results
-        text = report.reproduction_report(results)
+        text = report.reproduction_report(results, pipeline._sweep_of(folder))
         committed = (folder / "REPRODUCTION.md").read_text()
         table = committed.split("## Stage times")[0]
         assert text.split("## Stage times")[0] == table
