@@ -74,6 +74,7 @@ Two implementations compute the same thing:
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -254,12 +255,29 @@ def fit_metrics(y: np.ndarray, target: np.ndarray, normalisation: str = "sum") -
     }
 
 
+def hidden_net_input_gradient(
+    du_y: np.ndarray, w_yh: np.ndarray, dh_next: np.ndarray, h_t: np.ndarray
+) -> np.ndarray:
+    """dL/du_h(t), shape (S, H): the error reaching the hidden units at step t, back through Eq. 2.
+
+    ``du_y`` (S, 8) is dL/du_y(t); ``w_yh`` (8, H); ``dh_next`` (S, H) is the error that
+    reaches h(t) from step t+1 through u_h(t+1) (zero at the last step); ``h_t`` (S, H).
+    """
+    dh = du_y @ w_yh + dh_next  # dL/dh(t): through the outputs (Eq. 1) and through u_h(t+1)
+    return dh * h_t * (1 - h_t)  # back through Eq. 2: sigma'(u_h) = h (1 - h)
+
+
+#: The signature of :func:`hidden_net_input_gradient` (the course's exercise 2.5 writes one).
+HiddenTerm = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
 def loss_and_gradients(
     params: dict[str, np.ndarray],
     training_set: np.ndarray,
     spec: ClosedLoopSpec = DEFAULT_LOOP,
     *,
     input_noise: np.ndarray | None = None,
+    hidden_term: HiddenTerm = hidden_net_input_gradient,
 ) -> tuple[float, dict[str, np.ndarray]]:
     """The minimised loss L and its gradient dL/dparam for one controller, by BPTT.
 
@@ -273,6 +291,8 @@ def loss_and_gradients(
             error signal), whether the error flows back through the fed-back 0.9 y(t)
             (``feedback_gradient``) and how the word is given.
         input_noise: optional (S, T, 5) noise on the sensory inputs (see :func:`forward_closed_loop`).
+        hidden_term: the function computing dL/du_h(t) (default :func:`hidden_net_input_gradient`;
+            the course swaps in a student's version and checks it with :func:`gradient_check`).
 
     Returns:
         L (a float) and a dict with the same keys and shapes as ``params`` holding
@@ -301,8 +321,7 @@ def loss_and_gradients(
             du_y = du_y + (1 - MIX_RECORDED) * dx_next * dsig  # x(t+1) = 0.1 s*(t+1) + 0.9 y(t)
         grads["w_yh"] += du_y.T @ h[:, t]  # Eq. 4: Delta w_ij = -eta dL/dw_ij = eta delta_i y_j
         grads["k_y"] -= du_y.sum(axis=0)  # u = ... - k, so dL/dk = -dL/du
-        dh = du_y @ w_yh + dh_next  # dL/dh(t): through the outputs and through u_h(t+1)
-        du_h = dh * h[:, t] * (1 - h[:, t])  # back through Eq. 2: sigma' = h (1 - h)
+        du_h = hidden_term(du_y, w_yh, dh_next, h[:, t])  # dL/du_h(t), Eqs. 1-2 backwards
         h_prev = h[:, t - 1] if t > 0 else np.full((n_seq, n_h), H_INIT)
         grads["w_hx"] += du_h.T @ x[:, t]
         grads["w_hh"] += du_h.T @ h_prev
@@ -319,6 +338,7 @@ def gradient_check(
     eps: float = 1e-6,
     *,
     input_noise: np.ndarray | None = None,
+    hidden_term: HiddenTerm = hidden_net_input_gradient,
 ) -> float:
     """Compare :func:`loss_and_gradients` with central finite differences; return the error.
 
@@ -337,7 +357,7 @@ def gradient_check(
     s_star = np.asarray(training_set, dtype=np.float64)
     spec = spec.with_feedback_gradient()
     c = normalisation_factor(spec.normalisation, s_star.shape[0], s_star.shape[1])
-    _, grads = loss_and_gradients(params, s_star, spec, input_noise=input_noise)
+    _, grads = loss_and_gradients(params, s_star, spec, input_noise=input_noise, hidden_term=hidden_term)
     worst = 0.0
     for name, p in params.items():
         numeric = np.zeros_like(p)

@@ -32,6 +32,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "icubwords_lib.cli_experiments",
     "icubwords_lib.cli_reproduce",
     "icubwords_lib.cli_sweep",
+    "icubwords_lib.cli_grade",
 )
 
 PROG = "python -m icubwords_lib"

@@ -193,3 +193,38 @@ def probe_table_text(stats: Mapping[str, ProbeCounts]) -> str:
         ("  majority", "<10"),
     ]
     return text_table(columns, [[name, *s.rates, f"  label {s.majority_label}"] for name, s in stats.items()])
+
+
+def open_loop_strip(
+    run, cycles: Sequence[int] = (0, 4, 6, 8, 12, 20, 29), path: str | Path | None = None, title: str = ""
+) -> plt.Figure:
+    """Figure 3 under the network: viewer and eye frames of one open-loop trial at some cycles.
+
+    ``run`` is an :class:`~icubwords_lib.experiments.OpenLoopTrial` run with ``frames=True``. Each
+    column is one reading: its time, the network's label (largest word output) there, and, framed
+    in red, whether the hand touched the object in that cycle.
+    """
+    trial = run.trial
+    cycles = [k for k in cycles if k < len(trial.frames)]
+    fig, axes = plt.subplots(2, len(cycles), figsize=(2.2 * len(cycles), 4.3), squeeze=False)
+    labels = run.label_track
+    for col, k in enumerate(cycles):
+        viewer, eye = trial.frames[k]
+        touch = trial.sensors[k, 3] > 0.5
+        for row, (img, what) in enumerate(((viewer, f"t = {trial.t[k]:.1f} s"), (eye, "left eye"))):
+            ax = axes[row, col]
+            ax.imshow(img)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if row == 0:
+                ax.set_title(f"{what}, label {labels[k]}", fontsize=8)
+            else:
+                ax.set_title(f"{what}{', TOUCH' if touch else ''}", fontsize=8, color="r" if touch else "k")
+            for spine in ax.spines.values():
+                spine.set_edgecolor("r" if touch else "k")
+                spine.set_linewidth(3 if touch else 0.8)
+    fig.suptitle(
+        title or f"{trial.object_name}: the network drives the arm (red: the hand touches)", fontsize=9
+    )
+    fig.tight_layout()
+    return save_figure(fig, path)

@@ -54,7 +54,7 @@ def plot_figure5(result: TrainingResult, path: str | os.PathLike[str], title: st
     ax_l.set_title("average error over epochs")
     ax_l.legend(fontsize=8)
 
-    reps = np.asarray(result.replication_ids) + 1
+    reps = np.asarray(result.replication_ids)  # 0-9, as in the tables and results.json
     colors = np.where(result.converged, "tab:gray", "white")
     ax_r.bar(reps, result.epochs, color=colors, edgecolor="k", hatch=None)
     for r, conv, ep in zip(reps, result.converged, result.epochs, strict=True):
@@ -67,7 +67,7 @@ def plot_figure5(result: TrainingResult, path: str | os.PathLike[str], title: st
     ):
         ax_r.axhline(value, color="tab:red", ls=ls, lw=1, label=label)
     ax_r.set_xticks(reps)
-    ax_r.set_xlabel("replication")
+    ax_r.set_xlabel("replication (index, as in the tables)")
     stop = (
         "E < threshold" if result.settings.stop == "E" else f"max |err| < {result.settings.fit_tolerance:g}"
     )

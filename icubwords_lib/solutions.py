@@ -20,10 +20,12 @@ def ex0_1_farthest(trials: Sequence[Trial]) -> str:
     return max(moved, key=moved.get)
 
 
-def ex0_2_first_contact(trial: Trial) -> float:
-    """Exercise 0.2: time (s) of the first reading whose touch sensor (column 3) is 1."""
-    k = int(np.flatnonzero(trial.sensors[:, 3] > 0.5)[0])
-    return float(trial.t[k])
+def ex0_2_first_contact(trial: Trial) -> float | None:
+    """Exercise 0.2: time (s) of the first reading whose touch sensor (column 3) is 1, or None."""
+    touching = np.flatnonzero(trial.sensors[:, 3] > 0.5)  # indices of the readings with touch = 1
+    if touching.size == 0:
+        return None
+    return float(trial.t[touching[0]])
 
 
 def ex1_1_touch_counter(trial: Trial) -> int:
@@ -37,6 +39,32 @@ def ex1_2_disc_mask(radius: float = 15.0, height: int = 96, width: int = 128) ->
     return (rows - (height - 1) / 2) ** 2 + (cols - (width - 1) / 2) ** 2 <= radius**2
 
 
+def ex1_3_roundness(mask: np.ndarray) -> float:
+    """Exercise 1.3: circularity 4 pi A / P^2 of a boolean mask (A in pixels, P the marching-squares
+    contour length in pixels of the mask padded by one empty pixel)."""
+    from skimage.measure import find_contours
+
+    mask = np.asarray(mask, dtype=bool)
+    area = int(mask.sum())
+    padded = np.pad(mask, 1).astype(float)  # so that a shape touching the border gets a closed contour
+    perimeter = 0.0
+    for contour in find_contours(padded, 0.5):  # each contour: (n, 2) points, in pixels
+        perimeter += float(np.linalg.norm(np.diff(contour, axis=0), axis=1).sum())
+    return 4.0 * np.pi * area / perimeter**2
+
+
+def ex1_4_servo_step(pan: float, tilt: float, point_px: tuple[float, float]) -> tuple[float, float]:
+    """Exercise 1.4: the neck angles (rad) after one servo step towards ``point_px`` (column, row)."""
+    from . import vision
+
+    f = vision.focal_px()  # focal length (px) of the 96-row, 70-degree eye
+    centre_col, centre_row = (vision.IMAGE_WIDTH - 1) / 2, (vision.IMAGE_HEIGHT - 1) / 2
+    col, row = point_px
+    d_pan = np.arctan2(centre_col - col, f)  # left of the centre: positive, turn left
+    d_tilt = np.arctan2(centre_row - row, f)  # above the centre (smaller row): positive, look up
+    return pan + vision.FIXATION_GAIN * d_pan, tilt + vision.FIXATION_GAIN * d_tilt
+
+
 def ex2_1_parameter_count() -> int:
     """Exercise 2.1: weights and biases of one controller, from the parameter shapes."""
     from .network import PARAM_SHAPES
@@ -44,15 +72,37 @@ def ex2_1_parameter_count() -> int:
     return int(sum(np.prod(shape) for shape in PARAM_SHAPES.values()))
 
 
-def ex2_2_closed_loop_input(s_star_next: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Exercise 2.2: the closed-loop input x(t+1) = 0.1 s*(t+1) + 0.9 y(t)."""
-    return 0.1 * np.asarray(s_star_next) + 0.9 * np.asarray(y)
+def ex2_2_network_step(
+    params: dict[str, np.ndarray], x: np.ndarray, h_prev: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exercise 2.2: one step of one controller (Eqs. 1-2): x (8,), h_prev (10,) -> (y (8,), h (10,))."""
+    u_h = params["w_hx"] @ x + params["w_hh"] @ h_prev - params["k_h"]  # Eq. 1, hidden units
+    h = 1.0 / (1.0 + np.exp(-u_h))  # Eq. 2
+    u_y = params["w_yh"] @ h - params["k_y"]  # Eq. 1, output units
+    y = 1.0 / (1.0 + np.exp(-u_y))  # Eq. 2
+    return y, h
 
 
-def ex2_3_output_delta(y_star: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Exercise 2.3: the delta of a logistic output unit (Eq. 3 as interpreted)."""
+def ex2_3_closed_loop_input(s_star_next: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Exercise 2.3: x(t+1) = 0.1 s*(t+1) + 0.9 y(t), with the word's m*(t+1) = 0 (word only at t = 0)."""
+    recorded = np.array(s_star_next, dtype=float)
+    recorded[..., 5:8] = 0.0  # m* = 0 after t = 0: the word is given at the start only
+    return 0.1 * recorded + 0.9 * np.asarray(y, dtype=float)
+
+
+def ex2_4_output_delta(y_star: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Exercise 2.4: the delta of a logistic output unit (Eq. 3 as interpreted)."""
     y_star, y = np.asarray(y_star, dtype=float), np.asarray(y, dtype=float)
     return (y_star - y) * y * (1 - y)
+
+
+def ex2_5_hidden_gradient(
+    du_y: np.ndarray, w_yh: np.ndarray, dh_next: np.ndarray, h_t: np.ndarray
+) -> np.ndarray:
+    """Exercise 2.5: dL/du_h(t) (S, H) from dL/du_y(t) (S, 8), w_yh (8, H), dL/dh(t) from t+1 (S, H)
+    and h(t) (S, H)."""
+    dh = du_y @ w_yh + dh_next  # the error reaching h(t): from the outputs, and from step t+1
+    return dh * h_t * (1 - h_t)  # back through the logistic: sigma'(u_h) = h (1 - h)
 
 
 def ex3_1_is_success(final_words: Sequence[float], correct_word: int) -> bool:
@@ -66,6 +116,27 @@ def ex3_2_lowest_condition(results: Results) -> str:
     """Exercise 3.2: the condition with the lowest mean success rate over the controllers."""
     means = {c: float(np.mean(rates)) for c, rates in results.generalization.rates.items()}
     return min(means, key=means.get)
+
+
+def ex3_3_drive(params: dict[str, np.ndarray], world, word: int, cycles: int = 30) -> np.ndarray:
+    """Exercise 3.3: the open-loop control loop; returns the network's outputs, shape (cycles, 8)."""
+    from .network import initial_hidden, step
+
+    h = initial_hidden()  # h(-1) = 0.5
+    reading = world.reset()  # the reading at t = 0
+    outputs = []
+    for k in range(cycles):
+        x = np.zeros(8)
+        x[:5] = reading.sensors  # shoulder, neck pan, neck tilt, touch, roundness
+        if k == 0:
+            x[5 + word] = 0.1  # the word, given at the start only (as in training: 0.1 m*)
+        else:
+            x[5:8] = outputs[-1][5:8]  # then the network hears its own word outputs
+        y, h = step(params, x, h)  # Eqs. 1-2
+        outputs.append(y)
+        if k < cycles - 1:
+            reading = world.step(y[0])  # the shoulder output is the arm's next target
+    return np.array(outputs)
 
 
 def ex4_1_probe_label(results: Results, probe: str = "fixed-box") -> int:

@@ -199,6 +199,13 @@ def angular_error(
     return float(pan), float(tilt)
 
 
+def servo_step(pan: float, tilt: float, d_pan: float, d_tilt: float) -> tuple[float, float]:
+    """One step of the proportional visual servo: neck targets (rad) that correct
+    :data:`FIXATION_GAIN` of the angular error (``d_pan``, ``d_tilt`` rad, e.g. from
+    :func:`angular_error`) from the current neck angles ``pan``, ``tilt`` (rad); not clipped."""
+    return pan + FIXATION_GAIN * d_pan, tilt + FIXATION_GAIN * d_tilt
+
+
 def angles_to(
     eye: np.ndarray, forward: np.ndarray, up: np.ndarray, target: np.ndarray, below: float = 0.0
 ) -> tuple[float, float]:

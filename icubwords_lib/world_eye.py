@@ -137,8 +137,7 @@ class WorldEye:
                 aim=self._aim(s.fixation),
                 fov_deg=s.eye_fov_deg,
             )
-        pan = self._angle(self.j_pan) + vision.FIXATION_GAIN * d_pan
-        tilt = self._angle(self.j_tilt) + vision.FIXATION_GAIN * d_tilt
+        pan, tilt = vision.servo_step(self._angle(self.j_pan), self._angle(self.j_tilt), d_pan, d_tilt)
         lo_p, hi_p = self._limits[self.j_pan]
         lo_t, hi_t = self._limits[self.j_tilt]
         return float(np.clip(pan, lo_p, hi_p)), float(np.clip(tilt, lo_t, hi_t))

@@ -134,13 +134,29 @@ def test_check_farthest(training, capsys):
 
 def test_check_first_contact(training, capsys):
     box = training[1]
-    assert course.check_first_contact(solutions.ex0_2_first_contact(box), box) is True
-    assert course.check_first_contact(None, box) is False
-    assert course.check_first_contact("soon", box) is False
-    assert course.check_first_contact(0.0, box) is False
+    assert solutions.ex0_2_first_contact(box) == pytest.approx(3.0) == box.first_contact_s
+    assert course.check_first_contact(solutions.ex0_2_first_contact, training) is True
+    assert course.check_first_contact(None, training) is False
+    assert course.check_first_contact(lambda t: 3.0, training) is False  # a constant
+    # the index instead of the time
+    assert (
+        course.check_first_contact(lambda t: int(np.flatnonzero(t.sensors[:, 3] > 0.5)[0]), training) is False
+    )
+    # right times, but it fails on a trial without any touch (IndexError)
+    assert (
+        course.check_first_contact(lambda t: float(t.t[np.flatnonzero(t.sensors[:, 3])[0]]), training)
+        is False
+    )
+    # returns 0.0 instead of None without contact
+    assert (
+        course.check_first_contact(
+            lambda t: float(t.t[np.argmax(t.sensors[:, 3] > 0.5)]) if t.sensors[:, 3].any() else 0.0, training
+        )
+        is False
+    )
     out = capsys.readouterr().out
-    assert out.count("not yet") == 3 and out.count("right") == 1
-    assert box.first_contact_s == pytest.approx(3.0)
+    assert out.count("not yet") == 5 and out.count("right") == 1
+    assert "without any touch" in out and "IndexError" in out
     assert course.training_trials(cycles=2)[0].first_contact_s is None
 
 

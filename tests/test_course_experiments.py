@@ -165,17 +165,21 @@ def test_check_parameter_count(capsys):
 
 
 def test_check_closed_loop_input(capsys):
-    assert course.check_closed_loop_input(solutions.ex2_2_closed_loop_input) is True
-    assert course.check_closed_loop_input(None) is False
-    assert course.check_closed_loop_input(lambda s, y: 0.9 * s + 0.1 * y) is False
-    assert course.check_closed_loop_input(lambda s, y: None) is False
-    assert course.check_closed_loop_input(lambda s, y: 1 / 0) is False
+    ts = synthetic_training_set()
+    assert course.check_closed_loop_input(solutions.ex2_3_closed_loop_input, ts) is True
+    assert course.check_closed_loop_input(None, ts) is False
+    assert course.check_closed_loop_input(lambda s, y: 0.9 * s + 0.1 * y, ts) is False  # weights swapped
+    assert (
+        course.check_closed_loop_input(lambda s, y: 0.1 * s + 0.9 * y, ts) is False
+    )  # the word at every step
+    assert course.check_closed_loop_input(lambda s, y: None, ts) is False
+    assert course.check_closed_loop_input(lambda s, y: 1 / 0, ts) is False
     out = capsys.readouterr().out
-    assert out.count("not yet") == 4 and "ZeroDivisionError" in out
+    assert out.count("not yet") == 5 and "ZeroDivisionError" in out and "off by up to 0.1" in out
 
 
 def test_check_output_delta(capsys):
-    assert course.check_output_delta(solutions.ex2_3_output_delta) is True
+    assert course.check_output_delta(solutions.ex2_4_output_delta) is True
     assert course.check_output_delta(None) is False
     assert course.check_output_delta(lambda a, b: a - b) is False
     assert course.check_output_delta(lambda a, b: "x") is False
@@ -450,3 +454,23 @@ def test_load_stored_run_reads_a_committed_run_without_computing(tmp_path):
     assert len(v02.controllers) == 10 and v02.world.eye_width == 64 and v02.word_feedback
     assert v02.folder.name == course.V02_DIR
     assert course.load_stored_run(course.CourseRun(None, [], None, tmp_path), "nothing") is None
+
+
+def test_touching_controller_picks_one_whose_hand_touches(tmp_path):
+    """Figure 7's controller touches every training object in its six runs, when one does."""
+    from icubwords_lib import analysis
+
+    run = _course_run(tmp_path)
+    chosen = course.touching_controller(run)
+
+    def touches_all(r: int) -> bool:
+        return all(
+            t.trial.first_contact is not None
+            for rin in (True, False)
+            for t in analysis.word_runs(run.controllers[r], roundness_input=rin).values()
+        )
+
+    if any(touches_all(r) for r in range(3)):
+        assert touches_all(chosen)
+    text = course.touching_text(run.results, chosen)
+    assert text.startswith(f"controller {chosen}:") and text.count("%") == 3

@@ -8,7 +8,9 @@ in the library), and each function has a unit test (``tests/test_course*.py``).
 * :mod:`.ch00_question` and :mod:`.ch01_recording`: notebooks 00 and 01, the world;
 * :mod:`.runs`: the results folder notebooks 02-05 read (:class:`CourseRun`);
 * :mod:`.ch02_network`, :mod:`.ch03_open_loop`, :mod:`.ch04_meaning`,
-  :mod:`.ch05_questions`: notebooks 02 to 05.
+  :mod:`.ch05_questions`: notebooks 02 to 05;
+* :mod:`.exercises`: every checked exercise in one table, and :func:`show_solution`, which shows a
+  worked solution only when a student asks for it.
 
 Exercise checks (``check_*``) never raise: they print ``right: ...`` or ``not yet: ...``
 with a hint and return True or False, so a notebook with a blank answer still runs.
@@ -28,6 +30,8 @@ from .ch00_question import (
 )
 from .ch01_recording import (
     check_disc_mask,
+    check_roundness,
+    check_servo_step,
     check_touch_counter,
     explore_trial,
     explorer_view,
@@ -41,6 +45,8 @@ from .ch01_recording import (
 )
 from .ch02_network import (
     check_closed_loop_input,
+    check_hidden_gradient,
+    check_network_step,
     check_output_delta,
     check_parameter_count,
     count_parameters,
@@ -48,9 +54,11 @@ from .ch02_network import (
     parameter_table,
     replication_summary,
     saturation_report,
+    train_live,
     training_log,
 )
 from .ch03_open_loop import (
+    check_drive,
     check_lowest_condition,
     check_success_fn,
     conditions_table,
@@ -73,14 +81,18 @@ from .ch04_meaning import (
     map_run,
     map_view,
     meaning_map_text,
+    probe_trials,
     runs_comparison_text,
     static_cues_text,
     sweep_text,
     touch_table,
+    touching_controller,
+    touching_text,
 )
 from .ch05_questions import (
     check_relabel,
     check_zero_unit,
+    plot_variants,
     relabel,
     train_variant,
     try_object,
@@ -91,6 +103,7 @@ from .display import (
     FRAME_SIZE,
     text_table,
 )
+from .exercises import EXERCISES, Exercise, show_solution, solution_text
 from .runs import (
     QUICK_ENV,
     RESULTS_ENV,
@@ -108,6 +121,20 @@ from .runs import (
 
 __all__ = [
     "CourseRun",
+    "EXERCISES",
+    "Exercise",
+    "check_drive",
+    "check_hidden_gradient",
+    "check_network_step",
+    "check_roundness",
+    "check_servo_step",
+    "show_solution",
+    "train_live",
+    "touching_controller",
+    "touching_text",
+    "probe_trials",
+    "plot_variants",
+    "solution_text",
     "FRAME_SIZE",
     "QUICK_ENV",
     "RESULTS_ENV",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -10,7 +11,7 @@ from .. import plots_world
 from ..objects import TRAINING_OBJECTS
 from ..recording import N_CYCLES, Trial, run_trial
 from ..world import SENSOR_NAMES
-from .display import FRAME_SIZE, plt, text_table, verdict
+from .display import FRAME_SIZE, call_safely, plt, text_table, verdict
 
 TOUCH = SENSOR_NAMES.index("touch")
 
@@ -90,7 +91,7 @@ def check_farthest(answer: object, trials: Sequence[Trial]) -> bool:
     truth = farthest_object(trials)
     moved = next(t for t in trials if t.object_name == truth).displacement[-1]
     if not isinstance(answer, str):
-        return verdict(False, "", "set `answer` to one of the names 'sphere', 'box', 'cylinder'")
+        return verdict(False, "", "set `farthest` to one of the names 'sphere', 'box', 'cylinder'")
     return verdict(
         answer.strip().lower() == truth,
         f"the {truth} moves farthest ({moved:.2f} m)",
@@ -98,17 +99,37 @@ def check_farthest(answer: object, trials: Sequence[Trial]) -> bool:
     )
 
 
-def check_first_contact(answer: object, trial: Trial) -> bool:
-    """Exercise 0.2: at what time (s) does the hand first touch ``trial``'s object?"""
-    truth = trial.first_contact_s
-    try:
-        value = float(answer)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return verdict(False, "", "set `answer` to a number of seconds, e.g. 2.5")
-    return verdict(
-        truth is not None and abs(value - truth) < 1e-6,
-        f"the first contact with the {trial.object_name} is at t = {truth:.1f} s"
-        if truth is not None
-        else "",
-        "find the first index where trial.sensors[:, 3] is 1 and read trial.t there",
-    )
+def _without_touch(trial: Trial) -> Trial:
+    """A copy of ``trial`` in which the touch sensor never fires (a test case: no contact)."""
+    sensors = np.array(trial.sensors, dtype=float)
+    sensors[:, TOUCH] = 0.0
+    return dataclasses.replace(trial, sensors=sensors)
+
+
+def check_first_contact(fn: object, trials: Sequence[Trial]) -> bool:
+    """Exercise 0.2 (your task): ``fn(trial)`` must return the time (s) of the first reading whose
+    touch sensor is 1, or None for a trial without contact; checked on every trial and on a copy of
+    the first one with the touch removed."""
+    if not callable(fn):
+        return verdict(False, "", "define a function first_contact(trial) returning seconds or None")
+    cases = [*trials, _without_touch(trials[0])]
+    for trial in cases:
+        ok, got = call_safely(fn, trial)
+        if not ok:
+            return verdict(False, "", str(got))
+        truth = trial.first_contact_s
+        if truth is None:
+            good = got is None
+        else:
+            good = isinstance(got, int | float | np.number) and not isinstance(got, bool)
+            good = good and abs(float(got) - truth) < 1e-9
+        if not good:
+            what = "a trial without any touch" if truth is None else f"the {trial.object_name}"
+            return verdict(
+                False,
+                "",
+                f"for {what} it returned {got!r}; find the first index k where trial.sensors[:, 3] is 1 "
+                "and return trial.t[k] (None when there is no such k)",
+            )
+    times = ", ".join(f"{t.object_name} {t.first_contact_s} s" for t in trials)
+    return verdict(True, f"first contact: {times}; None without contact", "")

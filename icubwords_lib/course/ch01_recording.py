@@ -14,7 +14,7 @@ from ..objects import OBJECT_NAMES
 from ..recording import N_CYCLES, Trial, run_trial, scripted_targets
 from ..world import DEFAULT_SETTINGS, World
 from .ch00_question import show_cycle, touch_cycles
-from .display import FRAME_SIZE, plt, text_table, verdict
+from .display import FRAME_SIZE, first_mismatch, plt, text_table, verdict
 
 
 def plot_reach(cycles: int = N_CYCLES) -> plt.Figure:
@@ -189,4 +189,76 @@ def check_disc_mask(mask: object, radius: float = 15.0) -> bool:
         r > 0.8,
         f"roundness of your disc: {r:.3f} (a perfect circle would give 1)",
         f"roundness {r:.3f} is too low for a disc",
+    )
+
+
+def _test_masks() -> list[np.ndarray]:
+    """Eye-sized (96, 128) boolean masks with known shapes: a disc, a square, a tall 8 x 50 bar (a
+    standing cylinder's silhouette) and a block in the image's corner (it touches the border)."""
+    rows, cols = np.mgrid[0 : vision.IMAGE_HEIGHT, 0 : vision.IMAGE_WIDTH]
+    disc = (rows - 47.5) ** 2 + (cols - 63.5) ** 2 <= 15**2
+    shapes = [disc]
+    for r0, r1, c0, c1 in ((30, 50, 40, 60), (20, 70, 60, 68), (0, 30, 0, 40)):
+        m = np.zeros((vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH), dtype=bool)
+        m[r0:r1, c0:c1] = True
+        shapes.append(m)
+    return shapes
+
+
+def check_roundness(fn: object) -> bool:
+    """Exercise 1.3 (your task): ``fn(mask)`` must return the circularity 4 pi A / P^2 of a boolean
+    mask, as :func:`icubwords_lib.vision.roundness` measures it, within 1e-9."""
+    if not callable(fn):
+        return verdict(False, "", "define a function my_roundness(mask) returning a number")
+    masks = _test_masks()
+    problem = first_mismatch(fn, [(m,) for m in masks], vision.roundness)
+    if problem is not None:
+        return verdict(
+            False,
+            "",
+            f"{problem}. A = number of True pixels; P = total length of the contours that "
+            "skimage.measure.find_contours gives for the mask padded by one empty pixel at level 0.5; "
+            "roundness = 4 pi A / P^2",
+        )
+    values = ", ".join(
+        f"{name} {vision.roundness(m):.3f}" for name, m in zip(_MASK_NAMES, masks, strict=True)
+    )
+    return verdict(True, f"roundness of the test shapes: {values}", "")
+
+
+_MASK_NAMES = ("disc", "square", "bar", "corner block")
+
+
+def check_servo_step(fn: object) -> bool:
+    """Exercise 1.4 (your task): ``fn(pan, tilt, point_px)`` must return the neck angles (rad) after one
+    step of the proportional visual servo that brings ``point_px`` (column, row) towards the centre of
+    the default 128 x 96, 70-degree eye image, without clipping."""
+
+    if not callable(fn):
+        return verdict(False, "", "define a function servo_step(pan, tilt, point_px) returning (pan, tilt)")
+
+    def want(pan: float, tilt: float, point: tuple[float, float]) -> tuple[float, float]:
+        return vision.servo_step(pan, tilt, *vision.angular_error(point))
+
+    cases = [
+        (0.0, 0.0, (63.5, 47.5)),
+        (0.1, -0.2, (20.0, 47.5)),
+        (0.0, 0.3, (63.5, 90.0)),
+        (-0.2, 0.1, (110.0, 5.0)),
+    ]
+    problem = first_mismatch(fn, cases, want)
+    if problem is not None:
+        return verdict(
+            False,
+            "",
+            f"{problem}. The angle of a pixel column c from the optical axis is arctan((63.5 - c) / f) "
+            "with f = vision.focal_px() (rows likewise with 47.5); add vision.FIXATION_GAIN times that "
+            "angle to the current pan (tilt); a point left of (above) the centre turns the eye left (up)",
+        )
+    pan, tilt = want(0.1, -0.2, (20.0, 47.5))
+    return verdict(
+        True,
+        f"an object 43.5 px left of the centre: the pan goes from 0.100 to {pan:.3f} rad, "
+        f"the tilt stays at {tilt:.3f} rad",
+        "",
     )

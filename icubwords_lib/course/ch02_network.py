@@ -5,12 +5,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from IPython import display as ipython_display
 
-from ..bptt import ClosedLoopSpec, forward_closed_loop
-from ..network import PARAM_SHAPES
+from ..bptt import ClosedLoopSpec, forward_closed_loop, gradient_check
+from ..network import N_HIDDEN, N_INPUT, PARAM_SHAPES, init_params, step
 from ..results import Results
-from ..training import Replication, TrainingResult
-from .display import call_safely, text_table, verdict
+from ..training import Replication, TrainingResult, TrainingSettings, train_replications
+from .display import call_safely, first_mismatch, plt, text_table, verdict
 
 
 def count_parameters(params: dict[str, np.ndarray]) -> int:
@@ -84,7 +85,7 @@ def check_parameter_count(answer: object) -> bool:
 
     truth = int(sum(np.prod(s) for s in PARAM_SHAPES.values()))
     if isinstance(answer, bool) or not isinstance(answer, int | np.integer):
-        return verdict(False, "", "set `answer` to a whole number")
+        return verdict(False, "", "set `n_parameters` to a whole number")
     return verdict(
         int(answer) == truth,
         f"{truth} = 10 x 8 + 10 x 10 + 10 + 8 x 10 + 8",
@@ -92,28 +93,79 @@ def check_parameter_count(answer: object) -> bool:
     )
 
 
-def check_closed_loop_input(fn: object) -> bool:
-    """Exercise 2.2: ``fn(s_star_next, y)`` must return the closed-loop input 0.1 s* + 0.9 y."""
+def check_network_step(fn: object) -> bool:
+    """Exercise 2.2 (your task): ``fn(params, x, h_prev)`` must return (y, h) of one network step
+    (Eqs. 1-2) for one controller, as :func:`icubwords_lib.network.step` does."""
+    if not callable(fn):
+        return verdict(False, "", "define a function my_step(params, x, h_prev) returning (y, h)")
+    rng = np.random.default_rng(3)
+    cases = []
+    for _ in range(3):
+        params = init_params(rng, scale=1.0)  # large weights, so that every term matters
+        cases.append((params, rng.uniform(size=N_INPUT), rng.uniform(size=N_HIDDEN)))
+    problem = first_mismatch(fn, cases, step, atol=1e-12)
+    if problem is not None:
+        return verdict(
+            False,
+            "",
+            f"{problem}. Return (y, h): u_h = w_hx x + w_hh h_prev - k_h, h = sigma(u_h), "
+            "u_y = w_yh h - k_y, y = sigma(u_y), with sigma(u) = 1 / (1 + exp(-u))",
+        )
+    return verdict(True, "your step gives the same y and h as network.step (to 1e-12)", "")
+
+
+def check_closed_loop_input(fn: object, training_set: np.ndarray) -> bool:
+    """Exercise 2.3 (your task): ``fn(s_star_next, y)`` must return the closed-loop input x(t+1) of the
+    training loop from the recorded pattern s*(t+1) (S, 8) and the output y(t) (S, 8), for every t:
+    compared with the inputs :func:`icubwords_lib.bptt.forward_closed_loop` feeds."""
     if not callable(fn):
         return verdict(False, "", "define a function next_input(s_star_next, y) returning an array")
-    rng = np.random.default_rng(2)
-    s, y = rng.uniform(size=(6, 8)), rng.uniform(size=(6, 8))
-    ok, got = call_safely(fn, s, y)
-    if not ok:
-        return verdict(False, "", str(got))
-    try:
-        good = np.allclose(np.asarray(got, dtype=float), 0.1 * s + 0.9 * y)
-    except (TypeError, ValueError):
-        good = False
+    loop = TrainingSettings().closed_loop()
+    params = init_params(np.random.default_rng(4), scale=1.0)
+    fwd = forward_closed_loop(params, training_set, loop)
+    steps = fwd["x"].shape[1]
+    cases = [(np.array(training_set[:, t + 1]), np.array(fwd["y"][:, t])) for t in range(steps - 1)]
+    fed = [fwd["x"][:, t + 1] for t in range(steps - 1)]  # what the training loop feeds at t + 1
+    problem = first_mismatch(fn, cases, fed, atol=1e-12)
+    if problem is not None:
+        return verdict(
+            False,
+            "",
+            f"{problem}. x(t+1) = 0.1 s*(t+1) + 0.9 y(t) for the five sensors; the word units get "
+            "0.9 y(t) only, because the word is given at the start alone (m* = 0 after t = 0)",
+        )
     return verdict(
-        good,
-        "x(t+1) = 0.1 s*(t+1) + 0.9 y(t): the network mostly hears its own prediction",
-        "the recorded pattern gets weight 0.1 and the network's own output 0.9",
+        True,
+        f"the same inputs as forward_closed_loop at all {steps - 1} steps after t = 0: "
+        "the network mostly hears its own prediction",
+        "",
+    )
+
+
+def check_hidden_gradient(fn: object, training_set: np.ndarray) -> bool:
+    """Exercise 2.5 (your task): ``fn(du_y, w_yh, dh_next, h_t)`` must return dL/du_h(t) (S, H); it is
+    put into the reference BPTT and the gradient check must then pass (relative error below 1e-6)."""
+    if not callable(fn):
+        return verdict(False, "", "define a function hidden_gradient(du_y, w_yh, dh_next, h_t)")
+    params = init_params(np.random.default_rng(1), scale=0.5)
+    seq = np.asarray(training_set, dtype=float)[:2, :8]  # two short sequences keep the check fast
+    try:
+        error = gradient_check(params, seq, TrainingSettings().closed_loop(), hidden_term=fn)
+    except Exception as exc:  # a student's function may fail in any way: report, never raise
+        return verdict(False, "", f"the BPTT with your function raised {type(exc).__name__}: {exc}")
+    if not np.isfinite(error):
+        error = np.inf
+    return verdict(
+        error < 1e-6,
+        f"gradient check with your term: largest relative error {error:.1e} (below 1e-6)",
+        f"gradient check with your term: largest relative error {error:.1e}, not below 1e-6. "
+        "dL/dh(t) has two parts: from the outputs (du_y @ w_yh) and from the next step (dh_next); "
+        "then multiply by sigma'(u_h) = h (1 - h)",
     )
 
 
 def check_output_delta(fn: object) -> bool:
-    """Exercise 2.3: ``fn(y_star, y)`` must return the output delta of Eq. 3, (y* - y) y (1 - y)."""
+    """Exercise 2.4: ``fn(y_star, y)`` must return the output delta of Eq. 3, (y* - y) y (1 - y)."""
     if not callable(fn):
         return verdict(False, "", "define a function output_delta(y_star, y) returning an array")
     y_star = np.array([1.0, 0.0, 1.0, 0.5])
@@ -131,3 +183,50 @@ def check_output_delta(fn: object) -> bool:
         f"delta for y* = 1 and a saturated y = 1e-6: {want[2]:.1e}, almost 0 although the output is wrong",
         "delta = (y* - y) y (1 - y), elementwise",
     )
+
+
+def train_live(
+    training_set: np.ndarray,
+    settings: TrainingSettings,
+    max_epochs: int = 15_000,
+    seed: int = 0,
+    redraw_every: int = 1000,
+) -> TrainingResult:
+    """Train one replication and draw its error curve while it trains (redrawn every ``redraw_every``
+    epochs in the notebook's output); return the :class:`TrainingResult`.
+
+    The curve is E (Eq. 3) of the replication against the epoch, log scale, with the threshold; the
+    training is the same as ``train_replications(training_set, 1, seed, settings, max_epochs=...)``.
+    """
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    (line,) = ax.semilogy([], [], color="k", label="E (Eq. 3)")
+    ax.axhline(settings.threshold, color="tab:red", lw=1, label=f"E threshold {settings.threshold:g}")
+    ax.set_xlim(0, max_epochs)
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("E")
+    ax.legend(fontsize=8)
+    epochs: list[int] = []
+    errors: list[float] = []
+    handle = ipython_display.display(fig, display_id=True)
+
+    def redraw(epoch: int, e: np.ndarray, _done: np.ndarray) -> None:
+        epochs.append(int(epoch))
+        errors.append(float(e[0]))
+        if len(epochs) == 1 or epoch % redraw_every == 0 or _done.all():
+            line.set_data(epochs, errors)
+            ax.set_ylim(min(min(errors), settings.threshold) / 2, max(errors) * 2)
+            ax.set_title(f"training live: epoch {epoch:,}, E = {errors[-1]:.2e}", fontsize=9)
+            if handle is not None:
+                handle.update(fig)
+
+    result = train_replications(
+        training_set,
+        1,
+        seed=seed,
+        settings=settings,
+        max_epochs=max_epochs,
+        progress=redraw,
+        progress_every=100,
+    )
+    plt.close(fig)
+    return result

@@ -20,8 +20,8 @@ from ..experiments import (
 from ..objects import OBJECT_NAMES, ObjectSpec, get_object
 from ..plots_experiments import plot_word_outputs
 from ..results import Results
-from ..world import DEFAULT_SETTINGS, WorldSettings
-from .display import call_safely, plt, show_and_close, text_table, verdict
+from ..world import DEFAULT_SETTINGS, World, WorldSettings
+from .display import call_safely, describe_difference, matches, plt, show_and_close, text_table, verdict
 
 _RUN_CACHE: dict[tuple, object] = {}
 
@@ -213,10 +213,43 @@ def check_lowest_condition(answer: object, results: Results) -> bool:
     """Exercise 3.2: which condition has the lowest mean success rate over the controllers?"""
     truth = lowest_condition(results)
     if not isinstance(answer, str) or answer.strip().lower() not in CONDITIONS:
-        return verdict(False, "", f"set `answer` to one of {', '.join(map(repr, CONDITIONS))}")
+        return verdict(False, "", f"set `lowest` to one of {', '.join(map(repr, CONDITIONS))}")
     mean = 100 * results.generalization.mean(truth[0])
     return verdict(
         answer.strip().lower() in truth,
         f"{' and '.join(truth)}: {mean:.1f} % on average",
         "average results.generalization.rates[condition] over the controllers, for each condition",
+    )
+
+
+def check_drive(fn: object, params: dict[str, np.ndarray], world: WorldSettings = DEFAULT_SETTINGS) -> bool:
+    """Exercise 3.3 (your task): ``fn(params, world, word)`` must run the open-loop control loop on a
+    reset :class:`~icubwords_lib.world.World` for 30 cycles and return the network's outputs (30, 8),
+    equal (to 1e-9) to those of :func:`icubwords_lib.experiments.open_loop_trial` with the word given."""
+    if not callable(fn):
+        return verdict(False, "", "define a function drive(params, world, word) returning a (30, 8) array")
+    for name in ("sphere", "box"):
+        spec = get_object(name)
+        want = open_loop_trial(params, spec, word=spec.word, settings=world)
+        with World(spec, settings=world) as w:
+            ok, got = call_safely(fn, params, w, spec.word)
+        if not ok:
+            return verdict(False, "", str(got))
+        if not matches(got, want.outputs):
+            return verdict(
+                False,
+                "",
+                f"for the {name}: {describe_difference(got, want.outputs)}. Each cycle k: x = the five "
+                "sensors of the reading, then the word (k = 0: 0.1 on the given word, 0 elsewhere; "
+                "later: the network's own word outputs y[5:8] of the cycle before); (y, h) = "
+                "network.step(params, x, h) with h carried from cycle to cycle (network.initial_hidden() "
+                "at the start); then, "
+                "except after the last cycle, reading = world.step(y[0])",
+            )
+    shoulder = want.trial.sensors[-1, 0]
+    return verdict(
+        True,
+        f"your loop drives the arm exactly like the library's (box: shoulder ends at {shoulder:.2f}, "
+        f"label {want.label})",
+        "",
     )

@@ -5,14 +5,15 @@ from __future__ import annotations
 import ipywidgets as widgets
 import numpy as np
 
-from ..analysis import label_name, map_object
+from ..analysis import label_name, map_object, word_runs
 from ..experiments import CONDITIONS, OpenLoopTrial
-from ..objects import TRAINING_OBJECTS
+from ..objects import PROBE_OBJECTS, TRAINING_OBJECTS
+from ..recording import Trial, run_trial
 from ..results import MeaningMap, Results
 from ..sweep import load_sweep
 from ..world import DEFAULT_SETTINGS, WorldSettings
 from .ch03_open_loop import open_loop_run, plot_open_loop
-from .display import call_safely, plt, show_and_close, text_table, verdict
+from .display import FRAME_SIZE, call_safely, plt, show_and_close, text_table, verdict
 from .runs import VARIANT_DIR, CourseRun
 
 
@@ -274,3 +275,45 @@ def check_label_track(fn: object, runs: dict) -> bool:
             )
     first = next(iter(runs))
     return verdict(True, f"{first}: {''.join(map(str, runs[first].label_track))}", "")
+
+
+def touching_controller(run: CourseRun) -> int:
+    """A controller whose hand touches every training object in both Figure 7 runs (NoLing, with and
+    without the roundness input), in the run's world.
+
+    Figure 7 asks when the label appears relative to the first contact, so it needs a controller that
+    makes contact. Candidates are tried in the order of their smallest NoLing battery touch rate over
+    sphere, box and cylinder (highest first; ties: the higher NoLing success, then the lower index);
+    the first whose six Figure 7 runs all touch is returned, else the first candidate. The paper's
+    analysis controller (the best in the position and size tests) may never touch some object.
+    """
+    results = run.results
+    by = results.generalization.touched_by_object["noling"]
+    rates = results.generalization.rates["noling"]
+    order = sorted(range(len(rates)), key=lambda r: (-min(by[o][r] for o in TRAINING_OBJECTS), -rates[r], r))
+    for r in order:
+        if all(
+            trial.trial.first_contact is not None
+            for roundness in (True, False)
+            for trial in word_runs(
+                run.controllers[r],
+                roundness_input=roundness,
+                settings=run.world,
+                word_feedback=run.word_feedback,
+            ).values()
+        ):
+            return r
+    return order[0]
+
+
+def touching_text(results: Results, controller: int) -> str:
+    """One line: how often ``controller``'s hand touched each training object in the NoLing battery."""
+    by = results.generalization.touched_by_object["noling"]
+    parts = ", ".join(f"{o} {100 * by[o][controller]:.0f} %" for o in TRAINING_OBJECTS)
+    return f"controller {controller}: the hand touched the object in NoLing runs: {parts}"
+
+
+def probe_trials(world: WorldSettings = DEFAULT_SETTINGS) -> list[Trial]:
+    """The scripted reach with pictures for the three probes (rolling cylinder, sliding cylinder, fixed
+    box), in ``world``: what each does when pushed, for Figure 3-like strips and displacement plots."""
+    return [run_trial(name, frames=True, frame_size=FRAME_SIZE, settings=world) for name in PROBE_OBJECTS]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -17,7 +17,7 @@ from ..training import (
 )
 from .ch00_question import summarise
 from .ch03_open_loop import open_loop_run
-from .display import call_safely, text_table, verdict
+from .display import call_safely, plt, text_table, verdict
 
 
 def zero_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
@@ -128,3 +128,19 @@ def check_relabel(fn: object, training_set: np.ndarray) -> bool:
                 f"with words {words}: sequence i and i + 3 must hold one-hot word words[i] in columns 5-7",
             )
     return verdict(True, "the sensors are unchanged; only the word columns 5-7 are rewritten", "")
+
+
+def plot_variants(variants: Mapping[str, TrainingResult]) -> plt.Figure:
+    """The largest output error over the epochs of each retrained variant (mean of its replications),
+    with the paper's tolerance 0.1: which training sets and networks the same epoch cap can fit."""
+    fig, ax = plt.subplots(figsize=(6.5, 3.4))
+    for name, result in variants.items():
+        ax.plot(result.curve_epochs, result.curve_max_abs.mean(axis=1), label=name)
+    ax.axhline(0.1, color="tab:red", lw=1, ls="--", label="tolerance 0.1")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("largest |y* - y| (mean of replications)")
+    ax.set_ylim(0, 1.05)
+    ax.set_title("What the network can still learn under the same epoch cap", fontsize=9)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig

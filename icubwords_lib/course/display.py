@@ -7,18 +7,29 @@ False, so a notebook with a blank answer still runs from top to bottom.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import matplotlib
 
 if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
     matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 from IPython import display as ipython_display  # noqa: E402
 
 from ..tables import text_table  # noqa: E402
 
-__all__ = ["FRAME_SIZE", "call_safely", "plt", "show_and_close", "text_table", "verdict"]
+__all__ = [
+    "FRAME_SIZE",
+    "call_safely",
+    "describe_difference",
+    "first_mismatch",
+    "matches",
+    "plt",
+    "show_and_close",
+    "text_table",
+    "verdict",
+]
 
 #: Picture size (width, height) in pixels of the viewer frames the notebooks record.
 FRAME_SIZE: tuple[int, int] = (240, 180)
@@ -36,6 +47,54 @@ def call_safely(fn: Callable, *args: object) -> tuple[bool, object]:
         return True, fn(*args)
     except Exception as exc:  # a student's function may fail in any way: report, never raise
         return False, f"your function raised {type(exc).__name__}: {exc}"
+
+
+def matches(got: object, want: object, atol: float = 1e-9) -> bool:
+    """True when a student's result ``got`` equals ``want`` (arrays, or tuples of arrays) within
+    ``atol``, with the same shapes; never raises."""
+    if isinstance(want, tuple):
+        if not isinstance(got, tuple | list) or len(got) != len(want):
+            return False
+        return all(matches(g, w, atol) for g, w in zip(got, want, strict=True))
+    try:
+        g, w = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return g.shape == w.shape and bool(np.allclose(g, w, rtol=0.0, atol=atol))
+
+
+def first_mismatch(
+    fn: object, cases: Sequence[tuple], want: Callable[..., object] | Sequence[object], atol: float = 1e-9
+) -> str | None:
+    """Call a student's ``fn(*case)`` for every case and compare with ``want(*case)`` (or ``want[i]``
+    when ``want`` is a sequence of expected results); None when all match, else a sentence saying
+    which case failed and how (never raises)."""
+    if not callable(fn):
+        return "it is not a function yet"
+    for i, case in enumerate(cases):
+        ok, got = call_safely(fn, *case)
+        if not ok:
+            return str(got)
+        expected = want(*case) if callable(want) else want[i]
+        if not matches(got, expected, atol):
+            return f"case {i + 1} of {len(cases)}: {describe_difference(got, expected)}"
+    return None
+
+
+def describe_difference(got: object, want: object) -> str:
+    """How a student's result differs from the expected one, in a few words (never raises)."""
+    if isinstance(want, tuple):
+        if not isinstance(got, tuple | list) or len(got) != len(want):
+            return f"expected a tuple of {len(want)} results, got {type(got).__name__}"
+        k = next(i for i, (g, w) in enumerate(zip(got, want, strict=True)) if not matches(g, w))
+        return f"result {k + 1} of the {len(want)}: {describe_difference(got[k], want[k])}"
+    try:
+        g, w = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+    except (TypeError, ValueError):
+        return f"it returned {type(got).__name__}, not numbers"
+    if g.shape != w.shape:
+        return f"the result has shape {g.shape}, expected {w.shape}"
+    return f"the result is off by up to {float(np.max(np.abs(g - w))):.3g}"
 
 
 def show_and_close(fig: plt.Figure) -> None:

@@ -1,0 +1,356 @@
+"""The course's exercises: the new "your task" checks, the exercise table, hidden solutions, the grader."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import nbformat
+import numpy as np
+import pytest
+from skimage.measure import find_contours
+
+from icubwords_lib import course, grading, network, solutions, vision
+from icubwords_lib.course import exercises
+from icubwords_lib.errors import InputError
+from icubwords_lib.objects import TRAINING_OBJECTS
+from icubwords_lib.training import synthetic_training_set
+from icubwords_lib.world import DEFAULT_SETTINGS
+
+NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+#: the course's widget makers (course.make_*)
+WIDGETS = ("explorer", "open_loop_widget", "map_widget")
+
+
+def notebook_path(chapter: int) -> Path:
+    (path,) = NOTEBOOKS.glob(f"{chapter:02d}_*.ipynb")
+    return path
+
+
+@pytest.fixture(scope="module")
+def training(trials):
+    return [trials[name] for name in TRAINING_OBJECTS]
+
+
+# ---------------------------------------------------------------- the "your task" checks
+
+
+def _perimeter(contours) -> float:
+    return sum(float(np.linalg.norm(np.diff(c, axis=0), axis=1).sum()) for c in contours)
+
+
+def test_check_roundness_tells_right_from_wrong(capsys):
+    assert course.check_roundness(solutions.ex1_3_roundness) is True
+    assert course.check_roundness(vision.roundness) is True
+    assert course.check_roundness(None) is False
+
+    def no_padding(mask):  # a shape touching the border gets an open contour
+        return 4 * np.pi * mask.sum() / _perimeter(find_contours(mask.astype(float), 0.5)) ** 2
+
+    def pixel_perimeter(mask):  # boundary pixels instead of the contour length
+        inner = mask[1:-1, 1:-1] & mask[:-2, 1:-1] & mask[2:, 1:-1] & mask[1:-1, :-2] & mask[1:-1, 2:]
+        return 4 * np.pi * mask.sum() / float(mask.sum() - inner.sum()) ** 2
+
+    def without_square(mask):  # 4 pi A / P
+        return 4 * np.pi * mask.sum() / _perimeter(find_contours(np.pad(mask, 1).astype(float), 0.5))
+
+    for wrong in (no_padding, pixel_perimeter, without_square, lambda m: 1 / 0):
+        assert course.check_roundness(wrong) is False
+    out = capsys.readouterr().out
+    assert out.count("right") == 2 and out.count("not yet") == 5 and "ZeroDivisionError" in out
+
+
+def test_check_servo_step_tells_right_from_wrong(capsys):
+    f = vision.focal_px()
+    assert course.check_servo_step(solutions.ex1_4_servo_step) is True
+    wrong = [
+        lambda p, t, c: (p + 0.9 * (63.5 - c[0]) / f, t + 0.9 * (47.5 - c[1]) / f),  # no arctan
+        lambda p, t, c: (p - 0.9 * np.arctan2(63.5 - c[0], f), t - 0.9 * np.arctan2(47.5 - c[1], f)),  # sign
+        lambda p, t, c: (p + np.arctan2(63.5 - c[0], f), t + np.arctan2(47.5 - c[1], f)),  # no gain
+        lambda p, t, c: (0.9 * np.arctan2(63.5 - c[0], f), 0.9 * np.arctan2(47.5 - c[1], f)),  # not added
+        lambda p, t, c: p,  # one number
+    ]
+    for fn in wrong:
+        assert course.check_servo_step(fn) is False
+    out = capsys.readouterr().out
+    assert out.count("not yet") == len(wrong) and "expected a tuple of 2" in out
+
+
+def test_servo_step_is_what_the_world_uses():
+    pan, tilt = vision.servo_step(0.1, -0.2, 0.5, 0.25)
+    assert (pan, tilt) == pytest.approx(
+        (0.1 + vision.FIXATION_GAIN * 0.5, -0.2 + vision.FIXATION_GAIN * 0.25)
+    )
+
+
+def test_check_network_step_tells_right_from_wrong(capsys):
+    sig = network.sigmoid
+
+    def no_recurrence(p, x, h):
+        hh = sig(p["w_hx"] @ x - p["k_h"])
+        return sig(p["w_yh"] @ hh - p["k_y"]), hh
+
+    def bias_added(p, x, h):
+        hh = sig(p["w_hx"] @ x + p["w_hh"] @ h + p["k_h"])
+        return sig(p["w_yh"] @ hh + p["k_y"]), hh
+
+    def misprinted_logistic(p, x, h):
+        def s(u):
+            with np.errstate(over="ignore", divide="ignore"):
+                return 1 / (1 - np.exp(-u))
+
+        hh = s(p["w_hx"] @ x + p["w_hh"] @ h - p["k_h"])
+        return s(p["w_yh"] @ hh - p["k_y"]), hh
+
+    assert course.check_network_step(solutions.ex2_2_network_step) is True
+    assert course.check_network_step(network.step) is True
+    for fn in (
+        no_recurrence,
+        bias_added,
+        misprinted_logistic,
+        lambda p, x, h: network.step(p, x, h)[::-1],
+        None,
+    ):
+        assert course.check_network_step(fn) is False
+    assert capsys.readouterr().out.count("not yet") == 5
+
+
+def test_check_hidden_gradient_uses_the_gradient_check(capsys):
+    ts = synthetic_training_set()
+    assert course.check_hidden_gradient(solutions.ex2_5_hidden_gradient, ts) is True
+    from icubwords_lib.bptt import hidden_net_input_gradient
+
+    assert course.check_hidden_gradient(hidden_net_input_gradient, ts) is True
+    wrong = [
+        lambda du, w, dn, h: (du @ w) * h * (1 - h),  # truncated: no error from step t+1
+        lambda du, w, dn, h: du @ w + dn,  # not back through Eq. 2
+        lambda du, w, dn, h: (du @ w + dn) * h,  # a wrong derivative
+        lambda du, w, dn, h: 1 / 0,
+        None,
+    ]
+    for fn in wrong:
+        assert course.check_hidden_gradient(fn, ts) is False
+    out = capsys.readouterr().out
+    assert out.count("right") == 2 and out.count("not yet") == len(wrong) and "ZeroDivisionError" in out
+
+
+def test_reference_bptt_takes_the_hidden_term():
+    """The default term gives the library's gradient; a different term changes it."""
+    from icubwords_lib import bptt
+
+    params = network.init_params(np.random.default_rng(0), scale=0.5)
+    ts = synthetic_training_set()[:, :6]
+    _, g = bptt.loss_and_gradients(params, ts)
+    _, g_mine = bptt.loss_and_gradients(params, ts, hidden_term=solutions.ex2_5_hidden_gradient)
+    _, g_trunc = bptt.loss_and_gradients(params, ts, hidden_term=lambda du, w, dn, h: (du @ w) * h * (1 - h))
+    assert all(np.array_equal(g[k], g_mine[k]) for k in g)
+    assert not np.allclose(g["w_hh"], g_trunc["w_hh"])
+
+
+def test_check_drive_tells_right_from_wrong(capsys):
+    params = network.init_params(np.random.default_rng(5), scale=1.0)
+
+    def no_word_feedback(p, world, word):
+        h, reading, out = network.initial_hidden(), world.reset(), []
+        for k in range(30):
+            x = np.zeros(8)
+            x[:5] = reading.sensors
+            if k == 0:
+                x[5 + word] = 0.1
+            y, h = network.step(p, x, h)
+            out.append(y)
+            if k < 29:
+                reading = world.step(y[0])
+        return np.array(out)
+
+    def fresh_hidden(p, world, word):
+        reading, out = world.reset(), []
+        for k in range(30):
+            x = np.zeros(8)
+            x[:5] = reading.sensors
+            if k == 0:
+                x[5 + word] = 0.1
+            else:
+                x[5:] = out[-1][5:]
+            y, _ = network.step(p, x, network.initial_hidden())
+            out.append(y)
+            if k < 29:
+                reading = world.step(y[0])
+        return np.array(out)
+
+    assert course.check_drive(solutions.ex3_3_drive, params) is True
+    for fn in (no_word_feedback, fresh_hidden, lambda p, w, word: np.zeros((30, 8)), None):
+        assert course.check_drive(fn, params) is False
+    out = capsys.readouterr().out
+    assert out.count("right") == 1 and out.count("not yet") == 4
+
+
+# ---------------------------------------------------------------- the table of exercises
+
+
+def test_every_exercise_solution_passes_its_check(training, capsys):
+    """Each solution passes its own check, given context like a notebook's (results are faked)."""
+    from factories import make_results
+
+    from icubwords_lib import analysis
+
+    params = network.init_params(np.random.default_rng(0), scale=1.0)
+    context = {
+        "trials": training,
+        "training_set": synthetic_training_set(),
+        "results": make_results(probe_labels=(1, 2, 3)),
+        "params": params,
+        "world": DEFAULT_SETTINGS,
+        "with_roundness": analysis.word_runs(params, roundness_input=True),
+    }
+    for ex in exercises.EXERCISES:
+        ns = dict(context)
+        exec(f"from icubwords_lib import solutions\n{ex.use}", ns)  # noqa: S102 - the documented use line
+        assert ex.check(ns[ex.answer], *(ns[name] for name in ex.context)) is True, ex.id
+    assert capsys.readouterr().out.count("not yet") == 0
+
+
+def test_exercise_table_is_consistent():
+    ids = [e.id for e in exercises.EXERCISES]
+    assert len(ids) == len(set(ids))
+    assert sum(e.task for e in exercises.EXERCISES) >= 10
+    for chapter in range(6):
+        assert any(e.task for e in exercises.chapter_exercises(chapter)), chapter
+    assert exercises.exercise("2.5").answer == "hidden_gradient"
+    with pytest.raises(InputError, match="does not exist; allowed: 0.1"):
+        exercises.exercise("9.9")
+
+
+@pytest.mark.parametrize("chapter", range(6))
+def test_notebook_has_its_exercises_and_hides_the_solutions(chapter):
+    nb = nbformat.read(notebook_path(chapter), as_version=4)
+    assert nb.metadata["icubwords"]["chapter"] == chapter
+    text = "\n".join(c.source for c in nb.cells)
+    code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+    for ex in exercises.chapter_exercises(chapter):
+        assert f"**Exercise {ex.id}" in text, ex.id
+        assert re.search(rf"^{re.escape(ex.answer)} = None\b", code, re.MULTILINE), ex.id
+        call = f"({', '.join((ex.answer, *ex.context))}"
+        assert f"course.{ex.check.__name__}{call}" in code, ex.id
+    # no solution in the notebook: none imported, none printed, no cell tagged as one
+    assert "solutions" not in code and "inspect.getsource(solutions" not in code
+    for cell in nb.cells:
+        assert "solution" not in (cell.metadata.get("tags") or [])
+        for out in cell.get("outputs", []):
+            assert "def ex" not in json.dumps(out), (chapter, cell.source[:60])
+    # every notebook has a picture among its committed outputs
+    assert any("image/png" in out.get("data", {}) for c in nb.cells for out in c.get("outputs", []))
+    # widget cells keep no output (in JupyterLab an unrun widget would print VBox(children=...))
+    for cell in nb.cells:
+        if cell.cell_type == "code" and any(f"make_{w}(" in cell.source for w in WIDGETS):
+            assert cell.outputs == [] and grading.WIDGET_TAG in cell.metadata.get("tags", []), cell.source[
+                :60
+            ]
+    assert "widgets" not in nb.metadata
+
+
+def test_show_solution_only_shows(capsys):
+    from IPython.core.interactiveshell import InteractiveShell
+
+    text = course.solution_text("2.5")
+    assert "def ex2_5_hidden_gradient" in text and "hidden_gradient = solutions.ex2_5_hidden_gradient" in text
+    shell = InteractiveShell.instance()
+    shell.user_ns["hidden_gradient"] = marker = object()
+    shell.run_cell('from icubwords_lib import course\ncourse.show_solution("2.5")')
+    assert shell.user_ns["hidden_gradient"] is marker  # nothing of the student's changed
+    assert "def ex2_5_hidden_gradient" in capsys.readouterr().out
+    with pytest.raises(InputError):
+        course.show_solution("2.9")
+
+
+# ---------------------------------------------------------------- the grader
+
+
+def test_grade_namespace(training):
+    blank = {"trials": training, "touch_counter": None, "mask": None}
+    grades = grading.grade_namespace(blank, 1)
+    assert [g.exercise for g in grades] == ["1.1", "1.2", "1.3", "1.4"]
+    assert {g.status for g in grades} == {"not answered"}
+    solved = {
+        "trials": training,
+        "touch_counter": solutions.ex1_1_touch_counter,
+        "mask": solutions.ex1_2_disc_mask(),
+        "my_roundness": solutions.ex1_3_roundness,
+        "servo_step": solutions.ex1_4_servo_step,
+    }
+    assert [g.status for g in grading.grade_namespace(solved, 1)] == ["right"] * 4
+    wrong = dict(solved, touch_counter=lambda t: 1 / 0, my_roundness=lambda m: 0.5)
+    wrong.pop("trials")
+    statuses = [g.status for g in grading.grade_namespace(wrong, 1)]
+    assert statuses == ["cannot check", "right", "not yet", "right"]
+    msg = grading.grade_namespace(dict(solved, my_roundness=lambda m: 0.5), 1)[2].message
+    assert msg.startswith("not yet:") and "\n" not in msg
+
+
+def test_solved_notebook_fills_every_blank():
+    nb = nbformat.read(notebook_path(3), as_version=4)
+    solved = grading.solved_notebook(nb, 3)
+    code = "\n".join(c.source for c in solved.cells if c.cell_type == "code")
+    for ex in exercises.chapter_exercises(3):
+        assert ex.use in code and f"\n{ex.answer} = None" not in "\n" + code
+    assert "drive = None" in "\n".join(c.source for c in nb.cells)  # the original is unchanged
+    nb.cells = [c for c in nb.cells if "drive = None" not in c.source]
+    with pytest.raises(InputError, match="exercise 3.3 has no blank answer"):
+        grading.solved_notebook(nb, 3)
+
+
+def test_grade_command_on_a_blank_and_a_solved_notebook(tmp_path, capsys):
+    """The grader runs notebook 00 in a kernel: blank, every exercise unanswered; solved, all right."""
+    from conftest import run_main
+
+    from icubwords_lib.cli import main
+
+    blank = tmp_path / "student.ipynb"
+    shutil.copy(notebook_path(0), blank)
+    code = main(["grade", str(blank)])
+    out = capsys.readouterr().out
+    assert code == 1 and "0 of 2 exercises right" in out and out.count("not answered") == 2
+    assert nbformat.read(blank, as_version=4) == nbformat.read(notebook_path(0), as_version=4)
+
+    key = tmp_path / "key.ipynb"
+    assert main(["grade", str(blank), "--write-solved", str(key)]) == 0
+    assert "answer key written" in capsys.readouterr().out
+    # the key, with a student's cell that raises: it is reported, and the rest still runs and is graded
+    nb = nbformat.read(key, as_version=4)
+    nb.cells.insert(3, nbformat.v4.new_code_cell("1 / 0"))
+    nbformat.write(nb, key)
+    code = main(["grade", str(key), "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and [g["status"] for g in report["grades"]] == ["right", "right"]
+    assert report["chapter"] == 0 and [e["cell"] for e in report["errors"]] == [3]
+    assert report["errors"][0]["error"].startswith("ZeroDivisionError")
+
+    not_nb = tmp_path / "01_notes.ipynb"
+    not_nb.write_text("not json")
+    for args in (
+        ["grade", str(tmp_path / "missing.ipynb")],
+        ["grade", str(not_nb)],
+        ["grade", str(blank), "--timeout", "0"],
+    ):
+        status, err = run_main(capsys, args)
+        assert status == 2 and len(err) == 1, (args, err)
+    other = tmp_path / "lecture.ipynb"
+    nbformat.write(nbformat.v4.new_notebook(), other)
+    status, err = run_main(capsys, ["grade", str(other)])
+    assert status == 2 and "not a course notebook" in err[0]
+
+
+def test_for_grading_empties_widget_cells_and_appends_the_grader():
+    nb = nbformat.read(notebook_path(1), as_version=4)
+    ready = grading.for_grading(nb, 1)
+    widget_cells = [c for c in nb.cells if grading.WIDGET_TAG in (c.metadata.get("tags") or [])]
+    assert len(widget_cells) == 1 and "make_explorer" in widget_cells[0].source
+    assert "make_explorer" not in "\n".join(c.source for c in ready.cells)
+    assert (
+        len(ready.cells) == len(nb.cells) + 1
+        and grading.MARKER.strip() in ready.cells[-1].source
+        or ("_MARKER" in ready.cells[-1].source)
+    )
+    assert "make_explorer" in "\n".join(c.source for c in nb.cells)  # the original is unchanged
