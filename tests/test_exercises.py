@@ -232,8 +232,8 @@ def test_notebook_has_its_exercises_and_hides_the_solutions(chapter):
     for ex in exercises.chapter_exercises(chapter):
         assert f"**Exercise {ex.id}" in text, ex.id
         assert re.search(rf"^{re.escape(ex.answer)} = None\b", code, re.MULTILINE), ex.id
-        call = f"({', '.join((ex.answer, *ex.context))}"
-        assert f"course.{ex.check.__name__}{call}" in code, ex.id
+        args = ", ".join((ex.answer, *ex.context))
+        assert f'course.check("{ex.id}", {args})' in code, ex.id
     # no solution in the notebook: none imported, none printed, no cell tagged as one
     assert "solutions" not in code and "inspect.getsource(solutions" not in code
     for cell in nb.cells:
@@ -249,6 +249,15 @@ def test_notebook_has_its_exercises_and_hides_the_solutions(chapter):
                 :60
             ]
     assert "widgets" not in nb.metadata
+
+
+def test_check_prints_the_verdict_and_returns_nothing(capsys):
+    assert course.check("1.3", solutions.ex1_3_roundness) is None
+    assert course.check("1.3", None) is None
+    out = capsys.readouterr().out
+    assert out.startswith("right: ") and "not yet: define a function my_roundness" in out
+    with pytest.raises(InputError):
+        course.check("1.9", None)
 
 
 def test_show_solution_only_shows(capsys):

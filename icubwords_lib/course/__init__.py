@@ -103,7 +103,7 @@ from .display import (
     FRAME_SIZE,
     text_table,
 )
-from .exercises import EXERCISES, Exercise, show_solution, solution_text
+from .exercises import EXERCISES, Exercise, check, show_solution, solution_text
 from .runs import (
     QUICK_ENV,
     RESULTS_ENV,
@@ -123,6 +123,7 @@ __all__ = [
     "CourseRun",
     "EXERCISES",
     "Exercise",
+    "check",
     "check_drive",
     "check_hidden_gradient",
     "check_network_step",

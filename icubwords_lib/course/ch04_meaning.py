@@ -248,7 +248,7 @@ def check_probe_label(answer: object, results: Results, probe: str = "fixed-box"
     """Exercise 4.1: which label (1, 2 or 3) does the analysis controller give ``probe``?"""
     truth = results.meaning.probes[probe].label
     if isinstance(answer, bool) or not isinstance(answer, int | np.integer) or answer not in (1, 2, 3):
-        return verdict(False, "", "set `answer` to 1, 2 or 3")
+        return verdict(False, "", "set `fixed_box_label` to 1, 2 or 3")
 
     return verdict(
         int(answer) == truth,

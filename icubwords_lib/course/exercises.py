@@ -1,8 +1,9 @@
 """The course's checked exercises in one table: what each asks, where its answer lives, how it is checked.
 
 Every checked exercise of the notebooks is one :class:`Exercise`. A student writes the answer into
-a notebook variable (``answer``: ``farthest``, ``my_step``, ...) and runs the check cell, which
-calls the exercise's ``check`` with that variable and the notebook variables named in ``context``.
+a notebook variable (``answer``: ``farthest``, ``my_step``, ...) and runs the check cell,
+``course.check("0.1", farthest, trials)``, which calls the exercise's ``check`` with that variable
+and the notebook variables named in ``context``.
 The worked solution stays hidden until the student asks for it with :func:`show_solution`, which
 only prints it: it sets no variable and runs nothing. The grader (:mod:`icubwords_lib.grading`,
 ``python -m icubwords_lib grade NOTEBOOK``) runs a notebook and applies every check of its chapter
@@ -255,6 +256,16 @@ def exercise(exercise_id: object) -> Exercise:
 def chapter_exercises(chapter: int) -> list[Exercise]:
     """The checked exercises of one chapter (0-5), in order."""
     return [e for e in EXERCISES if e.chapter == chapter]
+
+
+def check(exercise_id: str, answer: object, *context: object) -> None:
+    """Check a student's answer to an exercise (e.g. ``course.check("0.1", farthest, trials)``).
+
+    Prints ``right: ...`` or ``not yet: ...`` with a hint and returns nothing, so a notebook cell
+    shows the verdict only (the exercise's own ``check`` function returns True or False; the
+    grader uses that).
+    """
+    exercise(exercise_id).check(answer, *context)
 
 
 def solution_text(exercise_id: str) -> str:
