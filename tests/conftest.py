@@ -38,3 +38,30 @@ def tiny_run(tmp_path_factory):
     """The tiny reproduction, run once per session: (its folder, its Results). Do not write into it."""
     out = tmp_path_factory.mktemp("tiny-run")
     return out, pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=lambda s: None)
+
+
+@pytest.fixture
+def displays(monkeypatch):
+    """What the notebook would show, in order: every object passed to IPython's ``display``.
+
+    As JupyterLab's inline backend does, the flush that ``ipywidgets.interactive`` runs before
+    and after each widget callback also shows every figure still open in pyplot (and closes
+    it), so a callback that leaves a figure open shows it twice. No figure is open at the start.
+    """
+    import ipywidgets.widgets.interaction as interaction
+    import matplotlib.pyplot as plt
+
+    shown: list[object] = []
+
+    def display(*objs, **_kwargs):
+        shown.extend(objs)
+
+    def flush_open_figures():
+        shown.extend(plt.figure(num) for num in plt.get_fignums())
+        plt.close("all")
+
+    plt.close("all")
+    monkeypatch.setattr("IPython.display.display", display)
+    monkeypatch.setattr(interaction, "display", display)
+    monkeypatch.setattr(interaction, "show_inline_matplotlib_plots", flush_open_figures)
+    return shown

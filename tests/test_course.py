@@ -102,24 +102,47 @@ def test_show_cycle_clamps_and_needs_frames(short_frames_trial, training):
         course.show_cycle(training[0], 0)
 
 
-def test_explorer_view_and_callback(monkeypatch, short_frames_trial):
+def test_explorer_view(monkeypatch, short_frames_trial):
     monkeypatch.setattr(course.ch01_recording, "explore_trial", lambda *a, **k: short_frames_trial)
     fig = course.explorer_view("box", 0.0, 0.0, 1.0, 2)
     assert isinstance(fig, plt.Figure)
     plt.close(fig)
-    shown = []
-    monkeypatch.setattr("IPython.display.display", shown.append)
+
+
+def test_explorer_callback_shows_one_figure_and_closes_it(monkeypatch, short_frames_trial, displays):
+    monkeypatch.setattr(course.ch01_recording, "explore_trial", lambda *a, **k: short_frames_trial)
     course.ch01_recording._explorer_callback("box", 0.0, 0.0, 1.0, 3)
-    assert len(shown) == 1 and isinstance(shown[0], plt.Figure)
+    assert len(displays) == 1 and isinstance(displays[0], plt.Figure)
+    assert displays[0].axes[0].get_title().startswith("box")
+    assert plt.get_fignums() == []
 
 
-def test_make_explorer_builds_widgets(monkeypatch, short_frames_trial):
+def test_explorer_callback_closes_its_figure_when_display_fails(monkeypatch, short_frames_trial):
+    monkeypatch.setattr(course.ch01_recording, "explore_trial", lambda *a, **k: short_frames_trial)
+
+    def fail(*_objs, **_kwargs):
+        raise RuntimeError("no display")
+
+    monkeypatch.setattr("IPython.display.display", fail)
+    plt.close("all")
+    with pytest.raises(RuntimeError, match="no display"):
+        course.ch01_recording._explorer_callback("box", 0.0, 0.0, 1.0, 3)
+    assert plt.get_fignums() == []
+
+
+def test_make_explorer_builds_widgets(monkeypatch, short_frames_trial, displays):
     monkeypatch.setattr(course.ch01_recording, "explore_trial", lambda *a, **k: short_frames_trial)
     panel = course.make_explorer()
     play, inter = panel.children
     descriptions = [c.description for c in inter.children[:-1]]
     assert descriptions == ["object", "dx (m)", "dy (m)", "scale", "cycle"]
     assert play.max == 29
+    assert len(displays) == 1  # the first picture, drawn once
+    inter.children[0].value = "cylinder"
+    inter.children[4].value = 5
+    assert len(displays) == 3 and all(isinstance(f, plt.Figure) for f in displays)  # one per change
+    assert len({id(f) for f in displays}) == 3
+    assert plt.get_fignums() == []
 
 
 # ---------------------------------------------------------------- checks vs solutions and blanks

@@ -227,12 +227,31 @@ def test_replication_table_and_speed(results):
     assert "Spearman rank correlation (epochs, position success): -1.00" in text
 
 
-def test_open_loop_widget(monkeypatch, controllers):
+def test_open_loop_view(controllers):
     fig = course.open_loop_view(controllers, 1, "cylinder", False, True)
     assert "NoLing" in fig.axes[0].get_title()
     plt.close(fig)
-    shown = []
-    monkeypatch.setattr("IPython.display.display", shown.append)
+
+
+def test_open_loop_callback_shows_one_figure_and_closes_it(controllers, displays):
+    course.ch03_open_loop._open_loop_callback(controllers, 1, "cylinder", False, True)
+    assert len(displays) == 1 and isinstance(displays[0], plt.Figure)
+    assert displays[0].axes[0].get_title().startswith("controller 1, cylinder, NoLing")
+    assert plt.get_fignums() == []
+
+
+def test_open_loop_callback_closes_its_figure_when_display_fails(monkeypatch, controllers):
+    def fail(*_objs, **_kwargs):
+        raise RuntimeError("no display")
+
+    monkeypatch.setattr("IPython.display.display", fail)
+    plt.close("all")
+    with pytest.raises(RuntimeError, match="no display"):
+        course.ch03_open_loop._open_loop_callback(controllers, 0, "sphere", True, True)
+    assert plt.get_fignums() == []
+
+
+def test_open_loop_widget(controllers, displays):
     panel = course.make_open_loop_widget(controllers)
     assert [c.description for c in panel.children[:-1]] == [
         "controller",
@@ -240,8 +259,12 @@ def test_open_loop_widget(monkeypatch, controllers):
         "word at t = 0",
         "roundness input",
     ]
+    assert len(displays) == 1  # the first picture, drawn once
     panel.children[0].value = 1
-    assert len(shown) >= 1 and all(isinstance(f, plt.Figure) for f in shown)
+    panel.children[1].value = "box"
+    assert len(displays) == 3 and all(isinstance(f, plt.Figure) for f in displays)  # one per change
+    assert displays[-1].axes[0].get_title().startswith("controller 1, box")
+    assert plt.get_fignums() == []
 
 
 def test_check_success_fn(capsys):
@@ -343,7 +366,7 @@ def test_sweep_text(tmp_path):
     assert lines[-1].startswith("default by the rule of docs/sweep.md: desk-given-noise0-zero;")
 
 
-def test_map_run_and_widget(monkeypatch, controllers):
+def test_map_run_and_view(controllers):
     run = course.map_run(controllers[0], 90.0, 0.2)
     assert run.trial.object_name == "cylinder-90deg-0.2kg" and run.word is None
     desk = WorldSettings(fixation="desk")
@@ -353,12 +376,36 @@ def test_map_run_and_widget(monkeypatch, controllers):
     fig = course.map_view(controllers[0], 90.0, 0.2)
     assert fig._suptitle.get_text().startswith("label ")
     plt.close(fig)
-    shown = []
-    monkeypatch.setattr("IPython.display.display", shown.append)
-    panel = course.make_map_widget(controllers[0])
+
+
+def test_map_callback_shows_one_figure_and_closes_it(controllers, displays):
+    course.ch04_meaning._map_callback(controllers[0], DEFAULT_SETTINGS, True, 90.0, 0.2)
+    assert len(displays) == 1 and isinstance(displays[0], plt.Figure)
+    assert displays[0].axes[0].get_title().startswith("lying cylinder, axis 90 deg, 0.2 kg")
+    assert plt.get_fignums() == []
+
+
+def test_map_callback_closes_its_figure_when_display_fails(monkeypatch, controllers):
+    def fail(*_objs, **_kwargs):
+        raise RuntimeError("no display")
+
+    monkeypatch.setattr("IPython.display.display", fail)
+    plt.close("all")
+    with pytest.raises(RuntimeError, match="no display"):
+        course.ch04_meaning._map_callback(controllers[0], DEFAULT_SETTINGS, True, 0.0, 0.2)
+    assert plt.get_fignums() == []
+
+
+def test_map_widget(controllers, displays):
+    desk = WorldSettings(fixation="desk")
+    panel = course.make_map_widget(controllers[0], desk, False)
     assert [c.description for c in panel.children[:-1]] == ["angle (deg)", "mass (kg)"]
+    assert len(displays) == 1  # the first picture, drawn once
     panel.children[0].value = 90.0
-    assert len(shown) >= 1
+    panel.children[1].value = 3.0
+    assert len(displays) == 3 and all(isinstance(f, plt.Figure) for f in displays)  # one per change
+    assert displays[-1].axes[0].get_title().startswith("lying cylinder, axis 90 deg, 3 kg")
+    assert plt.get_fignums() == []
 
 
 def test_check_probe_label(results, capsys):

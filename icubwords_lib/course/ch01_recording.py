@@ -116,11 +116,17 @@ def explorer_view(
 
 
 def _explorer_callback(object_name: str, dx: float, dy: float, scale: float, k: int) -> None:
-    """Widget callback: draw :func:`explorer_view` into the widget's output and close the figure."""
+    """Widget callback: display :func:`explorer_view` once (in the widget's output) and close it.
 
+    The figure is closed even if displaying it fails: a figure left open in pyplot would be
+    shown a second time, outside the widget, by the inline backend's flush (which
+    ``ipywidgets.interactive`` runs before every update) or at the end of the next cell.
+    """
     fig = explorer_view(object_name, dx, dy, scale, k)
-    ipython_display.display(fig)
-    plt.close(fig)
+    try:
+        ipython_display.display(fig)
+    finally:
+        plt.close(fig)
 
 
 def make_explorer() -> widgets.VBox:

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Sequence
+from functools import partial
 
 import ipywidgets as widgets
 import numpy as np
+from IPython import display as ipython_display
 
 from ..analysis import spearman
 from ..experiments import (
@@ -21,7 +23,7 @@ from ..objects import OBJECT_NAMES, ObjectSpec, get_object
 from ..plots_experiments import plot_word_outputs
 from ..results import Results
 from ..world import DEFAULT_SETTINGS, WorldSettings
-from .display import call_safely, plt, show_and_close, text_table, verdict
+from .display import call_safely, plt, text_table, verdict
 
 _RUN_CACHE: dict[tuple, object] = {}
 
@@ -160,12 +162,26 @@ def open_loop_view(
     return plot_open_loop(run, f"controller {controller}, {run.trial.object_name}, {word}, {rnd}")
 
 
-def make_open_loop_widget(controllers: Sequence[dict]) -> widgets.VBox:
+def _open_loop_callback(
+    controllers: Sequence[dict], controller: int, obj: str, word_on: bool, roundness_on: bool
+) -> None:
+    """Widget callback: display :func:`open_loop_view` once (in the widget's output) and close it.
+
+    Closed even if displaying fails: a figure left open in pyplot would be shown again, outside
+    the widget, by the inline backend (see :func:`.ch01_recording._explorer_callback`).
+    """
+    fig = open_loop_view(controllers, controller, obj, word_on, roundness_on)
+    try:
+        ipython_display.display(fig)
+    finally:
+        plt.close(fig)
+
+
+def make_open_loop_widget(controllers: Sequence[dict]) -> widgets.interactive:
     """An ipywidgets panel: controller, object, word on/off, roundness on/off -> one open-loop trial."""
 
-    def callback(controller: int, obj: str, word_on: bool, roundness_on: bool) -> None:
-        show_and_close(open_loop_view(controllers, controller, obj, word_on, roundness_on))
-
+    callback = partial(_open_loop_callback, controllers)
+    callback.__name__ = _open_loop_callback.__name__  # interactive checks the call by the function's name
     return widgets.interactive(
         callback,
         controller=widgets.Dropdown(options=list(range(len(controllers))), value=0, description="controller"),

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import ipywidgets as widgets
 import numpy as np
+from IPython import display as ipython_display
 
 from ..analysis import label_name, map_object
 from ..experiments import CONDITIONS, OpenLoopTrial
@@ -12,7 +15,7 @@ from ..results import MeaningMap, Results
 from ..sweep import load_sweep
 from ..world import DEFAULT_SETTINGS, WorldSettings
 from .ch03_open_loop import open_loop_run, plot_open_loop
-from .display import call_safely, plt, show_and_close, text_table, verdict
+from .display import call_safely, plt, text_table, verdict
 from .runs import VARIANT_DIR, CourseRun
 
 
@@ -221,14 +224,28 @@ def map_view(
     return fig
 
 
+def _map_callback(
+    params: dict[str, np.ndarray], world: WorldSettings, word_feedback: bool, angle_deg: float, mass: float
+) -> None:
+    """Widget callback: display :func:`map_view` once (in the widget's output) and close it.
+
+    Closed even if displaying fails: a figure left open in pyplot would be shown again, outside
+    the widget, by the inline backend (see :func:`.ch01_recording._explorer_callback`).
+    """
+    fig = map_view(params, angle_deg, mass, world, word_feedback)
+    try:
+        ipython_display.display(fig)
+    finally:
+        plt.close(fig)
+
+
 def make_map_widget(
     params: dict[str, np.ndarray], world: WorldSettings = DEFAULT_SETTINGS, word_feedback: bool = True
-) -> widgets.VBox:
+) -> widgets.interactive:
     """An ipywidgets panel sweeping the lying cylinder's axis angle and mass; shows the label."""
 
-    def callback(angle_deg: float, mass: float) -> None:
-        show_and_close(map_view(params, angle_deg, mass, world, word_feedback))
-
+    callback = partial(_map_callback, params, world, word_feedback)
+    callback.__name__ = _map_callback.__name__  # interactive checks the call by the function's name
     return widgets.interactive(
         callback,
         angle_deg=widgets.FloatSlider(
