@@ -323,6 +323,14 @@ return {
 };
 """
 
+#: The text the widget's cell shows in its output area.
+WIDGET_CELL_TEXT_JS = """
+const panel = window.jupyterapp.shell.currentWidget;
+const cell = panel.content.widgets.find(c => c.model.sharedModel.getSource().includes(arguments[0]));
+const area = cell && cell.node.querySelector('.jp-Cell-outputArea');
+return area ? area.innerText : null;
+"""
+
 #: Widgets that fail to render say so in the page, not in the cell's outputs.
 WIDGET_ERRORS_JS = """
 return [...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.innerText || '').filter(
@@ -358,8 +366,10 @@ def _wait(what: str, condition, timeout: float, poll: float = 1.0, state=None):
         time.sleep(poll)
 
 
-def _open_and_run_all(driver, lab: Lab, notebook: str) -> None:
-    """Open the notebook, clear its committed outputs, Run All Cells; wait until all ran, kernel idle."""
+def _open_and_run_all(driver, lab: Lab, notebook: str, marker: str) -> None:
+    """Open the notebook, check that its unrun widget cell (``marker``: text of its source) shows the
+    committed picture of the widget's default view and not ``VBox(children=...``, clear the
+    committed outputs, Run All Cells; wait until all ran, kernel idle."""
     # reset: a fresh workspace, so no other notebook is reopened (with a kernel of its own)
     driver.get(f"{lab.url}/lab/tree/{notebook}?reset&token={lab.token}")
     cells = lambda: driver.execute_script(CELLS_JS, notebook)  # noqa: E731
@@ -370,6 +380,14 @@ def _open_and_run_all(driver, lab: Lab, notebook: str) -> None:
         120,
         state=lambda: lab.api("sessions"),
     )
+    unrun = _wait(
+        "the unrun widget cell's picture",
+        lambda: (v := driver.execute_script(WIDGET_CELL_JS, marker)) and v["images"] and v,
+        60,
+    )
+    assert len(unrun["images"]) == 1, "the unrun widget cell shows more than one picture"
+    shown = driver.execute_script(WIDGET_CELL_TEXT_JS, marker) or ""
+    assert "children=" not in shown, f"the unrun widget cell shows the widget's text: {shown[:200]!r}"
     _menu(driver, "Edit", "Clear Outputs of All Cells")  # the committed outputs would pass as run
     _wait(
         "the outputs to be cleared",
@@ -428,7 +446,7 @@ def test_notebook_widget_in_browser(case, lab, driver, artifacts):
 
     shot = artifacts / f"{Path(case.notebook).stem}.png"
     try:
-        _open_and_run_all(driver, lab, case.notebook)
+        _open_and_run_all(driver, lab, case.notebook, case.marker)
         assert _errors(driver, case.notebook) == []
         first = _wait(
             "the widget's plot",

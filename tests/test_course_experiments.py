@@ -521,3 +521,15 @@ def test_touching_controller_picks_one_whose_hand_touches(tmp_path):
         assert touches_all(chosen)
     text = course.touching_text(run.results, chosen)
     assert text.startswith(f"controller {chosen}:") and text.count("%") == 3
+
+
+def test_widgets_carry_a_picture_of_their_default_view(controllers, displays):
+    """Where a widget cannot be drawn (a static copy, an unrun committed cell), its PNG is shown."""
+    import base64
+
+    panel = course.make_open_loop_widget(controllers)
+    bundle = panel._repr_mimebundle_()
+    assert "application/vnd.jupyter.widget-view+json" in bundle
+    png = base64.b64decode(bundle["image/png"])
+    assert png.startswith(b"\x89PNG") and len(png) > 5000
+    assert plt.get_fignums() == []  # drawing the picture left no figure open

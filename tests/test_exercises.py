@@ -242,12 +242,14 @@ def test_notebook_has_its_exercises_and_hides_the_solutions(chapter):
             assert "def ex" not in json.dumps(out), (chapter, cell.source[:60])
     # every notebook has a picture among its committed outputs
     assert any("image/png" in out.get("data", {}) for c in nb.cells for out in c.get("outputs", []))
-    # widget cells keep no output (in JupyterLab an unrun widget would print VBox(children=...))
+    # a widget cell's committed output is the picture of its default view, not the widget's view (an
+    # unrun widget, or one without saved state, would show as the text VBox(children=...))
     for cell in nb.cells:
         if cell.cell_type == "code" and any(f"make_{w}(" in cell.source for w in WIDGETS):
-            assert cell.outputs == [] and grading.WIDGET_TAG in cell.metadata.get("tags", []), cell.source[
-                :60
-            ]
+            assert grading.WIDGET_TAG in cell.metadata.get("tags", []), cell.source[:60]
+            (out,) = cell.outputs
+            assert "image/png" in out["data"], cell.source[:60]
+            assert "application/vnd.jupyter.widget-view+json" not in out["data"], cell.source[:60]
     assert "widgets" not in nb.metadata
 
 

@@ -14,7 +14,7 @@ from ..objects import OBJECT_NAMES
 from ..recording import N_CYCLES, Trial, run_trial, scripted_targets
 from ..world import DEFAULT_SETTINGS, World
 from .ch00_question import show_cycle, touch_cycles
-from .display import FRAME_SIZE, first_mismatch, plt, text_table, verdict
+from .display import FRAME_SIZE, PictureFallback, figure_png, first_mismatch, plt, text_table, verdict
 
 
 def plot_reach(cycles: int = N_CYCLES) -> plt.Figure:
@@ -129,7 +129,7 @@ def _explorer_callback(object_name: str, dx: float, dy: float, scale: float, k: 
         plt.close(fig)
 
 
-def make_explorer() -> widgets.VBox:
+def make_explorer() -> PicturedVBox:
     """An ipywidgets panel: object, offset (m), scale, and a Play button / slider over the cycles.
 
     Changing the object, offset or scale runs one new trial with pictures (a few seconds);
@@ -155,7 +155,13 @@ def make_explorer() -> widgets.VBox:
     play = widgets.Play(value=6, min=0, max=N_CYCLES - 1, interval=400, description="play")
     widgets.jslink((play, "value"), (controls["k"], "value"))
     panel = widgets.interactive(_explorer_callback, **controls)
-    return widgets.VBox([play, panel])
+    explorer = PicturedVBox([play, panel])
+    explorer.fallback_png = figure_png(explorer_view(**{k: c.value for k, c in controls.items()}))
+    return explorer
+
+
+class PicturedVBox(PictureFallback, widgets.VBox):
+    """A VBox whose display carries a PNG of its default view (:class:`~.display.PictureFallback`)."""
 
 
 def check_touch_counter(fn: Callable[[Trial], object] | None, trials: Sequence[Trial]) -> bool:

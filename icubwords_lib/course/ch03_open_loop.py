@@ -23,7 +23,16 @@ from ..objects import OBJECT_NAMES, ObjectSpec, get_object
 from ..plots_experiments import plot_word_outputs
 from ..results import Results
 from ..world import DEFAULT_SETTINGS, World, WorldSettings
-from .display import call_safely, describe_difference, matches, plt, text_table, verdict
+from .display import (
+    PictureFallback,
+    call_safely,
+    describe_difference,
+    figure_png,
+    matches,
+    plt,
+    text_table,
+    verdict,
+)
 
 _RUN_CACHE: dict[tuple, object] = {}
 
@@ -177,18 +186,24 @@ def _open_loop_callback(
         plt.close(fig)
 
 
-def make_open_loop_widget(controllers: Sequence[dict]) -> widgets.interactive:
+class PicturedInteractive(PictureFallback, widgets.interactive):
+    """An ``interactive`` whose display carries a PNG of its default view (see ``PictureFallback``)."""
+
+
+def make_open_loop_widget(controllers: Sequence[dict]) -> PicturedInteractive:
     """An ipywidgets panel: controller, object, word on/off, roundness on/off -> one open-loop trial."""
 
     callback = partial(_open_loop_callback, controllers)
     callback.__name__ = _open_loop_callback.__name__  # interactive checks the call by the function's name
-    return widgets.interactive(
+    panel = PicturedInteractive(
         callback,
         controller=widgets.Dropdown(options=list(range(len(controllers))), value=0, description="controller"),
         obj=widgets.Dropdown(options=list(OBJECT_NAMES), value="sphere", description="object"),
         word_on=widgets.Checkbox(value=True, description="word at t = 0"),
         roundness_on=widgets.Checkbox(value=True, description="roundness input"),
     )
+    panel.fallback_png = figure_png(open_loop_view(controllers, **panel.kwargs))
+    return panel
 
 
 def check_success_fn(fn: object) -> bool:

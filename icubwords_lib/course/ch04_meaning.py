@@ -15,8 +15,8 @@ from ..recording import Trial, run_trial
 from ..results import MeaningMap, Results
 from ..sweep import load_sweep
 from ..world import DEFAULT_SETTINGS, WorldSettings
-from .ch03_open_loop import open_loop_run, plot_open_loop
-from .display import FRAME_SIZE, call_safely, plt, text_table, verdict
+from .ch03_open_loop import PicturedInteractive, open_loop_run, plot_open_loop
+from .display import FRAME_SIZE, call_safely, figure_png, plt, text_table, verdict
 from .runs import VARIANT_DIR, CourseRun
 
 
@@ -242,12 +242,12 @@ def _map_callback(
 
 def make_map_widget(
     params: dict[str, np.ndarray], world: WorldSettings = DEFAULT_SETTINGS, word_feedback: bool = True
-) -> widgets.interactive:
+) -> PicturedInteractive:
     """An ipywidgets panel sweeping the lying cylinder's axis angle and mass; shows the label."""
 
     callback = partial(_map_callback, params, world, word_feedback)
     callback.__name__ = _map_callback.__name__  # interactive checks the call by the function's name
-    return widgets.interactive(
+    panel = PicturedInteractive(
         callback,
         angle_deg=widgets.FloatSlider(
             0.0, min=0.0, max=90.0, step=15.0, description="angle (deg)", continuous_update=False
@@ -259,6 +259,10 @@ def make_map_widget(
             continuous_update=False,
         ),
     )
+    panel.fallback_png = figure_png(
+        map_view(params, world=world, word_feedback=word_feedback, **panel.kwargs)
+    )
+    return panel
 
 
 def check_probe_label(answer: object, results: Results, probe: str = "fixed-box") -> bool:

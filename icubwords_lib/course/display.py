@@ -7,6 +7,8 @@ False, so a notebook with a blank answer still runs from top to bottom.
 
 from __future__ import annotations
 
+import base64
+import io
 from collections.abc import Callable, Sequence
 
 import matplotlib
@@ -23,6 +25,8 @@ __all__ = [
     "FRAME_SIZE",
     "call_safely",
     "describe_difference",
+    "PictureFallback",
+    "figure_png",
     "first_mismatch",
     "matches",
     "plt",
@@ -95,6 +99,33 @@ def describe_difference(got: object, want: object) -> str:
     if g.shape != w.shape:
         return f"the result has shape {g.shape}, expected {w.shape}"
     return f"the result is off by up to {float(np.max(np.abs(g - w))):.3g}"
+
+
+def figure_png(fig: plt.Figure) -> bytes:
+    """The figure as PNG bytes (as the notebook's inline backend draws it), then closed."""
+    buffer = io.BytesIO()
+    try:
+        fig.savefig(buffer, format="png", bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    return buffer.getvalue()
+
+
+class PictureFallback:
+    """Mixin for an ipywidgets widget whose display also carries a PNG of its default view.
+
+    A front end that can draw the widget (a live JupyterLab) shows the widget; one that cannot (a
+    static copy on GitHub, or JupyterLab opening a committed notebook before its cells are run)
+    shows the picture instead of the text ``VBox(children=(...``. Set ``fallback_png``.
+    """
+
+    fallback_png: bytes = b""
+
+    def _repr_mimebundle_(self, **kwargs: object) -> dict | None:
+        bundle = super()._repr_mimebundle_(**kwargs)  # type: ignore[misc]
+        if bundle is not None and self.fallback_png:
+            bundle = {**bundle, "image/png": base64.b64encode(self.fallback_png).decode("ascii")}
+        return bundle
 
 
 def show_and_close(fig: plt.Figure) -> None:
