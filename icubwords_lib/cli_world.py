@@ -39,7 +39,10 @@ def cmd_record(args: argparse.Namespace) -> int:
     if not args.no_figures:
         plots_world.figure4(trials, out / "fig4_sensors.png")
         print(f"wrote {out / 'fig4_sensors.png'}")
-        pictured = [run_trial(name, cycles=args.cycles, frames=True) for name in ("sphere", "box")]
+        pictured = [
+            run_trial(name, cycles=args.cycles, frames=True, frame_cycles=plots_world.FIGURE3_CYCLES)
+            for name in ("sphere", "box")
+        ]
         plots_world.figure3(pictured, path=out / "fig3_reach_strip.png")
         print(f"wrote {out / 'fig3_reach_strip.png'}")
     for name, value, paper in plots_world.roundness_table(trials):

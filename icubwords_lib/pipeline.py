@@ -312,7 +312,11 @@ def do_record(run: Run) -> None:
     save_training_set(run.out / "training_set.npz", ts, run.world)
     plots_world.figure4(trials, run.out / "fig4_sensors.png")
     size = (160, 120) if run.settings.quick else (320, 240)
-    pictured = [run_trial(n, frames=True, frame_size=size, settings=run.world) for n in ("sphere", "box")]
+    shown = plots_world.FIGURE3_CYCLES  # pictures only where Figure 3 shows them
+    pictured = [
+        run_trial(n, frames=True, frame_size=size, settings=run.world, frame_cycles=shown)
+        for n in ("sphere", "box")
+    ]
     plots_world.figure3(pictured, path=run.out / "fig3_reach_strip.png")
 
 

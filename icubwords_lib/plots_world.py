@@ -65,10 +65,14 @@ def figure4(trials: Sequence[Trial], path: str | Path | None = None) -> plt.Figu
     return save_figure(fig, path)
 
 
-def figure3(trials: Sequence[Trial], cycles: Sequence[int] = (0, 4, 6, 8, 12, 20), path=None) -> plt.Figure:
+#: The cycles Figure 3 shows by default (a trial for it needs pictures only there: ``frame_cycles``).
+FIGURE3_CYCLES = (0, 4, 6, 8, 12, 20)
+
+
+def figure3(trials: Sequence[Trial], cycles: Sequence[int] = FIGURE3_CYCLES, path=None) -> plt.Figure:
     """Figure 3: a strip of viewer frames (and the eye's image) at selected cycles, one row per trial.
 
-    The trials must have been run with ``frames=True``.
+    The trials must have been run with ``frames=True`` (with pictures at least at ``cycles``).
     """
     cycles = [k for k in cycles if all(k < len(t.frames) for t in trials)]
     fig, axes = plt.subplots(

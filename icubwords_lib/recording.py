@@ -22,7 +22,7 @@ is shown after t = 0).
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -61,7 +61,8 @@ class Trial:
     (x, y, z, w); ``object_velocity`` (T, 3) m/s and ``object_angular_velocity`` (T, 3) rad/s; ``t`` (T,) s;
     ``targets`` (T,) the scaled shoulder targets applied after each reading;
     ``object_whole`` (T,) bool: the object's silhouette was whole in the eye image (not cut
-    by the border); ``frames``: optional list of (viewer RGB, eye RGB) pictures.
+    by the border); ``frames``: optional list of (viewer RGB, eye RGB) pictures, one per reading
+    (None at the readings a trial run with ``frame_cycles`` did not picture).
     """
 
     object_name: str
@@ -74,7 +75,7 @@ class Trial:
     object_velocity: np.ndarray
     object_angular_velocity: np.ndarray
     targets: np.ndarray
-    frames: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    frames: list[tuple[np.ndarray, np.ndarray] | None] = field(default_factory=list)
     object_whole: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     @property
@@ -125,12 +126,15 @@ def run_trial(
     frames: bool = False,
     frame_size: tuple[int, int] = (320, 240),
     gui: bool = False,
+    frame_cycles: Collection[int] | None = None,
 ) -> Trial:
     """Run one trial in a fresh pybullet client and return its record.
 
     ``policy(k, reading)`` gives the scaled shoulder target after reading k; the
     default is the scripted reach. With ``frames=True`` a viewer picture and an
-    eye picture are rendered at every reading (slower: the robot's meshes are loaded).
+    eye picture are rendered at every reading (slower: the robot's meshes are loaded), or only at
+    the readings in ``frame_cycles`` (the others get None: a viewer picture costs a tenth to a
+    third of a second, the physics is the same either way).
     ``gui=True`` opens pybullet's window (needs a display); the physics is the same.
     """
     cycles = check_cycles(cycles)
@@ -144,8 +148,10 @@ def run_trial(
         reading = world.reset()
         for k in range(cycles):
             rows.append(reading)
-            if frames:
+            if frames and (frame_cycles is None or k in frame_cycles):
                 pictures.append((world.viewer_image(*frame_size), world.eye_picture()))
+            elif frames:
+                pictures.append(None)
             if policy is None:
                 lo, hi = world.shoulder_limits
                 targets[k] = (script[k] - lo) / (hi - lo)

@@ -241,6 +241,12 @@ def test_pictures_do_not_change_the_physics():
     assert viewer.shape == (48, 64, 3) and viewer.dtype == np.uint8
     assert eye.shape == (vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH, 3)
     assert viewer.std() > 5  # a real picture, not a blank
+    # pictures at chosen cycles only (Figure 3's): the same physics, the same pictures there
+    some = run_trial("box", cycles=8, frames=True, frame_size=(64, 48), frame_cycles=(0, 5))
+    assert np.array_equal(plain.sensors, some.sensors)
+    assert [k for k, f in enumerate(some.frames) if f is not None] == [0, 5] and len(some.frames) == 8
+    for k in (0, 5):
+        assert all(np.array_equal(a, b) for a, b in zip(some.frames[k], pictured.frames[k], strict=True))
 
 
 def test_offset_and_scale_change_the_object():
