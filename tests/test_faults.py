@@ -22,6 +22,7 @@ import pytest
 from icubwords_lib import fileio, robot
 from icubwords_lib.cli import main
 from icubwords_lib.errors import InputError
+from icubwords_lib.objects import get_object
 from icubwords_lib.training import synthetic_training_set, train_replications
 from icubwords_lib.training_files import load_controllers, save_controllers
 
@@ -385,15 +386,48 @@ def test_a_training_set_longer_than_the_bound_is_refused(tmp_path, capsys):
     assert "steps 2 to 1,000" in one_line_exit_2(argv, capsys)
 
 
+#: A stand-in for the 300-cycle simulation (150 s of physics): a trial of the same shape and about
+#: the same JSON size, so that the test is about the process's output into a closed pipe, not the physics
+#: (``test_simulate_json_shape_and_silence`` runs the real simulation in a subprocess).
+CANNED_TRIAL = """
+import numpy as np
+from icubwords_lib.recording import Trial
+
+def canned_trial(obj, cycles=30, **_):
+    row = np.linspace(0.1234567890123, 0.9876543210987, 5)
+    return Trial(
+        obj.name, (0.0, 0.0), 1.0, 0.5 * np.arange(cycles), np.tile(row, (cycles, 1)),
+        np.tile(row[:3], (cycles, 1)), np.tile(row[:4], (cycles, 1)), np.zeros((cycles, 3)),
+        np.zeros((cycles, 3)), np.tile(row[0], cycles),
+    )
+"""
+PIPED_SIMULATE = f"""
+import sys
+{CANNED_TRIAL}
+from icubwords_lib import cli_world
+from icubwords_lib.cli import main
+cli_world.run_trial = canned_trial
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 def test_a_closed_pipe_ends_quietly():
+    canned = {}
+    exec(CANNED_TRIAL, canned)
+    trial = canned["canned_trial"](get_object("sphere"), 300)
+    assert len(json.dumps(trial.to_json())) > 80_000  # more than a pipe holds (64 kB)
     proc = subprocess.run(
-        f"{sys.executable} -m icubwords_lib simulate --object sphere --cycles 300 --json | head -c 11",
-        shell=True,
+        [
+            "/bin/bash",
+            "-c",
+            '"$0" -c "$1" simulate --object sphere --cycles 300 --json | head -c 11',
+            sys.executable,
+            PIPED_SIMULATE,
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,
         timeout=120,
-        executable="/bin/bash",
     )
     assert proc.stdout == '{"object": ' and proc.stderr == ""  # 90 kB of JSON into a closed pipe
 
