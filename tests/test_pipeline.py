@@ -88,9 +88,24 @@ pipeline.reproduce(sys.argv[1], tiny, workers=2, show_progress=False)
 """
 
 
-def test_a_run_killed_in_a_stage_resumes_with_the_same_results_and_leaves_nothing(tiny_run, tmp_path):
+def test_an_interrupted_or_killed_stage_is_redone_with_the_same_results_and_leaves_nothing(
+    tiny_run, tmp_path, monkeypatch
+):
+    """A copy of the tiny run without its meaning stage: Ctrl-C in that stage (in this process) leaves the
+    folder as it was; a run killed in it (a subprocess) leaves no worker; the next run redoes only that
+    stage, gives the same results and leaves no temporary file."""
     reference = strip_timings(tiny_run[0] / "results.json")
     out = _copy_without_meaning(tiny_run, tmp_path / "run")
+    before = sorted(p.name for p in out.iterdir())
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pipeline, "meaning_stage", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=lambda s: None)
+    monkeypatch.undo()
+    assert sorted(p.name for p in out.iterdir()) == before  # no marker, no results.json
     proc = subprocess.Popen(
         [sys.executable, "-c", KILLABLE_RUN, str(out)],
         env=dict(os.environ, MPLBACKEND="Agg"),
@@ -112,7 +127,10 @@ def test_a_run_killed_in_a_stage_resumes_with_the_same_results_and_leaves_nothin
     assert not (out / ".stage-meaning.json").exists() and not (out / "results.json").exists()
     messages = []
     pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=messages.append)
-    assert "[train] up to date, reused" in messages and "[meaning] running ..." in messages
+    assert [m for m in messages if "up to date" in m] == [
+        f"[{s}] up to date, reused" for s in ("record", "train", "test")
+    ]
+    assert "[meaning] running ..." in messages
     assert strip_timings(out / "results.json") == reference
     left = [p.name for p in out.iterdir() if p.name.startswith(".") and not p.name.startswith(".stage-")]
     assert left == []  # no temporary file left behind
@@ -175,32 +193,6 @@ def test_a_damaged_results_json_names_itself(content, fragment, tmp_path):
     with pytest.raises(InputError, match=fragment):
         pipeline.results_world(tmp_path)
     assert pipeline.results_world(tmp_path, if_damaged=pipeline.DEFAULT_WORLD) == pipeline.DEFAULT_WORLD
-
-
-def test_interrupted_run_resumes_with_the_same_results(tiny_run, tmp_path, monkeypatch):
-    """A copy of the tiny run whose meaning stage was interrupted: only that stage is redone."""
-    reference = strip_timings(tiny_run[0] / "results.json")
-    folder = tmp_path / "run"
-    shutil.copytree(tiny_run[0], folder)
-    for name in ("results.json", "probes.json", ".stage-meaning.json"):
-        (folder / name).unlink()
-    real = pipeline.meaning_stage
-
-    def interrupted(*args, **kwargs):
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(pipeline, "meaning_stage", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        pipeline.reproduce(folder, TINY, workers=1, show_progress=False, log=lambda s: None)
-    assert not (folder / "results.json").exists() and not (folder / ".stage-meaning.json").exists()
-    monkeypatch.setattr(pipeline, "meaning_stage", real)
-    messages = []
-    pipeline.reproduce(folder, TINY, workers=1, show_progress=False, log=messages.append)
-    assert [m for m in messages if "up to date" in m] == [
-        f"[{s}] up to date, reused" for s in ("record", "train", "test")
-    ]
-    assert any("[meaning] running" in m for m in messages)
-    assert strip_timings(folder / "results.json") == reference
 
 
 def test_stage_key_change_and_force(tmp_path):
