@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 
 import pytest
 
@@ -29,9 +28,11 @@ def _cells(path) -> list[dict]:
 
 @pytest.fixture(scope="module")
 def local_run(tmp_path_factory):
+    """The module's run in one process: its folder, its result and its cells (without timings), kept
+    before later tests write into the folder."""
     out = tmp_path_factory.mktemp("sweep")
     result = run_sweep(out, CELLS, TINY, workers=1, progress=False, log=lambda s: None)
-    return out, result
+    return out, result, _cells(out)
 
 
 def test_grid_has_24_readings_with_shared_trainings():
@@ -42,7 +43,7 @@ def test_grid_has_24_readings_with_shared_trainings():
 
 
 def test_sweep_writes_the_documented_json(local_run):
-    out, result = local_run
+    out, result, _ = local_run
     data = load_sweep(out / "sweep.json")
     assert [c["reading"] for c in data["cells"]] == [r.to_json() for r in CELLS]
     for c in data["cells"]:
@@ -62,7 +63,7 @@ def test_sweep_writes_the_documented_json(local_run):
 
 
 def test_a_half_finished_sweep_is_finished_and_damaged_files_are_redone(local_run, tmp_path):
-    out, _ = local_run
+    out, *_ = local_run
     before = _cells(out)
     train = out / "train" / "desk-given-noise0.npz"
     train_mtime = train.stat().st_mtime_ns
@@ -79,7 +80,7 @@ def test_a_half_finished_sweep_is_finished_and_damaged_files_are_redone(local_ru
 
 
 def test_other_settings_are_not_reused(local_run, tmp_path):
-    out, _ = local_run
+    out, *_ = local_run
     other = SweepSettings(trials=4, replications=1, max_epochs=20, cycles=8)
     result = run_sweep(out, CELLS[:1], other, workers=1, progress=False, log=lambda s: None)
     assert sum(result.cells[0].scores.probes["fixed-box"]) == 1  # 4 // 3 runs per probe
@@ -87,20 +88,12 @@ def test_other_settings_are_not_reused(local_run, tmp_path):
 
 
 def test_two_workers_give_the_same_cells(local_run, tmp_path):
-    out, _ = local_run
     run_sweep(tmp_path, CELLS, TINY, workers=2, progress=False, log=lambda s: None)
-    assert _cells(tmp_path) == _cells_of(out)
-
-
-def _cells_of(out):
-    # the module's run, whatever later tests wrote into sweep.json
-    run_sweep(out, CELLS, TINY, workers=1, progress=False, log=lambda s: None)
-    return _cells(out)
+    assert _cells(tmp_path) == local_run[2]
 
 
 def test_a_dask_cluster_gives_the_same_cells(local_run, tmp_path):
     distributed = pytest.importorskip("distributed")
-    out, _ = local_run
     with distributed.LocalCluster(
         n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
     ) as cluster:
@@ -109,7 +102,7 @@ def test_a_dask_cluster_gives_the_same_cells(local_run, tmp_path):
         )
     data = json.loads((tmp_path / "sweep.json").read_text())
     assert data["workers"].startswith("Dask scheduler tcp://")
-    assert _cells(tmp_path) == _cells_of(out)
+    assert _cells(tmp_path) == local_run[2]
 
 
 def _cell(fixation, word, wordless, noise, distance_scores):
@@ -166,8 +159,8 @@ def test_readings_are_named_and_made_back_from_their_names():
         ["sweep", "--out", "X", "--trials", "0"],
     ],
 )
-def test_bad_sweep_command_lines_exit_2(argv, tmp_path, capsys):
-    os.chdir(tmp_path)
+def test_bad_sweep_command_lines_exit_2(argv, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # "X": a folder that must not be made
     with pytest.raises(SystemExit) as exc:
         raise SystemExit(main(argv))
     assert exc.value.code == 2
