@@ -326,16 +326,25 @@ def _gone(proc: psutil.Process) -> bool:
 
 
 def _start_battery(files, out: Path) -> subprocess.Popen:
-    """A ``test`` run with 2 workers in a subprocess; returns once both workers run."""
+    """A ``test`` run with 2 workers in a subprocess; returns once both workers run.
+
+    The subprocess gets Ctrl-C's default action, as when started from a terminal: a shell without job
+    control starts its background jobs (and so a pytest run in one) with SIGINT ignored, and an ignored
+    signal stays ignored in child processes; a caught one is reset to the default.
+    """
     args = ["test", "--controllers", str(files["c"]), "--out", str(out), "--trials", "30", "--workers", "2"]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "icubwords_lib", *args, "--no-progress"],
-        cwd=ROOT,
-        env=dict(os.environ, MPLBACKEND="Agg"),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "icubwords_lib", *args, "--no-progress"],
+            cwd=ROOT,
+            env=dict(os.environ, MPLBACKEND="Agg"),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+    finally:
+        signal.signal(signal.SIGINT, previous)
     deadline = time.monotonic() + 60
     while len(_children(proc.pid)) < 2:
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
