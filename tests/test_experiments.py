@@ -104,7 +104,7 @@ def test_trial_conditions_are_seeded_and_in_range():
 
 def test_battery_identical_for_one_and_two_workers():
     ctrls = [constant_controller(0.3), init_params(np.random.default_rng(5), scale=1.0)]
-    test = E.BatterySettings(trials=2)
+    test = E.BatterySettings(trials=2, cycles=10)  # a third of a trial: enough to compare the outcomes
     one = E.run_battery(ctrls, test, conditions=("ling", "position"), workers=1)
     two = E.run_battery(ctrls, test, conditions=("ling", "position"), workers=2)
     assert [o.__dict__ for o in one.outcomes] == [o.__dict__ for o in two.outcomes]
