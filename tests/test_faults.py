@@ -352,10 +352,26 @@ def _start_battery(files, out: Path) -> subprocess.Popen:
     return proc
 
 
+@pytest.fixture
+def start_battery(files):
+    """:func:`_start_battery` with this module's files; a run that a failed test left behind is killed."""
+    started = []
+
+    def start(out: Path) -> subprocess.Popen:
+        started.append(_start_battery(files, out))
+        return started[-1]
+
+    yield start
+    for proc in started:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+
+
 @pytest.mark.parametrize("sig, code", [(signal.SIGKILL, -9), (signal.SIGTERM, 143), (signal.SIGINT, 130)])
-def test_workers_end_with_their_parent_and_nothing_is_left(sig, code, files, tmp_path):
+def test_workers_end_with_their_parent_and_nothing_is_left(sig, code, start_battery, tmp_path):
     out = tmp_path / "out"
-    proc = _start_battery(files, out)
+    proc = start_battery(out)
     workers = _children(proc.pid)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
@@ -476,9 +492,9 @@ def test_a_read_only_urdf_cache_says_what_to_do(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_a_killed_worker_gives_one_line(files, tmp_path):
+def test_a_killed_worker_gives_one_line(start_battery, tmp_path):
     out = tmp_path / "out"
-    proc = _start_battery(files, out)
+    proc = start_battery(out)
     _children(proc.pid)[0].kill()  # as the out-of-memory killer would
     _, err = proc.communicate(timeout=60)
     lines = err.strip().splitlines()
