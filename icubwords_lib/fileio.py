@@ -151,17 +151,28 @@ def save_npz(final: str | os.PathLike[str], **arrays: Any) -> Path:
     return final
 
 
-def save_json(final: str | os.PathLike[str], obj: Any) -> Path:
-    """Write ``obj`` as indented JSON (sorted keys, trailing newline) to ``final`` atomically."""
-    final = Path(final)
-    with atomic_path(final) as tmp:
-        tmp.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n")
-    return final
+def save_json(final: str | os.PathLike[str], obj: Any, *, keep_same: bool = False) -> Path:
+    """Write ``obj`` as indented JSON (sorted keys, trailing newline) to ``final`` atomically.
+
+    ``keep_same``: leave ``final`` untouched if it already holds exactly that text.
+    """
+    return save_text(final, json.dumps(obj, indent=2, sort_keys=True) + "\n", keep_same=keep_same)
 
 
-def save_text(final: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` to ``final`` atomically."""
+def save_text(final: str | os.PathLike[str], text: str, *, keep_same: bool = False) -> Path:
+    """Write ``text`` to ``final`` atomically.
+
+    ``keep_same``: leave ``final`` untouched (not even rewritten) if it already holds exactly
+    ``text``, so that rerunning over a finished folder, such as the committed ``figures/``,
+    changes nothing in it.
+    """
     final = Path(final)
+    if keep_same and final.is_file():
+        try:
+            if final.read_bytes() == text.encode():
+                return final
+        except OSError:
+            pass  # unreadable: write it
     with atomic_path(final) as tmp:
         tmp.write_text(text)
     return final

@@ -479,7 +479,8 @@ def reproduce(
     for stage in STAGES:
         stages.run(stage.name, stage.key(run), list(stage.outputs), lambda stage=stage: stage.run(run))
     results = build_results(run, stages.timings)
-    save_json(out / "results.json", results.to_json())
-    save_text(out / "REPRODUCTION.md", reproduction_report(results, _sweep_of(out)))
+    # an up-to-date report is left as it is (the notebooks call this on the committed figures/)
+    save_json(out / "results.json", results.to_json(), keep_same=True)
+    save_text(out / "REPRODUCTION.md", reproduction_report(results, _sweep_of(out)), keep_same=True)
     log(f"wrote {out / 'results.json'} and {out / 'REPRODUCTION.md'}")
     return results

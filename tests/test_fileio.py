@@ -51,3 +51,14 @@ def test_written_files_get_normal_permissions(tmp_path):
     umask = os.umask(0)
     os.umask(umask)
     assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask
+
+
+def test_keep_same_leaves_an_identical_file_untouched(tmp_path):
+    path = save_json(tmp_path / "r.json", {"a": 1})
+    first = path.stat()
+    save_json(path, {"a": 1}, keep_same=True)
+    assert path.stat().st_ino == first.st_ino and path.stat().st_mtime_ns == first.st_mtime_ns
+    save_json(path, {"a": 2}, keep_same=True)  # different: written, atomically (a new file)
+    assert '"a": 2' in path.read_text() and path.stat().st_ino != first.st_ino
+    save_json(path, {"a": 2})  # without keep_same: always written
+    assert list(tmp_path.iterdir()) == [path]

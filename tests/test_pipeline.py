@@ -65,10 +65,13 @@ def test_pipeline_writes_everything(tiny_run):
 def test_second_run_reuses_and_gives_identical_results(tiny_run):
     out, _ = tiny_run
     before = strip_timings(out / "results.json")
+    written = [(out / name).stat().st_mtime_ns for name in ("results.json", "REPRODUCTION.md")]
     messages = []
     pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=messages.append)
     assert sum("reused" in m for m in messages) == 4
     assert strip_timings(out / "results.json") == before
+    # the report was up to date: not even rewritten (the notebooks do this over the committed figures/)
+    assert [(out / name).stat().st_mtime_ns for name in ("results.json", "REPRODUCTION.md")] == written
 
 
 def _copy_without_meaning(tiny_run, folder: Path) -> Path:
