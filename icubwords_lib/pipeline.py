@@ -312,7 +312,11 @@ def do_record(run: Run) -> None:
     save_training_set(run.out / "training_set.npz", ts, run.world)
     plots_world.figure4(trials, run.out / "fig4_sensors.png")
     size = (160, 120) if run.settings.quick else (320, 240)
-    pictured = [run_trial(n, frames=True, frame_size=size, settings=run.world) for n in ("sphere", "box")]
+    shown = plots_world.FIGURE3_CYCLES  # pictures only where Figure 3 shows them
+    pictured = [
+        run_trial(n, frames=True, frame_size=size, settings=run.world, frame_cycles=shown)
+        for n in ("sphere", "box")
+    ]
     plots_world.figure3(pictured, path=run.out / "fig3_reach_strip.png")
 
 
@@ -475,7 +479,8 @@ def reproduce(
     for stage in STAGES:
         stages.run(stage.name, stage.key(run), list(stage.outputs), lambda stage=stage: stage.run(run))
     results = build_results(run, stages.timings)
-    save_json(out / "results.json", results.to_json())
-    save_text(out / "REPRODUCTION.md", reproduction_report(results, _sweep_of(out)))
+    # an up-to-date report is left as it is (the notebooks call this on the committed figures/)
+    save_json(out / "results.json", results.to_json(), keep_same=True)
+    save_text(out / "REPRODUCTION.md", reproduction_report(results, _sweep_of(out)), keep_same=True)
     log(f"wrote {out / 'results.json'} and {out / 'REPRODUCTION.md'}")
     return results

@@ -22,6 +22,7 @@ import pytest
 from icubwords_lib import fileio, robot
 from icubwords_lib.cli import main
 from icubwords_lib.errors import InputError
+from icubwords_lib.objects import get_object
 from icubwords_lib.training import synthetic_training_set, train_replications
 from icubwords_lib.training_files import load_controllers, save_controllers
 
@@ -325,16 +326,25 @@ def _gone(proc: psutil.Process) -> bool:
 
 
 def _start_battery(files, out: Path) -> subprocess.Popen:
-    """A ``test`` run with 2 workers in a subprocess; returns once both workers run."""
+    """A ``test`` run with 2 workers in a subprocess; returns once both workers run.
+
+    The subprocess gets Ctrl-C's default action, as when started from a terminal: a shell without job
+    control starts its background jobs (and so a pytest run in one) with SIGINT ignored, and an ignored
+    signal stays ignored in child processes; a caught one is reset to the default.
+    """
     args = ["test", "--controllers", str(files["c"]), "--out", str(out), "--trials", "30", "--workers", "2"]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "icubwords_lib", *args, "--no-progress"],
-        cwd=ROOT,
-        env=dict(os.environ, MPLBACKEND="Agg"),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "icubwords_lib", *args, "--no-progress"],
+            cwd=ROOT,
+            env=dict(os.environ, MPLBACKEND="Agg"),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+    finally:
+        signal.signal(signal.SIGINT, previous)
     deadline = time.monotonic() + 60
     while len(_children(proc.pid)) < 2:
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
@@ -342,10 +352,26 @@ def _start_battery(files, out: Path) -> subprocess.Popen:
     return proc
 
 
+@pytest.fixture
+def start_battery(files):
+    """:func:`_start_battery` with this module's files; a run that a failed test left behind is killed."""
+    started = []
+
+    def start(out: Path) -> subprocess.Popen:
+        started.append(_start_battery(files, out))
+        return started[-1]
+
+    yield start
+    for proc in started:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+
+
 @pytest.mark.parametrize("sig, code", [(signal.SIGKILL, -9), (signal.SIGTERM, 143), (signal.SIGINT, 130)])
-def test_workers_end_with_their_parent_and_nothing_is_left(sig, code, files, tmp_path):
+def test_workers_end_with_their_parent_and_nothing_is_left(sig, code, start_battery, tmp_path):
     out = tmp_path / "out"
-    proc = _start_battery(files, out)
+    proc = start_battery(out)
     workers = _children(proc.pid)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
@@ -385,15 +411,48 @@ def test_a_training_set_longer_than_the_bound_is_refused(tmp_path, capsys):
     assert "steps 2 to 1,000" in one_line_exit_2(argv, capsys)
 
 
+#: A stand-in for the 300-cycle simulation (150 s of physics): a trial of the same shape and about
+#: the same JSON size, so that the test is about the process's output into a closed pipe, not the physics
+#: (``test_simulate_json_shape_and_silence`` runs the real simulation in a subprocess).
+CANNED_TRIAL = """
+import numpy as np
+from icubwords_lib.recording import Trial
+
+def canned_trial(obj, cycles=30, **_):
+    row = np.linspace(0.1234567890123, 0.9876543210987, 5)
+    return Trial(
+        obj.name, (0.0, 0.0), 1.0, 0.5 * np.arange(cycles), np.tile(row, (cycles, 1)),
+        np.tile(row[:3], (cycles, 1)), np.tile(row[:4], (cycles, 1)), np.zeros((cycles, 3)),
+        np.zeros((cycles, 3)), np.tile(row[0], cycles),
+    )
+"""
+PIPED_SIMULATE = f"""
+import sys
+{CANNED_TRIAL}
+from icubwords_lib import cli_world
+from icubwords_lib.cli import main
+cli_world.run_trial = canned_trial
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 def test_a_closed_pipe_ends_quietly():
+    canned = {}
+    exec(CANNED_TRIAL, canned)
+    trial = canned["canned_trial"](get_object("sphere"), 300)
+    assert len(json.dumps(trial.to_json())) > 80_000  # more than a pipe holds (64 kB)
     proc = subprocess.run(
-        f"{sys.executable} -m icubwords_lib simulate --object sphere --cycles 300 --json | head -c 11",
-        shell=True,
+        [
+            "/bin/bash",
+            "-c",
+            '"$0" -c "$1" simulate --object sphere --cycles 300 --json | head -c 11',
+            sys.executable,
+            PIPED_SIMULATE,
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,
         timeout=120,
-        executable="/bin/bash",
     )
     assert proc.stdout == '{"object": ' and proc.stderr == ""  # 90 kB of JSON into a closed pipe
 
@@ -433,9 +492,9 @@ def test_a_read_only_urdf_cache_says_what_to_do(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_a_killed_worker_gives_one_line(files, tmp_path):
+def test_a_killed_worker_gives_one_line(start_battery, tmp_path):
     out = tmp_path / "out"
-    proc = _start_battery(files, out)
+    proc = start_battery(out)
     _children(proc.pid)[0].kill()  # as the out-of-memory killer would
     _, err = proc.communicate(timeout=60)
     lines = err.strip().splitlines()
