@@ -411,7 +411,7 @@ def test_a_training_set_longer_than_the_bound_is_refused(tmp_path, capsys):
     assert "steps 2 to 1,000" in one_line_exit_2(argv, capsys)
 
 
-#: A stand-in for the 300-cycle simulation (150 s of physics): a trial of the same shape and about
+#: A stand-in for a 300-cycle simulation (150 simulated seconds): a trial of the same shape and about
 #: the same JSON size, so that the test is about the process's output into a closed pipe, not the physics
 #: (``test_simulate_json_shape_and_silence`` runs the real simulation in a subprocess).
 CANNED_TRIAL = """
