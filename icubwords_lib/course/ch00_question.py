@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 import numpy as np
 
@@ -17,10 +17,18 @@ TOUCH = SENSOR_NAMES.index("touch")
 
 
 def training_trials(
-    frames: bool = False, cycles: int = N_CYCLES, frame_size: tuple[int, int] = FRAME_SIZE
+    frames: bool = False,
+    cycles: int = N_CYCLES,
+    frame_size: tuple[int, int] = FRAME_SIZE,
+    frame_cycles: Collection[int] | None = None,
 ) -> list[Trial]:
-    """The scripted reach for sphere, box and cylinder (in word order), optionally with pictures."""
-    return [run_trial(name, cycles=cycles, frames=frames, frame_size=frame_size) for name in TRAINING_OBJECTS]
+    """The scripted reach for sphere, box and cylinder (in word order), optionally with pictures
+    (at every reading, or only at the readings in ``frame_cycles``: a viewer picture costs far more
+    than the physics)."""
+    return [
+        run_trial(name, cycles=cycles, frames=frames, frame_size=frame_size, frame_cycles=frame_cycles)
+        for name in TRAINING_OBJECTS
+    ]
 
 
 def touch_cycles(trial: Trial) -> int:
