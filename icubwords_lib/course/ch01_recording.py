@@ -7,14 +7,22 @@ from functools import lru_cache
 
 import ipywidgets as widgets
 import numpy as np
-from IPython import display as ipython_display
 
 from .. import plots_world, vision
 from ..objects import OBJECT_NAMES
 from ..recording import N_CYCLES, Trial, run_trial, scripted_targets
 from ..world import DEFAULT_SETTINGS, World
 from .ch00_question import show_cycle, touch_cycles
-from .display import FRAME_SIZE, PictureFallback, figure_png, first_mismatch, plt, text_table, verdict
+from .display import (
+    FRAME_SIZE,
+    PictureFallback,
+    figure_png,
+    first_mismatch,
+    plt,
+    show_and_close,
+    text_table,
+    verdict,
+)
 
 
 def plot_reach(cycles: int = N_CYCLES) -> plt.Figure:
@@ -122,11 +130,7 @@ def _explorer_callback(object_name: str, dx: float, dy: float, scale: float, k: 
     shown a second time, outside the widget, by the inline backend's flush (which
     ``ipywidgets.interactive`` runs before every update) or at the end of the next cell.
     """
-    fig = explorer_view(object_name, dx, dy, scale, k)
-    try:
-        ipython_display.display(fig)
-    finally:
-        plt.close(fig)
+    show_and_close(explorer_view(object_name, dx, dy, scale, k))
 
 
 def make_explorer() -> PicturedVBox:

@@ -8,7 +8,6 @@ from functools import partial
 
 import ipywidgets as widgets
 import numpy as np
-from IPython import display as ipython_display
 
 from ..analysis import spearman
 from ..experiments import (
@@ -30,6 +29,7 @@ from .display import (
     figure_png,
     matches,
     plt,
+    show_and_close,
     text_table,
     verdict,
 )
@@ -176,14 +176,9 @@ def _open_loop_callback(
 ) -> None:
     """Widget callback: display :func:`open_loop_view` once (in the widget's output) and close it.
 
-    Closed even if displaying fails: a figure left open in pyplot would be shown again, outside
-    the widget, by the inline backend (see :func:`.ch01_recording._explorer_callback`).
+    (:func:`~.display.show_and_close` says why it must be closed.)
     """
-    fig = open_loop_view(controllers, controller, obj, word_on, roundness_on)
-    try:
-        ipython_display.display(fig)
-    finally:
-        plt.close(fig)
+    show_and_close(open_loop_view(controllers, controller, obj, word_on, roundness_on))
 
 
 class PicturedInteractive(PictureFallback, widgets.interactive):

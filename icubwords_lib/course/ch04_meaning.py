@@ -6,7 +6,6 @@ from functools import partial
 
 import ipywidgets as widgets
 import numpy as np
-from IPython import display as ipython_display
 
 from ..analysis import label_name, map_object, word_runs
 from ..experiments import CONDITIONS, OpenLoopTrial
@@ -16,7 +15,7 @@ from ..results import MeaningMap, Results
 from ..sweep import load_sweep
 from ..world import DEFAULT_SETTINGS, WorldSettings
 from .ch03_open_loop import PicturedInteractive, open_loop_run, plot_open_loop
-from .display import FRAME_SIZE, call_safely, figure_png, plt, text_table, verdict
+from .display import FRAME_SIZE, call_safely, figure_png, plt, show_and_close, text_table, verdict
 from .runs import VARIANT_DIR, CourseRun
 
 
@@ -230,14 +229,9 @@ def _map_callback(
 ) -> None:
     """Widget callback: display :func:`map_view` once (in the widget's output) and close it.
 
-    Closed even if displaying fails: a figure left open in pyplot would be shown again, outside
-    the widget, by the inline backend (see :func:`.ch01_recording._explorer_callback`).
+    (:func:`~.display.show_and_close` says why it must be closed.)
     """
-    fig = map_view(params, angle_deg, mass, world, word_feedback)
-    try:
-        ipython_display.display(fig)
-    finally:
-        plt.close(fig)
+    show_and_close(map_view(params, angle_deg, mass, world, word_feedback))
 
 
 def make_map_widget(

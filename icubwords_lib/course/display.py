@@ -129,6 +129,13 @@ class PictureFallback:
 
 
 def show_and_close(fig: plt.Figure) -> None:
-    """Display a figure in the notebook (or a widget's output) and close it."""
-    ipython_display.display(fig)
-    plt.close(fig)
+    """Display a figure once in the notebook (or a widget's output) and close it.
+
+    Closed even if displaying fails: a figure left open in pyplot would be shown again, outside a
+    widget, by the inline backend's flush (which ``ipywidgets.interactive`` runs before every
+    update) or at the end of the next cell.
+    """
+    try:
+        ipython_display.display(fig)
+    finally:
+        plt.close(fig)
