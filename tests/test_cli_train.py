@@ -4,8 +4,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import run_main
 
+from conftest import run_main
 from icubwords_lib import cli
 from icubwords_lib.training import synthetic_training_set
 from icubwords_lib.training_files import load_controllers

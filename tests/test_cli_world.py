@@ -9,8 +9,8 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import run_main
 
+from conftest import run_main
 from icubwords_lib.cli import main
 
 

@@ -315,7 +315,6 @@ def test_solved_notebook_fills_every_blank():
 def test_grade_command_on_a_blank_and_a_solved_notebook(tmp_path, capsys):
     """The grader runs notebook 00 in a kernel: blank, every exercise unanswered; solved, all right."""
     from conftest import run_main
-
     from icubwords_lib.cli import main
 
     blank = tmp_path / "student.ipynb"

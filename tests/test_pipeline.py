@@ -14,9 +14,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import psutil
 import pytest
-from conftest import TINY
 from factories import make_results
 
+from conftest import TINY
 from icubwords_lib import analysis, pipeline, report
 from icubwords_lib.errors import InputError
 from icubwords_lib.pipeline import Stages
