@@ -6,7 +6,7 @@ import argparse
 import json
 
 from .cli_args import path_text, positive_float
-from .fileio import save_text
+from .fileio import read_notebook, save_notebook
 
 
 def cmd_grade(args: argparse.Namespace) -> int:
@@ -15,14 +15,12 @@ def cmd_grade(args: argparse.Namespace) -> int:
     0 when every exercise is right, 1 when some are not, 2 for a file that is not a course notebook.
     With --write-solved OUT, write instead a copy whose blank answers use the worked solutions (an
     answer key) and grade nothing."""
-    import nbformat
-
-    from .grading import grade_notebook, notebook_chapter, read_notebook, solved_notebook
+    from .grading import grade_notebook, notebook_chapter, solved_notebook
 
     if args.write_solved is not None:
         nb = read_notebook(args.notebook)
         solved = solved_notebook(nb, notebook_chapter(nb, args.notebook))
-        save_text(args.write_solved, nbformat.writes(solved))
+        save_notebook(args.write_solved, solved)
         print(f"answer key written to {args.write_solved}")
         return 0
     report = grade_notebook(args.notebook, timeout=args.timeout)

@@ -54,7 +54,7 @@ import numpy as np
 from .checks import check_cycles, check_float, check_seed, check_trials, check_type
 from .errors import InputError
 from .fileio import read_json
-from .network import hidden_size, initial_hidden, step
+from .network import WORD_UNITS, hidden_size, initial_hidden, step
 from .objects import MAX_SCALE, MIN_SCALE, TRAINING_OBJECTS, ObjectSpec, get_object
 from .recording import N_CYCLES, Trial, run_trial
 from .workers import run_tasks
@@ -64,7 +64,7 @@ CONDITIONS: tuple[str, ...] = ("ling", "noling", "position", "size")
 _OFFSET_WHY = "with the jitter, offsets stay within the desk and the hand's reach"
 
 ROUNDNESS = SENSOR_NAMES.index("roundness")
-WORD_SLICE = slice(5, 8)
+WORD_SLICE = WORD_UNITS  # the three word units (network.UNIT_NAMES)
 
 
 @dataclass(frozen=True)

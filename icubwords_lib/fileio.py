@@ -234,3 +234,25 @@ def read_json(path: str | os.PathLike[str], what: str) -> Any:
         raise InputError(f"{what} file {str(p)!r} is not text (not UTF-8); it is not a JSON file") from None
     except ValueError as exc:
         raise InputError(f"{what} file {str(p)!r} is not valid JSON ({exc})") from None
+
+
+def read_notebook(path: str | os.PathLike[str]) -> Any:
+    """Read a notebook file (an ``nbformat.NotebookNode``, version 4); InputError with one line if it
+    is missing or not a notebook. (nbformat is imported here, not with the module: only the course's
+    tools read notebooks.)"""
+    import nbformat
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"notebook {str(path)!r} does not exist or is not a file")
+    try:
+        return nbformat.read(path, as_version=4)
+    except Exception as exc:  # nbformat raises several types for a file that is not a notebook
+        raise InputError(f"{path} is not a Jupyter notebook ({type(exc).__name__})") from None
+
+
+def save_notebook(final: str | os.PathLike[str], nb: Any) -> Path:
+    """Write a notebook (an ``nbformat.NotebookNode``, as JupyterLab writes it) to ``final`` atomically."""
+    import nbformat
+
+    return save_text(final, nbformat.writes(nb) + "\n")

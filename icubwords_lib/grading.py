@@ -14,6 +14,7 @@ grade a blank and a solved copy; a teacher can make an answer key with it).
 from __future__ import annotations
 
 import contextlib
+import copy
 import io
 import json
 import os
@@ -25,8 +26,10 @@ from pathlib import Path
 
 import nbformat
 
+from .course.committed import WIDGET_TAG
 from .course.exercises import EXERCISES, chapter_exercises
 from .errors import InputError
+from .fileio import read_notebook
 from .tables import text_table
 
 #: The prefix of the one output line through which the grading cell reports (JSON follows it).
@@ -105,17 +108,6 @@ def notebook_chapter(nb: nbformat.NotebookNode, path: Path) -> int:
     return int(chapter)
 
 
-def read_notebook(path: str | os.PathLike[str]) -> nbformat.NotebookNode:
-    """Read a notebook file; InputError with one line if it is missing or not a notebook."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"notebook {str(path)!r} does not exist or is not a file")
-    try:
-        return nbformat.read(path, as_version=4)
-    except Exception as exc:  # nbformat raises several types for a file that is not a notebook
-        raise InputError(f"{path} is not a Jupyter notebook ({type(exc).__name__})") from None
-
-
 @dataclass(frozen=True)
 class CellError:
     """A cell of the graded notebook that raised."""
@@ -166,20 +158,19 @@ class GradeReport:
         return asdict(self)
 
 
-#: The cell tag of the widget cells, which the grader does not run (no check reads a widget, and
-#: executing ``ipywidgets.interactive`` outside a front end can deadlock nbclient: jupyter/nbclient#312).
-WIDGET_TAG = "widget"
-
-
 def for_grading(nb: nbformat.NotebookNode, chapter: int) -> nbformat.NotebookNode:
-    """A copy of ``nb`` ready to run for grading: widget cells (tag :data:`WIDGET_TAG`) emptied and the
-    grading cell (:func:`grading_source`) appended."""
-    copy = nbformat.from_dict(json.loads(json.dumps(nb)))
-    for cell in copy.cells:
+    """A copy of ``nb`` ready to run for grading: widget cells (tag ``WIDGET_TAG``) emptied and the
+    grading cell (:func:`grading_source`) appended.
+
+    No check reads a widget, and executing ``ipywidgets.interactive`` outside a front end can
+    deadlock nbclient (jupyter/nbclient#312).
+    """
+    ready = copy.deepcopy(nb)
+    for cell in ready.cells:
         if cell.cell_type == "code" and WIDGET_TAG in (cell.metadata.get("tags") or []):
             cell.source = "# a widget cell: not run by the grader"
-    copy.cells.append(nbformat.v4.new_code_cell(grading_source(chapter)))
-    return copy
+    ready.cells.append(nbformat.v4.new_code_cell(grading_source(chapter)))
+    return ready
 
 
 def grade_notebook(path: str | os.PathLike[str], timeout: float = 600.0) -> GradeReport:
@@ -238,7 +229,7 @@ def _grades_from_outputs(outputs: list, path: Path) -> tuple[Grade, ...]:
 def solved_notebook(nb: nbformat.NotebookNode, chapter: int) -> nbformat.NotebookNode:
     """A copy of ``nb`` in which every blank answer (``ANSWER = None ...``) is set from the worked
     solution (:attr:`Exercise.use`); InputError if an exercise of the chapter has no blank answer."""
-    solved = nbformat.from_dict(json.loads(json.dumps(nb)))
+    solved = copy.deepcopy(nb)
     for ex in chapter_exercises(chapter):
         blank = re.compile(rf"^{re.escape(ex.answer)} = None\b.*$", re.MULTILINE)
         for cell in solved.cells:

@@ -13,15 +13,13 @@ import pytest
 from skimage.measure import find_contours
 
 from icubwords_lib import course, grading, network, solutions, vision
-from icubwords_lib.course import exercises
+from icubwords_lib.course import committed, exercises
 from icubwords_lib.errors import InputError
 from icubwords_lib.objects import TRAINING_OBJECTS
 from icubwords_lib.training import synthetic_training_set
 from icubwords_lib.world import DEFAULT_SETTINGS
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
-#: the course's widget makers (course.make_*)
-WIDGETS = ("explorer", "open_loop_widget", "map_widget")
 
 
 def notebook_path(chapter: int) -> Path:
@@ -245,12 +243,14 @@ def test_notebook_has_its_exercises_and_hides_the_solutions(chapter):
     # a widget cell's committed output is the picture of its default view, not the widget's view (an
     # unrun widget, or one without saved state, would show as the text VBox(children=...))
     for cell in nb.cells:
-        if cell.cell_type == "code" and any(f"make_{w}(" in cell.source for w in WIDGETS):
-            assert grading.WIDGET_TAG in cell.metadata.get("tags", []), cell.source[:60]
+        if committed.is_widget_cell(cell):
+            assert committed.WIDGET_TAG in cell.metadata.get("tags", []), cell.source[:60]
             (out,) = cell.outputs
             assert "image/png" in out["data"], cell.source[:60]
             assert "application/vnd.jupyter.widget-view+json" not in out["data"], cell.source[:60]
     assert "widgets" not in nb.metadata
+    # and the notebook is in its committed form as a whole (no execution timestamps either)
+    assert committed.committed_form(nb) == nb
 
 
 def test_check_prints_the_verdict_and_returns_nothing(capsys):
@@ -355,7 +355,7 @@ def test_grade_command_on_a_blank_and_a_solved_notebook(tmp_path, capsys):
 def test_for_grading_empties_widget_cells_and_appends_the_grader():
     nb = nbformat.read(notebook_path(1), as_version=4)
     ready = grading.for_grading(nb, 1)
-    widget_cells = [c for c in nb.cells if grading.WIDGET_TAG in (c.metadata.get("tags") or [])]
+    widget_cells = [c for c in nb.cells if committed.WIDGET_TAG in (c.metadata.get("tags") or [])]
     assert len(widget_cells) == 1 and "make_explorer" in widget_cells[0].source
     assert "make_explorer" not in "\n".join(c.source for c in ready.cells)
     assert (
@@ -364,3 +364,26 @@ def test_for_grading_empties_widget_cells_and_appends_the_grader():
         or ("_MARKER" in ready.cells[-1].source)
     )
     assert "make_explorer" in "\n".join(c.source for c in nb.cells)  # the original is unchanged
+
+
+def test_committed_form_keeps_the_picture_of_an_executed_widget_cell(tmp_path, capsys):
+    """A just-executed widget cell (widget view, picture, state, timestamps) is put in committed form."""
+    widget = course.make_open_loop_widget([network.init_params(np.random.default_rng(0))])
+    data = widget._repr_mimebundle_()
+    nb = nbformat.v4.new_notebook(metadata={"widgets": {"state": {}}})
+    cell = nbformat.v4.new_code_cell("widget = course.make_open_loop_widget(controllers)\ndisplay(widget)")
+    cell.metadata["execution"] = {"iopub.status.idle": "2026-12-16T10:00:00Z"}
+    cell.outputs = [nbformat.v4.new_output("display_data", data=data)]
+    nb.cells = [nbformat.v4.new_code_cell("x = 1"), cell]
+    path = tmp_path / "03_x.ipynb"
+    nbformat.write(nb, path)
+    assert committed.main([str(path)]) == 0
+    done = nbformat.read(path, as_version=4)
+    (out,) = done.cells[1].outputs
+    assert set(out["data"]) == {"image/png", "text/plain"}
+    assert done.cells[1].metadata == {"tags": [committed.WIDGET_TAG]} and "widgets" not in done.metadata
+    assert committed.committed_form(done) == done  # already in committed form: unchanged
+    done.cells[1].outputs = []  # a widget cell not executed: refused, one line, status 2
+    nbformat.write(done, path)
+    assert committed.main([str(path)]) == 2
+    assert "widget cell 1" in capsys.readouterr().err

@@ -10,7 +10,7 @@ import numpy as np
 from .. import plots_world
 from ..objects import TRAINING_OBJECTS
 from ..recording import N_CYCLES, Trial, run_trial
-from ..world import SENSOR_NAMES
+from ..world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSettings
 from .display import FRAME_SIZE, call_safely, plt, text_table, verdict
 
 TOUCH = SENSOR_NAMES.index("touch")
@@ -21,13 +21,22 @@ def training_trials(
     cycles: int = N_CYCLES,
     frame_size: tuple[int, int] = FRAME_SIZE,
     frame_cycles: Collection[int] | None = None,
+    objects: Sequence[str] = TRAINING_OBJECTS,
+    world: WorldSettings = DEFAULT_SETTINGS,
 ) -> list[Trial]:
-    """The scripted reach for sphere, box and cylinder (in word order), optionally with pictures
-    (at every reading, or only at the readings in ``frame_cycles``: a viewer picture costs far more
-    than the physics)."""
+    """The scripted reach for ``objects`` (default sphere, box and cylinder, in word order) in
+    ``world``, optionally with pictures (at every reading, or only at the readings in
+    ``frame_cycles``: a viewer picture costs far more than the physics)."""
     return [
-        run_trial(name, cycles=cycles, frames=frames, frame_size=frame_size, frame_cycles=frame_cycles)
-        for name in TRAINING_OBJECTS
+        run_trial(
+            name,
+            cycles=cycles,
+            frames=frames,
+            frame_size=frame_size,
+            frame_cycles=frame_cycles,
+            settings=world,
+        )
+        for name in objects
     ]
 
 

@@ -15,9 +15,9 @@ from ..world import DEFAULT_SETTINGS, World
 from .ch00_question import show_cycle, touch_cycles
 from .display import (
     FRAME_SIZE,
-    PictureFallback,
+    PicturedVBox,
+    check_cases,
     figure_png,
-    first_mismatch,
     plt,
     show_and_close,
     text_table,
@@ -164,10 +164,6 @@ def make_explorer() -> PicturedVBox:
     return explorer
 
 
-class PicturedVBox(PictureFallback, widgets.VBox):
-    """A VBox whose display carries a PNG of its default view (:class:`~.display.PictureFallback`)."""
-
-
 def check_touch_counter(fn: Callable[[Trial], object] | None, trials: Sequence[Trial]) -> bool:
     """Exercise 1.1: ``fn(trial)`` must return the number of readings with touch = 1."""
     if not callable(fn):
@@ -224,22 +220,20 @@ def _test_masks() -> list[np.ndarray]:
 def check_roundness(fn: object) -> bool:
     """Exercise 1.3 (your task): ``fn(mask)`` must return the circularity 4 pi A / P^2 of a boolean
     mask, as :func:`icubwords_lib.vision.roundness` measures it, within 1e-9."""
-    if not callable(fn):
-        return verdict(False, "", "define a function my_roundness(mask) returning a number")
     masks = _test_masks()
-    problem = first_mismatch(fn, [(m,) for m in masks], vision.roundness)
-    if problem is not None:
-        return verdict(
-            False,
-            "",
-            f"{problem}. A = number of True pixels; P = total length of the contours that "
-            "skimage.measure.find_contours gives for the mask padded by one empty pixel at level 0.5; "
-            "roundness = 4 pi A / P^2",
-        )
     values = ", ".join(
         f"{name} {vision.roundness(m):.3f}" for name, m in zip(_MASK_NAMES, masks, strict=True)
     )
-    return verdict(True, f"roundness of the test shapes: {values}", "")
+    return check_cases(
+        fn,
+        [(m,) for m in masks],
+        vision.roundness,
+        blank="define a function my_roundness(mask) returning a number",
+        recipe="A = number of True pixels; P = total length of the contours that "
+        "skimage.measure.find_contours gives for the mask padded by one empty pixel at level 0.5; "
+        "roundness = 4 pi A / P^2",
+        right=f"roundness of the test shapes: {values}",
+    )
 
 
 _MASK_NAMES = ("disc", "square", "bar", "corner block")
@@ -250,9 +244,6 @@ def check_servo_step(fn: object) -> bool:
     step of the proportional visual servo that brings ``point_px`` (column, row) towards the centre of
     the default 128 x 96, 70-degree eye image, without clipping."""
 
-    if not callable(fn):
-        return verdict(False, "", "define a function servo_step(pan, tilt, point_px) returning (pan, tilt)")
-
     def want(pan: float, tilt: float, point: tuple[float, float]) -> tuple[float, float]:
         return vision.servo_step(pan, tilt, *vision.angular_error(point))
 
@@ -262,19 +253,15 @@ def check_servo_step(fn: object) -> bool:
         (0.0, 0.3, (63.5, 90.0)),
         (-0.2, 0.1, (110.0, 5.0)),
     ]
-    problem = first_mismatch(fn, cases, want)
-    if problem is not None:
-        return verdict(
-            False,
-            "",
-            f"{problem}. The angle of a pixel column c from the optical axis is arctan((63.5 - c) / f) "
-            "with f = vision.focal_px() (rows likewise with 47.5); add vision.FIXATION_GAIN times that "
-            "angle to the current pan (tilt); a point left of (above) the centre turns the eye left (up)",
-        )
-    pan, tilt = want(0.1, -0.2, (20.0, 47.5))
-    return verdict(
-        True,
-        f"an object 43.5 px left of the centre: the pan goes from 0.100 to {pan:.3f} rad, "
+    pan, tilt = want(*cases[1])
+    return check_cases(
+        fn,
+        cases,
+        want,
+        blank="define a function servo_step(pan, tilt, point_px) returning (pan, tilt)",
+        recipe="The angle of a pixel column c from the optical axis is arctan((63.5 - c) / f) "
+        "with f = vision.focal_px() (rows likewise with 47.5); add vision.FIXATION_GAIN times that "
+        "angle to the current pan (tilt); a point left of (above) the centre turns the eye left (up)",
+        right=f"an object 43.5 px left of the centre: the pan goes from 0.100 to {pan:.3f} rad, "
         f"the tilt stays at {tilt:.3f} rad",
-        "",
     )

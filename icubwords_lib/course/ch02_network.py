@@ -11,7 +11,7 @@ from ..bptt import ClosedLoopSpec, forward_closed_loop, gradient_check
 from ..network import N_HIDDEN, N_INPUT, PARAM_SHAPES, init_params, step
 from ..results import Results
 from ..training import Replication, TrainingResult, TrainingSettings, train_replications
-from .display import call_safely, first_mismatch, plt, text_table, verdict
+from .display import call_safely, check_cases, plt, text_table, verdict
 
 
 def count_parameters(params: dict[str, np.ndarray]) -> int:
@@ -96,49 +96,42 @@ def check_parameter_count(answer: object) -> bool:
 def check_network_step(fn: object) -> bool:
     """Exercise 2.2 (your task): ``fn(params, x, h_prev)`` must return (y, h) of one network step
     (Eqs. 1-2) for one controller, as :func:`icubwords_lib.network.step` does."""
-    if not callable(fn):
-        return verdict(False, "", "define a function my_step(params, x, h_prev) returning (y, h)")
     rng = np.random.default_rng(3)
     cases = []
     for _ in range(3):
         params = init_params(rng, scale=1.0)  # large weights, so that every term matters
         cases.append((params, rng.uniform(size=N_INPUT), rng.uniform(size=N_HIDDEN)))
-    problem = first_mismatch(fn, cases, step, atol=1e-12)
-    if problem is not None:
-        return verdict(
-            False,
-            "",
-            f"{problem}. Return (y, h): u_h = w_hx x + w_hh h_prev - k_h, h = sigma(u_h), "
-            "u_y = w_yh h - k_y, y = sigma(u_y), with sigma(u) = 1 / (1 + exp(-u))",
-        )
-    return verdict(True, "your step gives the same y and h as network.step (to 1e-12)", "")
+    return check_cases(
+        fn,
+        cases,
+        step,
+        atol=1e-12,
+        blank="define a function my_step(params, x, h_prev) returning (y, h)",
+        recipe="Return (y, h): u_h = w_hx x + w_hh h_prev - k_h, h = sigma(u_h), "
+        "u_y = w_yh h - k_y, y = sigma(u_y), with sigma(u) = 1 / (1 + exp(-u))",
+        right="your step gives the same y and h as network.step (to 1e-12)",
+    )
 
 
 def check_closed_loop_input(fn: object, training_set: np.ndarray) -> bool:
     """Exercise 2.3 (your task): ``fn(s_star_next, y)`` must return the closed-loop input x(t+1) of the
     training loop from the recorded pattern s*(t+1) (S, 8) and the output y(t) (S, 8), for every t:
     compared with the inputs :func:`icubwords_lib.bptt.forward_closed_loop` feeds."""
-    if not callable(fn):
-        return verdict(False, "", "define a function next_input(s_star_next, y) returning an array")
-    loop = TrainingSettings().closed_loop()
     params = init_params(np.random.default_rng(4), scale=1.0)
-    fwd = forward_closed_loop(params, training_set, loop)
+    fwd = forward_closed_loop(params, training_set, TrainingSettings().closed_loop())
     steps = fwd["x"].shape[1]
     cases = [(np.array(training_set[:, t + 1]), np.array(fwd["y"][:, t])) for t in range(steps - 1)]
     fed = [fwd["x"][:, t + 1] for t in range(steps - 1)]  # what the training loop feeds at t + 1
-    problem = first_mismatch(fn, cases, fed, atol=1e-12)
-    if problem is not None:
-        return verdict(
-            False,
-            "",
-            f"{problem}. x(t+1) = 0.1 s*(t+1) + 0.9 y(t) for the five sensors; the word units get "
-            "0.9 y(t) only, because the word is given at the start alone (m* = 0 after t = 0)",
-        )
-    return verdict(
-        True,
-        f"the same inputs as forward_closed_loop at all {steps - 1} steps after t = 0: "
+    return check_cases(
+        fn,
+        cases,
+        fed,
+        atol=1e-12,
+        blank="define a function next_input(s_star_next, y) returning an array",
+        recipe="x(t+1) = 0.1 s*(t+1) + 0.9 y(t) for the five sensors; the word units get "
+        "0.9 y(t) only, because the word is given at the start alone (m* = 0 after t = 0)",
+        right=f"the same inputs as forward_closed_loop at all {steps - 1} steps after t = 0: "
         "the network mostly hears its own prediction",
-        "",
     )
 
 

@@ -23,7 +23,7 @@ from ..plots_experiments import plot_word_outputs
 from ..results import Results
 from ..world import DEFAULT_SETTINGS, World, WorldSettings
 from .display import (
-    PictureFallback,
+    PicturedInteractive,
     call_safely,
     describe_difference,
     figure_png,
@@ -179,10 +179,6 @@ def _open_loop_callback(
     (:func:`~.display.show_and_close` says why it must be closed.)
     """
     show_and_close(open_loop_view(controllers, controller, obj, word_on, roundness_on))
-
-
-class PicturedInteractive(PictureFallback, widgets.interactive):
-    """An ``interactive`` whose display carries a PNG of its default view (see ``PictureFallback``)."""
 
 
 def make_open_loop_widget(controllers: Sequence[dict]) -> PicturedInteractive:

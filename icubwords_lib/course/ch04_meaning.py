@@ -7,15 +7,25 @@ from functools import partial
 import ipywidgets as widgets
 import numpy as np
 
+from .. import plots_world
 from ..analysis import label_name, map_object, word_runs
 from ..experiments import CONDITIONS, OpenLoopTrial
 from ..objects import PROBE_OBJECTS, TRAINING_OBJECTS
-from ..recording import Trial, run_trial
+from ..recording import Trial
 from ..results import MeaningMap, Results
 from ..sweep import load_sweep
 from ..world import DEFAULT_SETTINGS, WorldSettings
-from .ch03_open_loop import PicturedInteractive, open_loop_run, plot_open_loop
-from .display import FRAME_SIZE, call_safely, figure_png, plt, show_and_close, text_table, verdict
+from .ch00_question import training_trials
+from .ch03_open_loop import open_loop_run, plot_open_loop
+from .display import (
+    PicturedInteractive,
+    call_safely,
+    figure_png,
+    plt,
+    show_and_close,
+    text_table,
+    verdict,
+)
 from .runs import VARIANT_DIR, CourseRun
 
 
@@ -329,6 +339,8 @@ def touching_text(results: Results, controller: int) -> str:
 
 
 def probe_trials(world: WorldSettings = DEFAULT_SETTINGS) -> list[Trial]:
-    """The scripted reach with pictures for the three probes (rolling cylinder, sliding cylinder, fixed
-    box), in ``world``: what each does when pushed, for Figure 3-like strips and displacement plots."""
-    return [run_trial(name, frames=True, frame_size=FRAME_SIZE, settings=world) for name in PROBE_OBJECTS]
+    """The scripted reach for the three probes (rolling cylinder, sliding cylinder, fixed box) in
+    ``world``, with pictures at Figure 3's cycles: what each does when pushed."""
+    return training_trials(
+        frames=True, frame_cycles=plots_world.FIGURE3_CYCLES, objects=PROBE_OBJECTS, world=world
+    )

@@ -15,6 +15,7 @@ import matplotlib
 
 if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
     matplotlib.use("Agg")
+import ipywidgets as widgets  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from IPython import display as ipython_display  # noqa: E402
@@ -26,8 +27,10 @@ __all__ = [
     "call_safely",
     "describe_difference",
     "PictureFallback",
+    "PicturedInteractive",
+    "PicturedVBox",
     "figure_png",
-    "first_mismatch",
+    "check_cases",
     "matches",
     "plt",
     "show_and_close",
@@ -67,22 +70,34 @@ def matches(got: object, want: object, atol: float = 1e-9) -> bool:
     return g.shape == w.shape and bool(np.allclose(g, w, rtol=0.0, atol=atol))
 
 
-def first_mismatch(
-    fn: object, cases: Sequence[tuple], want: Callable[..., object] | Sequence[object], atol: float = 1e-9
-) -> str | None:
-    """Call a student's ``fn(*case)`` for every case and compare with ``want(*case)`` (or ``want[i]``
-    when ``want`` is a sequence of expected results); None when all match, else a sentence saying
-    which case failed and how (never raises)."""
+def check_cases(
+    fn: object,
+    cases: Sequence[tuple],
+    want: Callable[..., object] | Sequence[object],
+    *,
+    blank: str,
+    recipe: str,
+    right: str,
+    atol: float = 1e-9,
+) -> bool:
+    """The verdict on a student's function: ``fn(*case)`` must equal ``want(*case)`` (or ``want[i]``
+    when ``want`` is a sequence of expected results) within ``atol`` for every case.
+
+    Prints ``not yet: {blank}`` when ``fn`` is not a function, ``not yet: {which case failed and
+    how}. {recipe}`` when a case fails (or raises), else ``right: {right}``; returns True or False
+    and never raises.
+    """
     if not callable(fn):
-        return "it is not a function yet"
+        return verdict(False, "", blank)
     for i, case in enumerate(cases):
         ok, got = call_safely(fn, *case)
         if not ok:
-            return str(got)
+            return verdict(False, "", f"{got}. {recipe}")
         expected = want(*case) if callable(want) else want[i]
         if not matches(got, expected, atol):
-            return f"case {i + 1} of {len(cases)}: {describe_difference(got, expected)}"
-    return None
+            problem = f"case {i + 1} of {len(cases)}: {describe_difference(got, expected)}"
+            return verdict(False, "", f"{problem}. {recipe}")
+    return verdict(True, right, "")
 
 
 def describe_difference(got: object, want: object) -> str:
@@ -126,6 +141,14 @@ class PictureFallback:
         if bundle is not None and self.fallback_png:
             bundle = {**bundle, "image/png": base64.b64encode(self.fallback_png).decode("ascii")}
         return bundle
+
+
+class PicturedVBox(PictureFallback, widgets.VBox):
+    """A VBox whose display carries a PNG of its default view (:class:`PictureFallback`)."""
+
+
+class PicturedInteractive(PictureFallback, widgets.interactive):
+    """An ``ipywidgets.interactive`` whose display carries a PNG of its default view."""
 
 
 def show_and_close(fig: plt.Figure) -> None:
