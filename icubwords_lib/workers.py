@@ -35,6 +35,8 @@ def _end_with_parent(parent: int) -> None:
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent's handler (cli.main) is not for workers
+    if hasattr(signal, "pthread_sigmask"):  # held by process_pool while it forked this worker
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD_SIGNALS)
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
             libc = ctypes.CDLL(None, use_errno=True)
@@ -50,6 +52,28 @@ def _end_with_parent(parent: int) -> None:
 
 #: prctl option: the signal a process gets when its parent dies (linux/prctl.h).
 _PR_SET_PDEATHSIG = 1
+
+#: The signals held (blocked) while the workers are forked, until each has set its own handlers.
+_HELD_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Block Ctrl-C and SIGTERM in this thread inside the block; one that arrives is delivered after.
+
+    A forked worker starts with its parent's Python signal handlers (cli.main's SIGTERM handler,
+    KeyboardInterrupt on Ctrl-C) until its initializer replaces them; a signal in that window would
+    raise in the worker and print its traceback. Children inherit the blocked mask, and
+    :func:`_end_with_parent` unblocks it once its own handlers are set.
+    """
+    if not hasattr(signal, "pthread_sigmask"):  # Windows: no fork, spawned workers start clean
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def run_tasks(
@@ -93,14 +117,25 @@ def process_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
         max_workers=workers, mp_context=ctx, initializer=_end_with_parent, initargs=(os.getpid(),)
     )
     try:
+        with _signals_held():
+            # a fork pool forks all its workers at the first task: hand it one with the signals held
+            pool.submit(os.getpid)
         yield pool
     except BaseException as exc:  # an error, Ctrl-C: stop the workers now rather than after their tasks
-        processes = list((getattr(pool, "_processes", None) or {}).values())  # no public API before 3.14
+        # no public API before 3.14 for the workers or the pool's manager thread
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        manager = getattr(pool, "_executor_manager_thread", None)
         pool.shutdown(wait=False, cancel_futures=True)
         for proc in processes:
             proc.terminate()
         for proc in processes:
             proc.join()
+        # The manager thread sees its workers gone, closes its wake-up pipe and ends. Wait for it:
+        # left running, it races the interpreter's exit hook, which writes to that pipe while the
+        # thread closes it (Python 3.11: "Exception ignored ... OSError: [Errno 9] Bad file
+        # descriptor" on stderr after the one-line message for Ctrl-C).
+        if manager is not None:
+            manager.join(timeout=30)
         if isinstance(exc, BrokenProcessPool):
             raise InputError(
                 "a worker process ended before its tasks were done (killed, or out of memory?); "
