@@ -6,6 +6,7 @@
 SLOW_FIRST = (
     "tests/test_browser.py",
     "tests/test_pipeline.py",
+    "tests/test_ulp.py",
     "notebooks/05_open_questions.ipynb",
     "notebooks/01_recording.ipynb",
     "notebooks/02_network_and_bptt.ipynb",

@@ -150,3 +150,26 @@ def load_training_set(path: str | os.PathLike[str]) -> np.ndarray:
     a = a.astype(np.float64)
     check_training_set(a, where)
     return a
+
+
+def moved_one_ulp(training_set: np.ndarray, direction: int = 1) -> np.ndarray:
+    """A copy of a training set with every analogue value (0 < a < 1) moved by one ulp.
+
+    The training set a reach records on another CPU differs from ours by about this much
+    (2.2e-16; ``../shared/GUIDE.md`` section 6), so what survives this change survives
+    another machine's rounding. Touch (0/1), the word units and values at exactly 0 or 1
+    are left alone.
+
+    Args:
+        training_set: shape (S, T, 8), values in [0, 1].
+        direction: +1 (towards +inf, ``np.nextafter(a, np.inf)``) or -1 (towards -inf).
+
+    Returns:
+        A new float64 array of the same shape.
+    """
+    if direction not in (1, -1):
+        raise InputError(f"direction {direction!r} is not allowed: use +1 or -1")
+    a = np.array(training_set, dtype=np.float64)
+    inside = (a > 0) & (a < 1)
+    a[inside] = np.nextafter(a[inside], np.inf if direction > 0 else -np.inf)
+    return a

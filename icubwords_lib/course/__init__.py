@@ -51,10 +51,13 @@ from .ch02_network import (
     check_parameter_count,
     count_parameters,
     fit_table,
+    live_training_claims,
     parameter_table,
+    printed_recipe_claims,
     replication_summary,
     saturation_report,
     train_live,
+    train_printed,
     training_log,
 )
 from .ch03_open_loop import (
@@ -96,7 +99,9 @@ from .ch05_questions import (
     relabel,
     train_variant,
     try_object,
+    unit_error_array,
     unit_errors,
+    variant_claims,
     zero_unit,
 )
 from .display import (
@@ -161,6 +166,9 @@ __all__ = [
     "eye_at_start",
     "farthest_object",
     "fit_table",
+    "live_training_claims",
+    "printed_recipe_claims",
+    "train_printed",
     "fixation_comparison_text",
     "fixation_trace",
     "hidden_report",
@@ -209,5 +217,7 @@ __all__ = [
     "training_trials",
     "try_object",
     "unit_errors",
+    "unit_error_array",
+    "variant_claims",
     "zero_unit",
 ]

@@ -11,7 +11,13 @@ from ..bptt import ClosedLoopSpec, forward_closed_loop, gradient_check
 from ..network import N_HIDDEN, N_INPUT, PARAM_SHAPES, init_params, step
 from ..results import Results
 from ..training import Replication, TrainingResult, TrainingSettings, train_replications
-from .display import call_safely, check_cases, plt, text_table, verdict
+from .display import call_safely, check_cases, claim, plt, text_table, verdict
+
+#: Epochs of notebook 02's live training (seconds of training; a full run trains tens of thousands).
+LIVE_EPOCHS = 15_000
+#: Replications and epoch cap of notebook 02's run of the recipe as printed.
+PRINTED_REPLICATIONS = 8
+PRINTED_EPOCHS = 12_000
 
 
 def count_parameters(params: dict[str, np.ndarray]) -> int:
@@ -181,7 +187,7 @@ def check_output_delta(fn: object) -> bool:
 def train_live(
     training_set: np.ndarray,
     settings: TrainingSettings,
-    max_epochs: int = 15_000,
+    max_epochs: int = LIVE_EPOCHS,
     seed: int = 0,
     redraw_every: int = 1000,
 ) -> TrainingResult:
@@ -223,3 +229,66 @@ def train_live(
     )
     plt.close(fig)
     return result
+
+
+def live_training_claims(result: TrainingResult, replication: int = 0) -> str:
+    """What notebook 02's live training shows on every machine, one line per statement.
+
+    The training is chaotic in its weights: moving the training set by one ulp (what another
+    CPU's recording does) changes the log of :func:`training_log` from epoch 3,000 on, and
+    SSE at epoch 15,000 by a factor of about 2 (measured over six one-ulp moves: 0.21 to
+    0.54; largest error 0.12 to 0.23). The start is the same everywhere, and each statement
+    below holds in all six with a margin of at least a factor 2 (``docs/training_decisions.md``,
+    "What the notebooks show"); ``tests/test_ulp.py`` re-runs the notebook on a moved set.
+    """
+    r = replication
+    ep = np.asarray(result.curve_epochs)
+    e, sse, worst = result.curve_E[:, r], result.curve_sse[:, r], result.curve_max_abs[:, r]
+    return "\n".join(
+        [
+            f"start (epoch 0): SSE {sse[0]:.1f}, largest error {worst[0]:.2f}: the same on every machine",
+            f"end (epoch {int(ep[-1]):,}), on every machine:",
+            claim("SSE below 2 (it started at over 200)", bool(sse[-1] < 2.0)),
+            claim("largest error below 0.5", bool(worst[-1] < 0.5)),
+            claim(
+                "E between 0.001 and 0.1: close to a fit, yet far above the paper's E < 0.001",
+                bool(1e-3 < e[-1] < 0.1),
+            ),
+        ]
+    )
+
+
+def train_printed(training_set: np.ndarray) -> TrainingResult:
+    """Notebook 02's run of the recipe as printed: :data:`PRINTED_REPLICATIONS` replications, seed 0,
+    capped at :data:`PRINTED_EPOCHS` epochs (:meth:`TrainingSettings.printed`)."""
+    return train_replications(
+        training_set,
+        PRINTED_REPLICATIONS,
+        seed=0,
+        settings=TrainingSettings.printed(),
+        max_epochs=PRINTED_EPOCHS,
+    )
+
+
+def printed_recipe_claims(result: TrainingResult) -> str:
+    """What the recipe as printed does on every machine, one line per statement.
+
+    Which replications meet E < 0.001, and when, changes with a one-ulp move of the training
+    set (measured over six moves, ``benchmarks/notebook_claims.py``: 3 to 7 of the 8
+    replications stopped, each with an output wrong by more than 0.99; none fits). The
+    statements below held in all of them.
+    """
+    rows = result.summary_rows()
+    stopped = [r for r in rows if r.converged]
+    return "\n".join(
+        [
+            claim("at least one replication met the paper's stop rule E < 0.001", bool(stopped)),
+            claim(
+                "every one that met it has an output wrong by more than 0.9: saturated at the wrong value",
+                bool(stopped) and all(r.max_abs_error > 0.9 for r in stopped),
+            ),
+            claim(
+                "no replication fits (every output within 0.1 of its target)", not any(r.fits() for r in rows)
+            ),
+        ]
+    )

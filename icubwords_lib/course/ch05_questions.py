@@ -17,7 +17,14 @@ from ..training import (
 )
 from .ch00_question import summarise
 from .ch03_open_loop import open_loop_run
-from .display import call_safely, plt, text_table, verdict
+from .display import call_safely, claim, plt, text_table, verdict
+
+#: Epoch cap of notebook 05's retrained variants (two replications each: seconds, not a result).
+VARIANT_EPOCHS = 8_000
+#: A unit's largest closed-loop error above this is "not learnt", below it "nearly learnt", in
+#: :func:`variant_claims`; every value measured over six one-ulp moves of the training set lies at
+#: least 0.13 away from it (touch: 0.44 to 0.99 where it is in the set; any unit without touch: at most 0.17).
+LEARNT_BOUND = 0.3
 
 
 def zero_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
@@ -42,7 +49,7 @@ def relabel(training_set: np.ndarray, words: Sequence[int]) -> np.ndarray:
 def train_variant(
     training_set: np.ndarray,
     replications: int = 2,
-    max_epochs: int = 10_000,
+    max_epochs: int = VARIANT_EPOCHS,
     settings: TrainingSettings | None = None,
     n_hidden: int | None = None,
 ) -> TrainingResult:
@@ -58,15 +65,45 @@ def train_variant(
     return train_replications(training_set, replications, 0, settings, **overrides)
 
 
-def unit_errors(result: TrainingResult, training_set: np.ndarray) -> str:
-    """Largest |y* - y| of each output unit, per replication, in the closed loop it was trained in."""
+def unit_error_array(result: TrainingResult, training_set: np.ndarray) -> np.ndarray:
+    """Largest |y* - y| of each output unit in the closed loop each replication was trained in:
+    shape (R, 8), units in the order of :data:`~icubwords_lib.network.UNIT_NAMES`."""
 
     loop = result.settings.closed_loop()
     rows = []
     for r in range(result.n_replications):
         fwd = forward_closed_loop(unstack_params(result.params, r), training_set, loop)
-        rows.append([f"{r:>3}", *np.abs(fwd["target"] - fwd["y"]).max(axis=(0, 1))])
+        rows.append(np.abs(fwd["target"] - fwd["y"]).max(axis=(0, 1)))
+    return np.array(rows)
+
+
+def unit_errors(result: TrainingResult, training_set: np.ndarray) -> str:
+    """Largest |y* - y| of each output unit, per replication, in the closed loop it was trained in."""
+
+    rows = [[f"{r:>3}", *errors] for r, errors in enumerate(unit_error_array(result, training_set))]
     return text_table([("rep", "<4")] + [(n[:9], ">10.3f") for n in UNIT_NAMES], rows)
+
+
+def variant_claims(result: TrainingResult, training_set: np.ndarray) -> str:
+    """What a retrained variant shows on every machine, one line: the touch pulse is the hard part.
+
+    With touch in the training set, the touch unit's largest error stays above
+    :data:`LEARNT_BOUND` in every replication under the cap (the sphere's two-cycle pulse);
+    without it, every unit's largest error is below it. The numbers of :func:`unit_errors` and
+    :func:`~.ch02_network.fit_table` move with a one-ulp change of the training set (another
+    CPU's rounding); this statement did not in any of six such moves.
+    """
+    errors = unit_error_array(result, training_set)
+    touch = UNIT_NAMES.index("touch")
+    if np.any(np.asarray(training_set)[..., touch] > 0):
+        return claim(
+            f"the touch unit's largest error is above {LEARNT_BOUND} in every replication: not yet learnt",
+            bool(np.all(errors[:, touch] > LEARNT_BOUND)),
+        )
+    return claim(
+        f"every unit's largest error is below {LEARNT_BOUND} in every replication: nearly learnt",
+        bool(np.all(errors < LEARNT_BOUND)),
+    )
 
 
 def try_object(params: dict[str, np.ndarray], spec: ObjectSpec, word_on: bool = False) -> str:

@@ -31,6 +31,7 @@ __all__ = [
     "PicturedVBox",
     "figure_png",
     "check_cases",
+    "claim",
     "matches",
     "plt",
     "show_and_close",
@@ -46,6 +47,15 @@ def verdict(ok: bool, right: str, hint: str) -> bool:
     """Print ``right: ...`` if ``ok``, else ``not yet: ...`` with the hint; return ``ok``."""
     print(("right: " + right) if ok else ("not yet: " + hint))
     return ok
+
+
+def claim(text: str, holds: bool) -> str:
+    """One line of a robustness check: ``yes`` or ``no``, then the statement ``text``.
+
+    The notebooks print such lines under results that vary from machine to machine (chaotic
+    training): the statements are chosen so that they hold on every machine, and nbval compares them.
+    """
+    return f"{'yes' if holds else 'no':<4}{text}"
 
 
 def call_safely(fn: Callable, *args: object) -> tuple[bool, object]:
