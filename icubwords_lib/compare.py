@@ -1,9 +1,18 @@
-"""Does a new run match the committed one? Bit-identical controllers and identical numbers.
+"""Does a new run agree with the committed one? First within the expected variation, then bit for bit.
 
 The committed ``figures/`` folder is the reference run (``figures/base-fixation/`` for the
 world with base fixation). :func:`compare_runs` compares a run folder with a reference
-folder: the controllers' weights bit for bit (``controllers.npz``) and every number of
-``results.json`` except the stage times (``timings``), and says which differ.
+folder in two ways, and says the first one first:
+
+1. **Agreement within the expected variation**: every score of the run
+   (:meth:`~icubwords_lib.results.Results.intervals`: success rates, touch, fits, epochs,
+   probe labels) against the same score of the reference, each with its 95 % interval over
+   controllers. Two scores whose intervals overlap do not differ; the runs agree when every
+   score does. A run on another CPU trains other controllers (the training is chaotic; a
+   one-ulp change of the training set is enough) and should still agree.
+2. **Bit-identity**: the controllers' weights bit for bit (``controllers.npz``) and every
+   number of ``results.json`` except the stage times (``timings``) and the derived
+   ``intervals``; which numbers differ. Expected only on the same kind of machine.
 """
 
 from __future__ import annotations
@@ -16,7 +25,8 @@ import numpy as np
 
 from .errors import InputError
 from .fileio import read_json
-from .results import ReproduceSettings
+from .intervals import Interval
+from .results import ReproduceSettings, Results, read_results_file
 
 #: The folder of this project (the parent of the package).
 PROJECT = Path(__file__).resolve().parents[1]
@@ -50,21 +60,51 @@ def reference_for(settings: ReproduceSettings) -> Path | None:
     return None
 
 
-#: Keys of results.json that are not results (they differ between identical runs).
-NOT_COMPARED = ("timings",)
+#: Keys of results.json that are not compared number by number: the stage times differ between
+#: identical runs; the intervals are derived from the other numbers (compared score by score instead).
+NOT_COMPARED = ("timings", "intervals")
 #: At most this many differing numbers are listed, those under these keys first.
 MAX_LISTED = 8
 FIRST_LISTED = ("settings", "generalization", "training", "probe_statistics", "probes", "analysis_controller")
 
 
 @dataclass(frozen=True)
+class ScoreAgreement:
+    """One score of two runs, each with its 95 % interval over controllers."""
+
+    name: str
+    ours: Interval
+    reference: Interval
+
+    @property
+    def agrees(self) -> bool:
+        """True when the two intervals overlap: the scores do not differ."""
+        return self.ours.overlaps(self.reference)
+
+    def text(self) -> str:
+        """E.g. ``noling: 0.96 [0.91, 0.99] here, 0.93 [0.84, 1.00] in the reference``."""
+        digits = 0 if self.name == "epochs" else 3
+        return f"{self.name}: {self.ours.text(digits)} here, {self.reference.text(digits)} in the reference"
+
+
+@dataclass(frozen=True)
 class Comparison:
-    """The outcome of :func:`compare_runs`: ``differences`` holds one text per differing value."""
+    """The outcome of :func:`compare_runs`.
+
+    ``scores``: every score both runs have, with both intervals; ``differences``: one text per
+    number of ``results.json`` that is not identical.
+    """
 
     run: Path
     reference: Path
     identical_controllers: bool
     differences: tuple[str, ...]
+    scores: tuple[ScoreAgreement, ...] = ()
+
+    @property
+    def agrees(self) -> bool:
+        """True when every score's interval overlaps the reference's: agreement within the variation."""
+        return all(s.agrees for s in self.scores)
 
     @property
     def matches(self) -> bool:
@@ -72,19 +112,39 @@ class Comparison:
         return self.identical_controllers and not self.differences
 
     def text(self) -> str:
-        """One line (when it matches) or a few, naming what differs."""
+        """Agreement within the expected variation first (score by score where it fails), then bit-identity."""
+        apart = [s for s in self.scores if not s.agrees]
+        if self.agrees:
+            lines = [
+                f"{self.run} agrees with the committed run in {self.reference} within the expected "
+                f"variation: the 95 % intervals over controllers of all {len(self.scores)} scores overlap"
+            ]
+        else:
+            lines = [
+                f"{self.run} differs from the committed run in {self.reference} in {len(apart)} of "
+                f"{len(self.scores)} scores (95 % intervals over controllers that do not overlap):"
+            ]
+            lines += [f"  {s.text()}" for s in apart]
         if self.matches:
-            return (
-                f"{self.run} matches the committed run in {self.reference}: bit-identical controllers "
-                "and identical results (rates, epochs, labels)"
+            lines.append(
+                "  in detail: bit-identical controllers and identical numbers (rates, epochs, labels)"
             )
-        lines = [f"{self.run} differs from the committed run in {self.reference}:"]
-        if not self.identical_controllers:
-            lines.append("  controllers: the weights are not bit-identical")
-        lines += [f"  {d}" for d in self.differences[:MAX_LISTED]]
+            return "\n".join(lines)
+        controllers = "bit-identical" if self.identical_controllers else "not bit-identical"
+        lines.append(
+            f"  in detail: controllers {controllers}; {len(self.differences)} numbers of results.json differ "
+            "(expected on another kind of CPU: the training is chaotic), first:"
+        )
+        lines += [f"    {d}" for d in self.differences[:MAX_LISTED]]
         if len(self.differences) > MAX_LISTED:
-            lines.append(f"  ... and {len(self.differences) - MAX_LISTED} more")
+            lines.append(f"    ... and {len(self.differences) - MAX_LISTED} more")
         return "\n".join(lines)
+
+
+def score_agreements(ours: Results, reference: Results) -> tuple[ScoreAgreement, ...]:
+    """Every score the two runs both have, with both 95 % intervals (:meth:`Results.intervals`)."""
+    a, b = ours.intervals(), reference.intervals()
+    return tuple(ScoreAgreement(name, a[name], b[name]) for name in a if name in b)
 
 
 def json_differences(ours: object, theirs: object, path: str = "") -> list[str]:
@@ -137,4 +197,8 @@ def compare_runs(run: str | Path, reference: str | Path) -> Comparison:
     differences = json_differences(ours, ref)
     rank = {key: i for i, key in enumerate(FIRST_LISTED)}
     differences.sort(key=lambda d: rank.get(d.split(".")[0].split("[")[0].split(":")[0], len(rank)))
-    return Comparison(run, reference, identical, tuple(differences))
+    scores = score_agreements(
+        read_results_file(Results, run / "results.json", "results"),
+        read_results_file(Results, reference / "results.json", "results"),
+    )
+    return Comparison(run, reference, identical, tuple(differences), scores)

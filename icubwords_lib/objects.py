@@ -165,6 +165,8 @@ OBJECT_NAMES: tuple[str, ...] = tuple(PRESETS)
 TRAINING_OBJECTS: tuple[str, ...] = ("sphere", "box", "cylinder")
 #: The paper's Figure 8 probes.
 PROBE_OBJECTS: tuple[str, ...] = ("rolling-cylinder", "sliding-cylinder", "fixed-box")
+#: The label (1, 2, 3) the paper's Figure 8 reports for each probe: rolls, slides, is fixed.
+PAPER_PROBE_LABELS: dict[str, int] = {"rolling-cylinder": 1, "sliding-cylinder": 2, "fixed-box": 3}
 
 
 def get_object(name: str | ObjectSpec) -> ObjectSpec:

@@ -14,12 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .analysis import spearman
-from .objects import TRAINING_OBJECTS
+from .objects import PAPER_PROBE_LABELS, TRAINING_OBJECTS
 from .results import Generalization, ProbeRun, Results
 from .training import PAPER_EPOCHS_FASTEST, PAPER_EPOCHS_SLOWEST
-
-#: The Figure 8 labels the paper reports for its three probes.
-PAPER_PROBE_LABELS: dict[str, int] = {"rolling-cylinder": 1, "sliding-cylinder": 2, "fixed-box": 3}
 
 
 @dataclass(frozen=True)
@@ -57,7 +54,8 @@ def finding_epochs(r: Results) -> Finding:
     )
     ours = (
         f"{int(conv.sum())} of {len(conv)} stop at {stop_text} within the cap; "
-        f"epochs {epochs.min()}-{epochs.max()} (median {int(np.median(epochs))})"
+        f"epochs {epochs.min()}-{epochs.max()} (median {int(np.median(epochs))}; "
+        f"mean {r.intervals()['epochs'].text(0)})"
     )
     if not by_fit:
         ours += f"; {int(fit.sum())} of {len(fit)} fit every output within 0.1"
@@ -97,9 +95,11 @@ def finding_ling_noling(r: Results) -> Finding:
         reasons.append(_noling_reason(g))
     if ling.mean() < 0.9:
         reasons.append(f"Ling itself succeeds in only {100 * ling.mean():.0f} % of trials")
+    iv = r.intervals()
     return Finding(
         "Ling and NoLing identical for all 10 replications",
-        f"Ling {_pct(ling.mean(), 1)}, NoLing {_pct(noling.mean(), 1)}; identical per replication: "
+        f"Ling {iv['ling'].text(1, percent=True)}, NoLing {iv['noling'].text(1, percent=True)}; "
+        "identical per replication: "
         f"{'yes' if same else 'no'} (differ for {int(np.sum(ling != noling))})",
         # The paper's controllers succeed in (nearly) every Ling trial; equal rates near 0 are no match.
         verdict(same and ling.mean() >= 0.9, bool(abs(ling.mean() - noling.mean()) < 0.05)),
@@ -113,6 +113,7 @@ def finding_position_size(r: Results) -> Finding:
     noling, pos, size = (np.array(g.rates[c]) for c in ("noling", "position", "size"))
     order_ok = bool(pos.mean() <= noling.mean() and size.mean() >= pos.mean() and noling.mean() >= 0.8)
     gaps = (100 * (noling.mean() - pos.mean()), 100 * (size.mean() - pos.mean()))
+    iv = r.intervals()
     slight = bool(max(gaps) <= 10.0)  # "slightly": each gap at most 10 percentage points
     if noling.mean() < 0.8:
         reason = f"NoLing succeeds in only {100 * noling.mean():.0f} % of trials"
@@ -125,8 +126,8 @@ def finding_position_size(r: Results) -> Finding:
         reason = ""
     return Finding(
         "position variation slightly worse than NoLing; size slightly better than position",
-        f"NoLing {_pct(noling.mean(), 1)}, position {_pct(pos.mean(), 1)} (sd {100 * pos.std():.1f}), "
-        f"size {_pct(size.mean(), 1)} (sd {100 * size.std():.1f})",
+        f"NoLing {iv['noling'].text(1, percent=True)}, position {iv['position'].text(1, percent=True)}, "
+        f"size {iv['size'].text(1, percent=True)}",
         verdict(
             order_ok and slight, bool(order_ok or (pos.mean() <= noling.mean() and noling.mean() >= 0.5))
         ),
@@ -221,7 +222,8 @@ def finding_reach(r: Results) -> Finding:
     a = r.meaning.analysis_controller
     return Finding(
         "Figure 7 (no word input): the arm reaches and touches the object (at about 3 s)",
-        f"the hand touched the object in {100 * touched.mean():.0f} % of NoLing trials ("
+        f"the hand touched the object in {r.intervals()['touch_noling'].text(0, percent=True)} of NoLing "
+        "trials ("
         + ", ".join(f"{n} {_pct(np.mean(v))}" for n, v in by.items())
         + f"); analysis controller {a}: "
         + ", ".join(f"{n} {_pct(v[a])}" for n, v in by.items()),
@@ -267,7 +269,12 @@ def finding_probe(r: Results, name: str) -> Finding:
     return Finding(
         f"Figure 8, {name}: label {paper_label}",
         f"analysis controller: label {got}; all controllers: label {paper_label} in "
-        f"{_pct(rate)} of {sum(stat.counts)} trials",
+        f"{_pct(rate)} of {sum(stat.counts)} trials"
+        + (
+            f" ({r.intervals()[f'probe.{name}'].text(0, percent=True)})"
+            if f"probe.{name}" in r.intervals()
+            else ""
+        ),
         verdict(got == paper_label and rate > 0.5 and not one_label, got == paper_label or rate > 0.5),
         reason,
     )
@@ -286,6 +293,43 @@ def compare_with_paper(r: Results) -> list[Finding]:
     if r.generalization.touched:
         rows.append(finding_reach(r))
     return rows + [finding_probe(r, name) for name in PAPER_PROBE_LABELS]
+
+
+#: What each score of :meth:`Results.intervals` counts, in the report's words.
+SCORE_TEXT: dict[str, str] = {
+    "ling": "success, word given (Ling)",
+    "noling": "success, no word (NoLing)",
+    "position": "success, NoLing, position varied by +-10 cm",
+    "size": "success, NoLing, size varied by +-20 %",
+    "ling_noling_difference": "abs(Ling - NoLing)",
+    "touch_noling": "NoLing trials in which the hand touches",
+    "fits": "controllers fitting every training output within 0.1",
+    "epochs": "epochs to the stop (mean)",
+}
+
+
+def interval_lines(r: Results) -> list[str]:
+    """The section of every score of the run with its 95 % interval over controllers."""
+    rows = []
+    for name, iv in r.intervals().items():
+        if name.startswith("probe."):
+            probe = name.split(".", 1)[1]
+            what = f"{probe} runs given the paper's label {PAPER_PROBE_LABELS[probe]} (Figure 8)"
+        else:
+            what = SCORE_TEXT.get(name, name)
+        value = iv.text(0) if name == "epochs" else iv.text(1, percent=True)
+        rows.append(f"| {what} | {value} |")
+    n = len(r.training.replications)
+    return [
+        f"## Every score with its 95 % interval over the {n} controllers",
+        "",
+        "Two runs whose intervals overlap do not differ (`compare`).",
+        "",
+        "| score | ours [95 % interval] |",
+        "|---|---|",
+        *rows,
+        "",
+    ]
 
 
 def reading_lines(r: Results, sweep: dict | None = None) -> list[str]:
@@ -331,7 +375,14 @@ def reproduction_report(r: Results, sweep: dict | None = None) -> str:
         "|---|---|---|---|",
     ]
     lines += [f"| {f.finding} | {f.ours} | {f.verdict} | {f.reason} |" for f in compare_with_paper(r)]
-    lines += ["", *reading_lines(r, sweep)]
+    lines += [
+        "",
+        "Every percentage in brackets is a 95 % interval over the controllers (a percentile bootstrap that",
+        "resamples controllers, not runs: `icubwords_lib/intervals.py`).",
+        "",
+        *interval_lines(r),
+        *reading_lines(r, sweep),
+    ]
     rates = r.generalization.rates
     lines += [
         "",

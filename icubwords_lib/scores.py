@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: The label (1, 2, 3) the paper's Figure 8 reports for each probe.
-PAPER_PROBE_LABELS: dict[str, int] = {"rolling-cylinder": 1, "sliding-cylinder": 2, "fixed-box": 3}
+from .objects import PAPER_PROBE_LABELS
+
 #: The paper's value of each scored finding (see the module docstring).
 PAPER_SCORES: dict[str, float] = {
     "ling": 1.0,

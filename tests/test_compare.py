@@ -1,8 +1,9 @@
-"""Comparing a run with the committed reference run: bit-identical controllers, identical numbers."""
+"""Comparing a run with the committed reference run: agreement within the intervals, then bit-identity."""
 
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 
@@ -12,33 +13,58 @@ from icubwords_lib.training import synthetic_training_set, train_replications
 from icubwords_lib.training_files import save_controllers
 
 
+def copy_run(src, dst, edit=None):
+    """A copy of the run folder ``src`` in ``dst``; ``edit(results_json)`` changes its results.json."""
+    shutil.copytree(src, dst)
+    if edit is not None:
+        path = dst / "results.json"
+        data = json.loads(path.read_text())
+        edit(data)
+        path.write_text(json.dumps(data))
+    return dst
+
+
 @pytest.fixture(scope="module")
-def two_runs(tmp_path_factory):
-    result = train_replications(synthetic_training_set(), 2, seed=0, max_epochs=3)
-    folders = []
-    for name in ("a", "b"):
-        d = tmp_path_factory.mktemp(name)
-        save_controllers(d / "controllers.npz", result)
-        results = {"generalization": {"ling": [1.0, 0.5]}, "timings": {"train": 1.0 if name == "a" else 2.0}}
-        (d / "results.json").write_text(json.dumps(results))
-        folders.append(d)
-    return folders
+def two_runs(tiny_run, tmp_path_factory):
+    """The tiny reproduction twice, the second with other stage times."""
+    root = tmp_path_factory.mktemp("runs")
+    a = copy_run(tiny_run[0], root / "a")
+    b = copy_run(tiny_run[0], root / "b", lambda d: d["timings"].update(train=d["timings"]["train"] + 1.0))
+    return a, b
 
 
-def test_identical_runs_match_apart_from_their_timings(two_runs):
+def test_identical_runs_agree_and_match_apart_from_their_timings(two_runs):
     a, b = two_runs
     c = compare_runs(a, b)
-    assert c.matches and "bit-identical" in c.text()
+    assert c.matches and c.agrees and len(c.scores) >= 8
+    first, detail = c.text().splitlines()
+    assert "agrees with the committed run" in first and f"all {len(c.scores)} scores overlap" in first
+    assert "bit-identical controllers and identical numbers" in detail
 
 
-def test_a_differing_rate_and_weight_are_named(two_runs, tmp_path):
+def test_other_controllers_with_overlapping_scores_agree_but_are_not_bit_identical(two_runs, tmp_path):
     a, _ = two_runs
+    run = copy_run(a, tmp_path / "run")
     result = train_replications(synthetic_training_set(), 2, seed=1, max_epochs=3)
-    save_controllers(tmp_path / "controllers.npz", result)
-    (tmp_path / "results.json").write_text(json.dumps({"generalization": {"ling": [1.0, 0.4]}}))
-    c = compare_runs(tmp_path, a)
-    assert not c.matches and not c.identical_controllers
-    assert "generalization.ling[1]: 0.4 here, 0.5 in the reference" in c.text()
+    save_controllers(run / "controllers.npz", result)
+    c = compare_runs(run, a)
+    assert c.agrees and not c.matches and not c.identical_controllers
+    assert c.text().splitlines()[0].endswith("scores overlap")
+    assert "controllers not bit-identical" in c.text()
+
+
+def test_a_score_whose_interval_does_not_overlap_is_named_first(two_runs, tmp_path):
+    a, _ = two_runs
+    ref = copy_run(a, tmp_path / "ref", lambda d: d["generalization"].update(ling=[1.0, 1.0]))
+    run = copy_run(a, tmp_path / "run", lambda d: d["generalization"].update(ling=[0.0, 0.1]))
+    c = compare_runs(run, ref)
+    assert not c.agrees and [s.name for s in c.scores if not s.agrees][0] == "ling"
+    lines = c.text().splitlines()
+    assert "differs from the committed run" in lines[0] and "scores (95 % intervals" in lines[0]
+    assert (
+        lines[1].strip().startswith("ling: 0.050 [0.000, 0.100] here, 1.000 [1.000, 1.000] in the reference")
+    )
+    assert any("generalization.ling[0]: 0.0 here, 1.0 in the reference" in line for line in lines)
 
 
 def test_json_differences():
