@@ -16,7 +16,8 @@ from pathlib import Path
 from .checks import check_workers
 from .cli_args import checked_int, path_text
 from .compare import compare_runs, reference_for
-from .pipeline import ReproduceSettings, reproduce, results_settings
+from .errors import InputError
+from .pipeline import ReproduceSettings, reproduce, results_settings, rewrite_report
 from .readings import PaperReading, reading_ids
 from .vision import FIXATION_MODES
 from .world import DEFAULT_SETTINGS
@@ -31,6 +32,18 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     runs/quick), then compare with the committed run of the same reading in figures/. Finished
     stages are reused."""
     out = args.out if args.out is not None else DEFAULT_OUT[args.quick]
+    if args.report_only:
+        if args.quick or args.force or args.reading is not None or args.fixation is not None:
+            raise InputError(
+                "--report-only recomputes nothing; it cannot be combined with --quick, "
+                "--force, --reading or --fixation"
+            )
+        rewrite_report(out)
+        print(
+            f"rewrote {Path(out) / 'results.json'} and {Path(out) / 'REPRODUCTION.md'} "
+            "from the stored results"
+        )
+        return 0
     if args.reading is not None:
         settings = ReproduceSettings.of_reading(PaperReading.from_id(args.reading))
     elif args.fixation is not None:
@@ -105,6 +118,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="run in one reading of the protocol, e.g. desk-given-noise0-zero: its fixation, eye camera, "
         "word input of no-word runs, word-less copies and noise (docs/sweep.md; ids: python -m "
         "icubwords_lib sweep --help)",
+    )
+    r.add_argument(
+        "--report-only",
+        action="store_true",
+        help="rewrite results.json and REPRODUCTION.md of a finished run from its stored results "
+        "(nothing is recomputed: new intervals or judging reach committed runs without retraining)",
     )
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
     r.set_defaults(func=cmd_reproduce)

@@ -112,7 +112,7 @@ class Comparison:
         return self.identical_controllers and not self.differences
 
     def text(self) -> str:
-        """Agreement within the expected variation first (score by score where it fails), then bit-identity."""
+        """Agreement within the expected variation first (score by score), then bit-identity."""
         apart = [s for s in self.scores if not s.agrees]
         if self.agrees:
             lines = [

@@ -454,6 +454,21 @@ def _sweep_of(out: Path) -> dict | None:
     return data if isinstance(data, dict) else None
 
 
+def rewrite_report(out: str | Path) -> Results:
+    """Rewrite ``results.json`` and ``REPRODUCTION.md`` of a finished run from its stored results.
+
+    Nothing is recomputed: the results are read from ``out/results.json`` and written again
+    by the current code (so a new derived part, such as the intervals, or a new way of judging
+    the findings appears in the committed runs without retraining). Raises :class:`InputError`
+    naming the file when the folder holds no readable results.
+    """
+    out = Path(out)
+    results = read_results_file(Results, out / "results.json", "results")
+    save_json(out / "results.json", results.to_json(), keep_same=True)
+    save_text(out / "REPRODUCTION.md", reproduction_report(results, _sweep_of(out)), keep_same=True)
+    return results
+
+
 def reproduce(
     out: str | Path = "figures",
     settings: ReproduceSettings | None = None,
