@@ -15,6 +15,7 @@ import numpy as np
 
 from .analysis import spearman
 from .objects import PAPER_PROBE_LABELS, TRAINING_OBJECTS
+from .readings import grid
 from .results import Generalization, ProbeRun, Results
 from .training import PAPER_EPOCHS_FASTEST, PAPER_EPOCHS_SLOWEST
 
@@ -332,6 +333,17 @@ def interval_lines(r: Results) -> list[str]:
     ]
 
 
+def run_reading_id(r: Results) -> str | None:
+    """The id of the sweep's reading this run was made in (e.g. ``centroid-given-noise0-feedback``),
+    or None when its settings are not one of the sweep's readings."""
+    s = r.settings
+    wanted = (s.world.fixation, s.noling_word, s.wordless_training, float(s.input_noise))
+    for reading in grid():
+        if (reading.fixation, reading.noling_word, reading.wordless_training, reading.input_noise) == wanted:
+            return reading.cell_id
+    return None
+
+
 def reading_lines(r: Results, sweep: dict | None = None) -> list[str]:
     """The reading of the protocol the run was made in, and (when given) the sweep's choice."""
     s, w = r.settings, r.settings.world
@@ -357,6 +369,13 @@ def reading_lines(r: Results, sweep: dict | None = None) -> list[str]:
             f"(distance {d_closest:.3f}).",
             "",
         ]
+        this = run_reading_id(r)
+        if this is not None and choice.get("default") not in (None, this):
+            lines += [
+                f"**This run's reading, `{this}`, is not the default the rule now picks** "
+                f'(`{choice.get("default")}`; `docs/sweep.md`, "The rule with intervals").',
+                "",
+            ]
     return lines
 
 

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .intervals import Interval, over_controllers
 from .objects import PAPER_PROBE_LABELS
 
 #: The paper's value of each scored finding (see the module docstring).
@@ -278,3 +279,93 @@ def distances(scores: Scores) -> dict[str, float]:
 def overall_distance(scores: Scores) -> float:
     """The plain mean of :func:`distances`: 0 when every finding is as in the paper, 1 at worst."""
     return float(np.mean(list(distances(scores).values())))
+
+
+#: Per controller and kind of run, the columns :func:`score_intervals` sums: how many runs, and
+#: the count behind each fraction of :class:`Scores` (fraction x runs).
+_RATE_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("ling", "ling"),
+    ("noling", "noling"),
+    ("touch_noling", "noling"),
+    ("named_before_contact", "noround"),
+    ("switch_after_contact", "noround"),
+    ("roundness_dip", "noling-sphere"),
+)
+
+
+def _per_controller_counts(runs: Sequence[RunRecord]) -> np.ndarray:
+    """One controller's (or any set of runs') sufficient counts: for each fraction of
+    :data:`_RATE_COLUMNS` (count, runs), then the label counts (3 each) of every probe with and
+    without roundness. The fractions come from :func:`score_runs` itself (one home per formula)."""
+    s = score_runs(runs)
+    n = {
+        "ling": sum(r.kind == "ling" for r in runs),
+        "noling": sum(r.kind == "noling" for r in runs),
+        "noround": sum(r.kind == "noround" for r in runs),
+        "noling-sphere": sum(r.kind == "noling" and r.object_name == "sphere" for r in runs),
+    }
+    row: list[float] = []
+    for name, kind in _RATE_COLUMNS:
+        row += [round(getattr(s, name) * n[kind]), n[kind]]
+    for counts in (s.probes, s.probes_no_roundness):
+        for probe in PAPER_PROBE_LABELS:
+            row += list(counts[probe])
+    return np.array(row, dtype=float)
+
+
+def _scores_from_counts(total: np.ndarray) -> Scores:
+    """The :class:`Scores` of summed :func:`_per_controller_counts` rows."""
+    rates = {}
+    for j, (name, _kind) in enumerate(_RATE_COLUMNS):
+        count, n = total[2 * j], total[2 * j + 1]
+        rates[name] = float(count / n) if n else 0.0
+    k = 2 * len(_RATE_COLUMNS)
+    probes: list[dict[str, tuple[int, int, int]]] = []
+    for _ in range(2):
+        d = {}
+        for probe in PAPER_PROBE_LABELS:
+            d[probe] = (int(total[k]), int(total[k + 1]), int(total[k + 2]))
+            k += 3
+        probes.append(d)
+    return Scores(probes=probes[0], probes_no_roundness=probes[1], **rates)
+
+
+def _paper_label_share(counts: dict[str, tuple[int, int, int]], probe: str) -> float:
+    c = counts[probe]
+    return c[PAPER_PROBE_LABELS[probe] - 1] / sum(c) if sum(c) else 0.0
+
+
+def interval_names() -> list[str]:
+    """The scores :func:`score_intervals` gives: the eight findings, ``distance``, and each probe's
+    share of runs given the paper's label, with roundness (``probe.NAME``) and without
+    (``probe_no_roundness.NAME``)."""
+    return [
+        *PAPER_SCORES,
+        "distance",
+        *(f"probe.{p}" for p in PAPER_PROBE_LABELS),
+        *(f"probe_no_roundness.{p}" for p in PAPER_PROBE_LABELS),
+    ]
+
+
+def score_intervals(runs: Sequence[RunRecord]) -> dict[str, Interval]:
+    """Every score of a reading with its 95 % interval, resampling controllers with all their runs.
+
+    The value of each score is the one :func:`score_runs` gives over all runs; the interval comes
+    from :func:`icubwords_lib.intervals.over_controllers` (names: :func:`interval_names`).
+    """
+    by_controller: dict[int, list[RunRecord]] = {}
+    for r in runs:
+        by_controller.setdefault(r.controller, []).append(r)
+    table = np.array([_per_controller_counts(by_controller[c]) for c in sorted(by_controller)])
+
+    def statistic(total: np.ndarray) -> list[float]:
+        s = _scores_from_counts(total)
+        values = s.values()
+        return [
+            *(values[k] for k in PAPER_SCORES),
+            overall_distance(s),
+            *(_paper_label_share(s.probes, p) for p in PAPER_PROBE_LABELS),
+            *(_paper_label_share(s.probes_no_roundness, p) for p in PAPER_PROBE_LABELS),
+        ]
+
+    return over_controllers(table, statistic, interval_names())

@@ -37,7 +37,8 @@ import numpy as np
 
 from .checks import MAX_CYCLES, MAX_EPOCHS, MIN_CYCLES, check_int, check_replications, check_seed
 from .errors import InputError
-from .objects import PROBE_OBJECTS
+from .intervals import Interval
+from .objects import PAPER_PROBE_LABELS
 from .readings import PaperReading
 from .recording import N_CYCLES
 from .scores import Scores, distances, overall_distance
@@ -88,15 +89,24 @@ class Cell:
     converged: tuple[bool, ...]
     train_seconds: float
     test_seconds: float
+    #: every score (and ``distance``) with its 95 % interval over controllers (scores.score_intervals)
+    intervals: dict[str, Interval] = field(default_factory=dict)
+
+    @property
+    def distance(self) -> Interval:
+        """The overall distance with its interval (a zero-width one if the cell has no intervals)."""
+        d = overall_distance(self.scores)
+        return self.intervals.get("distance", Interval(d, d, d, len(self.epochs)))
 
     def to_json(self) -> dict:
-        """Plain JSON: ``reading``, ``scores`` (with ``distance``), ``training`` and ``seconds``."""
+        """Plain JSON: the reading, its scores (with ``distance``) and intervals, training and times."""
         return {
             "id": self.reading.cell_id,
             "reading": self.reading.to_json(),
             "beyond_paper": self.reading.beyond_paper,
             "scores": self.scores.to_json(),
             "distances": distances(self.scores),
+            "intervals": {k: v.to_json() for k, v in self.intervals.items()},
             "training": {"epochs": list(self.epochs), "converged": list(self.converged)},
             "seconds": {"train": round(self.train_seconds, 1), "test": round(self.test_seconds, 1)},
         }
@@ -111,6 +121,7 @@ class Cell:
             converged=tuple(bool(c) for c in data["training"]["converged"]),
             train_seconds=float(data["seconds"]["train"]),
             test_seconds=float(data["seconds"]["test"]),
+            intervals={k: Interval.from_json(v) for k, v in data.get("intervals", {}).items()},
         )
 
 
@@ -137,8 +148,9 @@ class SweepResult:
 
 
 # --------------------------------------------------------------------------- the rule
-#: Readings whose overall distances differ by less than this are a tie (docs/sweep.md).
-TIE = 0.02
+#: The tie of the rule (docs/sweep.md, "The rule with intervals"): two cells whose distance
+#: intervals overlap are tied. (The first rule's fixed 0.02 was smaller than one standard deviation.)
+TIE = "overlapping 95 % intervals of the distance"
 #: Order of closeness to the paper's text, used to break ties: the word input of no-word runs
 #: first ("set to zero during the whole duration of the trial"), then the fixation ("the position
 #: of the object in the visual field": where it stands; then "fixate the object": its centre).
@@ -153,12 +165,13 @@ def _text_rank(reading: PaperReading) -> tuple[int, int]:
 
 
 def rank(cells: Iterable[Cell]) -> list[Cell]:
-    """Cells ordered by the rule of docs/sweep.md: overall distance, ties (< :data:`TIE`) by the text."""
+    """Cells ordered by the rule of docs/sweep.md: overall distance; the best remaining cell and every
+    cell whose distance interval overlaps its interval are tied (:data:`TIE`), and the text decides."""
     cells = sorted(cells, key=lambda c: overall_distance(c.scores))
     out: list[Cell] = []
     while cells:
-        best = overall_distance(cells[0].scores)
-        tied = [c for c in cells if overall_distance(c.scores) - best < TIE]
+        best = cells[0].distance
+        tied = [c for c in cells if c.distance.overlaps(best)]
         winner = min(tied, key=lambda c: (_text_rank(c.reading), overall_distance(c.scores)))
         out.append(winner)
         cells.remove(winner)
@@ -174,6 +187,8 @@ def choose_default(cells: Sequence[Cell]) -> dict:
     if supported:
         out["default"] = supported[0].reading.cell_id
         out["default_distance"] = overall_distance(supported[0].scores)
+        closest = min(supported, key=lambda c: overall_distance(c.scores))
+        out["tied"] = [c.reading.cell_id for c in supported if c.distance.overlaps(closest.distance)]
     if len(supported) > 1:
         out["runner_up"] = supported[1].reading.cell_id
         out["runner_up_distance"] = overall_distance(supported[1].scores)
@@ -201,7 +216,7 @@ def load_sweep(path: str | Path) -> dict:
 FINDING_TITLES: dict[str, str] = {
     "ling": "Ling",
     "noling": "NoLing",
-    "ling_noling_difference": "|Ling-NoLing|",
+    "ling_noling_difference": "abs(Ling-NoLing)",
     "touch_noling": "touch",
     "named_before_contact": "named before contact",
     "switch_after_contact": "switch after contact",
@@ -210,18 +225,25 @@ FINDING_TITLES: dict[str, str] = {
 }
 
 
+def _with_interval(cell: Cell, name: str, value: float) -> str:
+    iv = cell.intervals.get(name)
+    return f"{value:.2f}" if iv is None else iv.text(2)
+
+
 def sweep_table(result: SweepResult) -> str:
-    """The markdown table of ``sweep.md``: one row per reading, the scores, the distance, the choice."""
+    """``sweep.md``: the readings closest first, each score with its 95 % interval over controllers;
+    the probes with and without roundness; the choice by the rule."""
     choice = choose_default(result.cells)
+    ordered = sorted(result.cells, key=lambda c: overall_distance(c.scores))
+    marks = {choice.get("default"): " **(default)**", choice.get("runner_up"): " (runner-up)"}
+    probe_head = [f"{p} label {PAPER_PROBE_LABELS[p]}" for p in PAPER_PROBE_LABELS]
     head = [
         "reading",
         "beyond paper",
         "fit",
-        *FINDING_TITLES.values(),
-        "rolling cyl. (1/2/3)",
-        "sliding cyl.",
-        "fixed box",
         "distance",
+        *probe_head,
+        *(f"{h}, no roundness" for h in probe_head),
     ]
     lines = [
         "# The sweep of readings",
@@ -229,36 +251,62 @@ def sweep_table(result: SweepResult) -> str:
         f"{len(result.cells)} readings, {result.settings.replications} controllers each, "
         f"{result.settings.trials} runs per condition per controller and {result.settings.probe_trials} per "
         f"probe; wall time {result.wall_seconds / 60:.1f} min on {result.workers}. Scores are fractions of "
-        "runs (see `icubwords_lib/scores.py`); probe columns are label counts over all controllers, with "
-        "roundness in the input. Distance: the mean over the eight findings of the distance from the "
-        "paper's value (0 = as in the paper; rule in `docs/sweep.md`).",
+        "runs (see `icubwords_lib/scores.py`). Distance: the mean over the eight findings of the distance "
+        "from the paper's value (0 = as in the paper; rule in `docs/sweep.md`). **Every value carries its "
+        "95 % interval over the controllers** in brackets (a percentile bootstrap that resamples "
+        "controllers with all their runs, `icubwords_lib/intervals.py`): two values whose intervals "
+        "overlap are not different.",
+        "",
+        "## Distance and the probes (Figure 8), with and without roundness in the input",
+        "",
+        "Probe columns: the share of the probe's runs (no word) that end with the paper's label.",
         "",
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),
     ]
-    for c in sorted(result.cells, key=lambda c: overall_distance(c.scores)):
-        v = c.scores.values()
-        mark = {
-            choice.get("default"): " **(default)**",
-            choice.get("runner_up"): " (runner-up)",
-        }.get(c.reading.cell_id, "")
+    for c in ordered:
         row = [
-            f"`{c.reading.cell_id}`{mark}",
+            f"`{c.reading.cell_id}`{marks.get(c.reading.cell_id, '')}",
             "yes" if c.reading.beyond_paper else "no",
             f"{sum(c.converged)}/{len(c.converged)}",
-            *(f"{v[k]:.2f}" for k in FINDING_TITLES),
-            *("/".join(str(n) for n in c.scores.probes[p]) for p in PROBE_OBJECTS),
-            f"{overall_distance(c.scores):.3f}",
+            c.distance.text(3),
+            *(_with_interval(c, f"probe.{p}", _label_share(c.scores.probes, p)) for p in PAPER_PROBE_LABELS),
+            *(
+                _with_interval(c, f"probe_no_roundness.{p}", _label_share(c.scores.probes_no_roundness, p))
+                for p in PAPER_PROBE_LABELS
+            ),
         ]
         lines.append("| " + " | ".join(row) + " |")
+    head2 = ["reading", *FINDING_TITLES.values()]
     lines += [
         "",
-        f"Default by the rule (closest among the readings the paper's text supports): "
-        f"`{choice.get('default')}`; runner-up `{choice.get('runner_up')}`; closest overall "
+        "## The eight scored findings",
+        "",
+        "| " + " | ".join(head2) + " |",
+        "|" + "---|" * len(head2),
+    ]
+    for c in ordered:
+        v = c.scores.values()
+        lines.append(
+            "| "
+            + " | ".join([f"`{c.reading.cell_id}`", *(_with_interval(c, k, v[k]) for k in FINDING_TITLES)])
+            + " |"
+        )
+    tied = ", ".join(f"`{t}`" for t in choice.get("tied", []))
+    lines += [
+        "",
+        f"Default by the rule (closest among the readings the paper's text supports, ties = overlapping "
+        f"distance intervals broken by the text): `{choice.get('default')}`; tied among the text-supported "
+        f"readings: {tied or 'none'}; runner-up `{choice.get('runner_up')}`; closest overall "
         f"`{choice.get('closest_overall')}`.",
         "",
     ]
     return "\n".join(lines)
+
+
+def _label_share(counts: dict[str, tuple[int, int, int]], probe: str) -> float:
+    c = counts.get(probe, (0, 0, 0))
+    return c[PAPER_PROBE_LABELS[probe] - 1] / sum(c) if sum(c) else 0.0
 
 
 def cell_cost(result: SweepResult) -> dict[str, float]:

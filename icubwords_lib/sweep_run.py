@@ -8,6 +8,7 @@ stage file is written atomically and reused on a restart when it matches (see
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -27,13 +28,14 @@ from .plots_sweep import draw_sweep_map
 from .progress import progress_bar
 from .readings import FIXATIONS, PaperReading, grid
 from .recording import record_training_set
-from .scores import RunRecord, score_runs
+from .scores import RunRecord, score_intervals, score_runs
 from .sweep import (
     CELL_FORMAT,
     ROUNDNESS,
     Cell,
     SweepResult,
     SweepSettings,
+    load_sweep,
     sweep_table,
 )
 from .training import TrainingResult, train_replications
@@ -371,6 +373,7 @@ def run_sweep(
             Cell(
                 reading=r,
                 scores=score_runs(runs),
+                intervals=score_intervals(runs),
                 epochs=tuple(int(e) for e in trained.epochs),
                 converged=tuple(bool(c) for c in trained.converged),
                 train_seconds=train_seconds,
@@ -381,6 +384,43 @@ def run_sweep(
     result = SweepResult(
         settings=settings, cells=tuple(cells), wall_seconds=time.perf_counter() - t_start, workers=where
     )
+    save_json(out / "sweep.json", result.to_json())
+    save_text(out / "sweep.md", sweep_table(result))
+    draw_sweep_map(result, out / "sweep_map.png")
+    return result
+
+
+def rewrite_sweep_report(out: str | Path) -> SweepResult:
+    """Rewrite ``sweep.json``, ``sweep.md`` and the map of a finished sweep from its stored runs.
+
+    Nothing is run again: every cell's scores and intervals are computed from its stored runs
+    (``cells/<unit>.npz``), the settings, trainings, times and workers are kept from
+    ``sweep.json``, and the current rule picks the default. Raises :class:`InputError` naming
+    the file when a cell's runs are missing or damaged.
+    """
+    out = Path(out)
+    doc = load_sweep(out / "sweep.json")
+    try:
+        old = [Cell.from_json(c) for c in doc["cells"]]
+        settings = SweepSettings(**doc["settings"])
+        wall, workers = float(doc.get("wall_seconds", 0.0)), str(doc.get("workers", ""))
+    except (KeyError, TypeError, ValueError) as exc:
+        where = str(out / "sweep.json")
+        raise InputError(f"sweep file {where!r} is not what 'sweep' writes ({exc})") from None
+    cells = []
+    for cell in old:
+        runs: list[RunRecord] = []
+        for uid, _part in cell_units(cell.reading):
+            path = out / "cells" / f"{uid}.npz"
+            try:
+                runs += load_cell_runs(read_npz(path, "sweep cell"))[0]
+            except (KeyError, ValueError, IndexError) as exc:
+                raise InputError(f"sweep cell file {str(path)!r} cannot be read ({exc})") from None
+        scores = score_runs(runs)
+        if scores != cell.scores:
+            raise InputError(f"the stored runs of {cell.reading.cell_id} do not give its scores in the file")
+        cells.append(dataclasses.replace(cell, intervals=score_intervals(runs)))
+    result = SweepResult(settings=settings, cells=tuple(cells), wall_seconds=wall, workers=workers)
     save_json(out / "sweep.json", result.to_json())
     save_text(out / "sweep.md", sweep_table(result))
     draw_sweep_map(result, out / "sweep_map.png")

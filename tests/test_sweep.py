@@ -8,8 +8,9 @@ import pytest
 
 from icubwords_lib.cli import main
 from icubwords_lib.errors import InputError
+from icubwords_lib.intervals import Interval
 from icubwords_lib.readings import PaperReading, grid, reading_ids
-from icubwords_lib.scores import Scores
+from icubwords_lib.scores import Scores, overall_distance
 from icubwords_lib.sweep import Cell, SweepSettings, choose_default, load_sweep, rank
 from icubwords_lib.sweep_run import run_sweep
 
@@ -54,7 +55,9 @@ def test_sweep_writes_the_documented_json(local_run):
         assert set(s["probes"]) == {"rolling-cylinder", "sliding-cylinder", "fixed-box"}
         # 1 controller x 1 run per probe (trials // 3)
         assert all(sum(v) == 1 for v in s["probes"].values())
-    assert (out / "sweep.md").read_text().count("| `desk-given-noise0-") == 2
+    assert (out / "sweep.md").read_text().count(
+        "| `desk-given-noise0-"
+    ) == 4  # two readings in each of the two tables
     assert (out / "sweep_map.png").stat().st_size > 1000
     # the two cells share their training and their Ling runs
     assert sorted(p.name for p in (out / "train").iterdir()) == ["desk-given-noise0.npz"]
@@ -105,7 +108,8 @@ def test_a_dask_cluster_gives_the_same_cells(local_run, tmp_path):
     assert _cells(tmp_path) == local_run[2]
 
 
-def _cell(fixation, word, wordless, noise, distance_scores):
+def _cell(fixation, word, wordless, noise, distance_scores, spread=0.05):
+    """A cell with these scores whose distance interval reaches ``spread`` either side of its value."""
     ling, probes = distance_scores
     s = Scores(
         ling=ling,
@@ -117,12 +121,14 @@ def _cell(fixation, word, wordless, noise, distance_scores):
         probes_no_roundness={},
         roundness_dip=1.0,
     )
-    return Cell(PaperReading(fixation, word, wordless, noise), s, (1,), (True,), 0.0, 0.0)
+    d = overall_distance(s)
+    intervals = {"distance": Interval(d, max(0.0, d - spread), d + spread, 10)}
+    return Cell(PaperReading(fixation, word, wordless, noise), s, (1,), (True,), 0.0, 0.0, intervals)
 
 
 def test_the_rule_prefers_the_text_in_a_tie_and_keeps_readings_beyond_the_paper_apart():
     close = _cell("centroid", "feedback", False, 0.0, (1.0, (1, 0, 0)))
-    tied = _cell("desk", "zero", False, 0.0, (0.99, (1, 0, 0)))  # distance 0.0025 larger: a tie
+    tied = _cell("desk", "zero", False, 0.0, (0.99, (1, 0, 0)))  # distance 0.0025 larger, intervals overlap
     worse = _cell("base", "zero", False, 0.0, (0.5, (1, 0, 0)))
     beyond = _cell("desk", "zero", True, 0.0, (1.0, (1, 0, 0)))
     assert [c.reading for c in rank([close, tied, worse])][:2] == [tied.reading, close.reading]
@@ -130,8 +136,17 @@ def test_the_rule_prefers_the_text_in_a_tie_and_keeps_readings_beyond_the_paper_
     assert choice["default"] == "desk-given-noise0-zero"
     assert choice["runner_up"] == "centroid-given-noise0-feedback"
     assert choice["closest_overall"] == "desk-wordless-noise0-zero"
+    assert choice["tied"] == ["desk-given-noise0-zero", "centroid-given-noise0-feedback"]  # in rank order
     far = _cell("desk", "zero", False, 0.0, (0.5, (0, 1, 0)))
     assert choose_default([close, far])["default"] == "centroid-given-noise0-feedback"
+
+
+def test_a_small_difference_with_intervals_apart_is_no_tie_and_a_large_one_that_overlaps_is():
+    close = _cell("centroid", "feedback", False, 0.0, (1.0, (1, 0, 0)), spread=0.0005)
+    apart = _cell("desk", "zero", False, 0.0, (0.99, (1, 0, 0)), spread=0.0005)  # 0.0025 away, no overlap
+    assert choose_default([close, apart])["default"] == "centroid-given-noise0-feedback"
+    wide = _cell("desk", "zero", False, 0.0, (0.5, (0, 1, 0)), spread=0.6)  # far, but its interval overlaps
+    assert choose_default([close, wide])["default"] == "desk-given-noise0-zero"
 
 
 @pytest.mark.parametrize(
@@ -167,3 +182,29 @@ def test_bad_sweep_command_lines_exit_2(argv, tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "error" in err
     assert not (tmp_path / "X").exists()
+
+
+def test_the_report_is_rewritten_from_the_stored_runs_without_running_them(local_run, tmp_path):
+    import shutil
+
+    from icubwords_lib.sweep_run import rewrite_sweep_report
+
+    out, _, _ = local_run
+    copy = tmp_path / "sweep"
+    shutil.copytree(out, copy)
+    doc = json.loads((copy / "sweep.json").read_text())
+    before = [Cell.from_json(c) for c in doc["cells"]]
+    doc["wall_seconds"] = 1234.5
+    for cell in doc["cells"]:
+        cell.pop("intervals")
+    (copy / "sweep.json").write_text(json.dumps(doc))
+    again = rewrite_sweep_report(copy)
+    assert again.wall_seconds == 1234.5
+    assert [c.scores for c in again.cells] == [c.scores for c in before]
+    assert [c.intervals for c in again.cells] == [c.intervals for c in before]
+    assert "distance" in json.loads((copy / "sweep.json").read_text())["cells"][0]["intervals"]
+    # a cell whose runs do not give the stored scores is refused, naming the cell
+    doc["cells"][0]["scores"]["ling"] = 0.123
+    (copy / "sweep.json").write_text(json.dumps(doc))
+    with pytest.raises(InputError, match="do not give its scores"):
+        rewrite_sweep_report(copy)

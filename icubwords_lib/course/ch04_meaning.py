@@ -169,21 +169,26 @@ def sweep_text(run: CourseRun) -> str:
     if not path.is_file():
         return f"no sweep in {path.parent}; make it with: python -m icubwords_lib sweep --out {path.parent}"
     data = load_sweep(path)
-    titles = ("Ling", "NoLg", "touch", "named", "switch", "probes", "dip", "dist")
-    head = f"{'reading':<34} " + " ".join(f"{t:>6}" for t in titles)
+    titles = ("Ling", "NoLg", "touch", "named", "switch", "probes", "dip")
+    head = f"{'reading':<34} " + " ".join(f"{t:>6}" for t in titles) + "  distance [95 % interval]"
     lines = [head]
     for c in sorted(data["cells"], key=lambda c: c["scores"]["distance"]):
         s = c["scores"]
         mark = " *" if c["beyond_paper"] else ""
-        lines.append(
-            f"{c['id'] + mark:<34} " + " ".join(f"{s[k]:6.2f}" for k in SWEEP_KEYS) + f" {s['distance']:6.3f}"
-        )
+        d = c.get("intervals", {}).get("distance")
+        dist = f"{s['distance']:.3f}" + (f" [{d['low']:.3f}, {d['high']:.3f}]" if d else "")
+        lines.append(f"{c['id'] + mark:<34} " + " ".join(f"{s[k]:6.2f}" for k in SWEEP_KEYS) + f"  {dist}")
     choice = data["choice"]
+    tied = choice.get("tied", [])
     lines += [
         "(* goes past the paper; the paper's values: 1, 1, 1, 0.33, 0.67, 1, 1, distance 0)",
         f"default by the rule of docs/sweep.md: {choice.get('default')}; "
         f"runner-up {choice.get('runner_up')}; closest overall {choice.get('closest_overall')}",
     ]
+    if len(tied) > 1:
+        lines.append(
+            f"tied with the closest (overlapping distance intervals), so the text decided: {', '.join(tied)}"
+        )
     return "\n".join(lines)
 
 
