@@ -61,12 +61,12 @@ from .errors import InputError
 from .network import (
     N_HIDDEN,
     N_INPUT,
-    WORD_UNITS,
     check_hidden,
     init_params,
     stack_params,
     unstack_params,
 )
+from .stop_rules import WORDLESS_STOPS, checked_outputs, with_wordless_copies
 
 #: Epochs to threshold reported by the paper (fastest, slowest, "most below by").
 PAPER_EPOCHS_FASTEST = 22_695
@@ -77,6 +77,20 @@ PAPER_EPOCHS_MOST = 28_000
 NOISE_STREAM = 1
 #: Stop rules: the paper's E < threshold, or every output within fit_tolerance of its target.
 STOP_RULES: tuple[str, ...] = ("E", "fit")
+#: Which weights a replication that never meets its stop rule ends with: the last (at the cap) or
+#: the best by the stop rule's own measure (max |err| over the checked outputs, or E).
+KEEP: tuple[str, ...] = ("last", "best")
+#: With the plateau schedule (lr_patience > 0) the learning rate never falls below this share of
+#: ``learning_rate``; an improvement is a new best smaller by at least this share.
+LR_FLOOR, LR_IMPROVEMENT = 1.0 / 16.0, 0.01
+#: Fields added after version 0.2 whose default leaves the recipe as it was: a stage key holds
+#: them only when they differ from it (:meth:`TrainingSettings.key`), so committed runs stay valid.
+POST_02_DEFAULTS: dict[str, object] = {
+    "keep": "last",
+    "lr_patience": 0,
+    "lr_factor": 0.5,
+    "wordless_stop": "last-step",
+}
 
 
 @dataclass(frozen=True)
@@ -117,6 +131,33 @@ class TrainingSettings:
     #: the net must name the object from the sensorimotor flow. This goes past the paper; see
     #: :func:`with_wordless_copies` for the copies and their stop rule (docs/sweep.md)
     wordless_copies: bool = False
+    #: the weights a replication that never meets the stop rule ends with (:data:`KEEP`): "last",
+    #: or "best" by the stop rule's own measure over the epochs (issue 17: the error wanders)
+    keep: str = "last"
+    #: 0: a constant learning rate (the paper); P > 0: the plateau schedule, learning rate times
+    #: ``lr_factor`` when a replication's best stop measure has not improved by 1 % for P epochs,
+    #: down to ``learning_rate`` x :data:`LR_FLOOR`
+    lr_patience: int = 0
+    lr_factor: float = 0.5  #: the plateau schedule's factor (see ``lr_patience``)
+    #: which outputs of the word-less copies the "fit" rule checks (:mod:`icubwords_lib.stop_rules`)
+    wordless_stop: str = "last-step"
+
+    @classmethod
+    def settled(cls, **overrides: object) -> TrainingSettings:
+        """The default recipe with the changes of issue 17 (``docs/training_decisions.md``, "Training
+        that settles"): the best iterate kept, the plateau schedule (patience 5,000 epochs, factor 0.5)
+        and a stop rule the word-less copies can meet (``wordless_stop="distinguishable"``)."""
+        base = {"keep": "best", "lr_patience": 5000, "lr_factor": 0.5, "wordless_stop": "distinguishable"}
+        return cls(**{**base, **overrides})
+
+    def key(self) -> dict[str, object]:
+        """The recipe as a stage key: :func:`dataclasses.asdict` without the fields of
+        :data:`POST_02_DEFAULTS` that are at their default (so the keys of earlier runs still match)."""
+        out = asdict(self)
+        for name, default in POST_02_DEFAULTS.items():
+            if out[name] == default:
+                del out[name]
+        return out
 
     @classmethod
     def printed(cls, **overrides: object) -> TrainingSettings:
@@ -164,6 +205,10 @@ class TrainingSettings:
         check_float(self.input_noise, "input noise (0: none)", 0)
         for name in ("feedback_gradient", "mix_start_word", "wordless_copies"):
             check_type(getattr(self, name), name, bool, "true or false")
+        check_choice(self.keep, "keep", KEEP)
+        check_int(self.lr_patience, "lr_patience (0: a constant learning rate)", 0, MAX_EPOCHS)
+        check_float(self.lr_factor, "lr_factor", 0, 1, lo_open=True, hi_open=True)
+        check_choice(self.wordless_stop, "wordless_stop", WORDLESS_STOPS)
 
 
 @dataclass(frozen=True)
@@ -253,33 +298,6 @@ class TrainingResult:
 ProgressCallback = Callable[[int, np.ndarray, np.ndarray], None]
 
 
-def with_wordless_copies(training_set: np.ndarray) -> np.ndarray:
-    """The training set (S, T, 8) followed by its word-less copies: shape (2 S, T, 8).
-
-    Copy s is sequence s with the word units at t = 0 set to 0, so that the word is never
-    given (with ``mix_start_word`` the start word is 0.1 m*(0) = 0); its targets y*(t) =
-    s*(t + 1) keep the object's word. Goes past the paper (which always gives the word).
-    """
-    s_star = np.asarray(training_set, dtype=float)
-    copies = s_star.copy()
-    copies[:, 0, WORD_UNITS] = 0.0
-    return np.concatenate([s_star, copies], axis=0)
-
-
-def stop_mask(n_given: int, n_wordless: int, n_steps: int) -> np.ndarray:
-    """Which outputs the "fit" stop rule checks: bool (8, T-1, S) in the engine's (unit, t, s) order.
-
-    Every output of the ``n_given`` sequences with the word given, and every sensory output of
-    the ``n_wordless`` word-less copies; their word outputs only at the last step (the
-    prediction of reading T - 1), the paper's success test "after 30 cycles". Before contact
-    nothing in a copy's input tells the objects apart (with desk fixation), so no net could
-    meet the rule there.
-    """
-    mask = np.ones((N_INPUT, n_steps - 1, n_given + n_wordless), dtype=bool)
-    mask[WORD_UNITS, :-1, n_given:] = False
-    return mask
-
-
 def initial_params(
     n_replications: int, seed: int, init_scale: float = 0.01, n_hidden: int = N_HIDDEN
 ) -> dict[str, np.ndarray]:
@@ -327,9 +345,13 @@ def train_replications(
     n_given = s_star.shape[0]
     if settings.wordless_copies:
         s_star = with_wordless_copies(s_star)
-    # the outputs the "fit" rule checks (None: all of them)
+    # the outputs the "fit" rule checks (None: all of them; stop_rules.checked_outputs)
     checked = (
-        stop_mask(n_given, s_star.shape[0] - n_given, s_star.shape[1]) if settings.wordless_copies else None
+        checked_outputs(
+            s_star, n_given, settings.wordless_stop, settings.fit_tolerance, settings.mix_start_word
+        )
+        if settings.wordless_copies
+        else None
     )
     n_rep, max_epochs, every = int(n_replications), int(settings.max_epochs), int(settings.record_every)
     lr, mom, thr = settings.learning_rate, settings.momentum, settings.threshold
@@ -344,6 +366,17 @@ def train_replications(
     curve_epochs = np.zeros(n_rec, dtype=np.int64)
     curves = {k: np.full((n_rec, n_rep), np.nan) for k in ("E", "sse", "max_abs")}
     last_E = np.full(n_rep, np.nan)
+    # keep="best": each replication's best iterate by the stop rule's own measure, and its metrics
+    keep_best = settings.keep == "best"
+    best = {
+        k: np.full(n_rep, np.inf if k == "measure" else np.nan) for k in ("measure", "E", "sse", "max_abs")
+    }
+    best_h, best_y = w_h_all.copy(), w_y_all.copy()
+    # the plateau schedule: a learning rate per replication, lowered when its best stops improving
+    schedule = settings.lr_patience > 0
+    lr_now = np.full(n_rep, lr)
+    plateau_best = np.full(n_rep, np.inf)
+    since = np.zeros(n_rep, dtype=np.int64)
 
     def make_engine(n: int) -> BatchedBPTT:
         return BatchedBPTT(s_star, n, settings.closed_loop(), n_hidden=settings.n_hidden)
@@ -370,6 +403,27 @@ def train_replications(
         if checked is not None:  # max |err| over the checked outputs only (see stop_mask)
             m.max_abs = np.abs(engine.last_error[:, checked]).max(axis=1)
         last_E[active] = m.E
+        measure = m.E if settings.stop == "E" else m.max_abs  # the stop rule's own measure
+        if keep_best:
+            better = measure < best["measure"][active]
+            if better.any():
+                idx = active[better]
+                best["measure"][idx], best["E"][idx], best["sse"][idx], best["max_abs"][idx] = (
+                    measure[better],
+                    m.E[better],
+                    m.sse[better],
+                    m.max_abs[better],
+                )
+                best_h[idx], best_y[idx] = w_h[better], w_y[better]
+        if schedule:
+            improved = measure < plateau_best[active] * (1.0 - LR_IMPROVEMENT)
+            plateau_best[active] = np.where(improved, measure, plateau_best[active])
+            since[active] = np.where(improved, 0, since[active] + 1)
+            lower = since[active] >= settings.lr_patience
+            if lower.any():
+                idx = active[lower]
+                lr_now[idx] = np.maximum(lr_now[idx] * settings.lr_factor, lr * LR_FLOOR)
+                since[idx] = 0
         record = epoch % every == 0 or epoch == max_epochs
         if record:
             curve_epochs[k] = epoch
@@ -391,6 +445,14 @@ def train_replications(
                 m.sse[done],
                 m.max_abs[done],
             )
+            if keep_best:  # a replication that never met the rule ends with its best iterate
+                use = idx[~reached[done] & (best["measure"][idx] < measure[done])]
+                w_h_all[use], w_y_all[use] = best_h[use], best_y[use]
+                final["E"][use], final["sse"][use], final["max_abs"][use] = (
+                    best["E"][use],
+                    best["sse"][use],
+                    best["max_abs"][use],
+                )
             if not record:  # make the curves end exactly at the stop epoch
                 curves["E"][k, idx], curves["sse"][k, idx], curves["max_abs"][k, idx] = (
                     m.E[done],
@@ -415,10 +477,11 @@ def train_replications(
             g_h *= scale
             g_y *= scale
         # Eq. 4: Delta w(n+1) = -eta dL/dw + alpha Delta w(n); batch mode, one update per epoch
+        eta = lr_now[active][:, None, None] if schedule else lr  # (R, 1, 1) with the plateau schedule
         v_h *= mom
-        v_h -= lr * g_h
+        v_h -= eta * g_h
         v_y *= mom
-        v_y -= lr * g_y
+        v_y -= eta * g_y
         w_h += v_h
         w_y += v_y
     if progress is not None:

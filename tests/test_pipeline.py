@@ -250,7 +250,7 @@ def test_compare_with_paper_reports_the_reach_and_when_probes_are_named():
     )
     reach = report.finding_reach(res)
     assert reach.verdict == "partly"
-    assert "50 % of NoLing trials (sphere 33 %, box 67 %, cylinder 50 %)" in reach.ours
+    assert "50 % [0, 100] of NoLing trials (sphere 33 %, box 67 %, cylinder 50 %)" in reach.ours
     assert "analysis controller 1: sphere 0 %, box 100 %, cylinder 50 %" in reach.ours
     probe = report.finding_probe(res, "fixed-box")
     assert probe.verdict == "not reproduced"

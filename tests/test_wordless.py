@@ -5,13 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from icubwords_lib.network import WORD_UNITS
-from icubwords_lib.training import (
-    TrainingSettings,
-    stop_mask,
-    synthetic_training_set,
-    train_replications,
-    with_wordless_copies,
-)
+from icubwords_lib.stop_rules import checked_outputs, indistinguishable, stop_mask, with_wordless_copies
+from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
 from icubwords_lib.training_files import load_controllers, save_controllers
 
 
@@ -46,3 +41,71 @@ def test_training_with_copies_reports_the_checked_error_and_round_trips(tmp_path
     assert load_controllers(tmp_path / "c.npz").settings == TrainingSettings(
         max_epochs=30, wordless_copies=True
     )
+
+
+def _desk_like_set() -> np.ndarray:
+    """Three objects whose recorded inputs agree until contact at t = 10 (as with desk fixation and no
+    roundness), then differ: touch comes on at t = 10 for objects 0 and 1, and at t = 12 for object 2."""
+    s = np.zeros((3, 20, 8))
+    s[:, :, 0] = np.linspace(0.2, 0.8, 20)
+    for k, onset in enumerate((10, 10, 12)):
+        s[k, onset:, 3] = 1.0
+        s[k, onset:, 1] = 0.5 + 0.1 * k  # the neck follows each object differently after contact
+        s[k, :, 5 + k] = 1.0
+    return s
+
+
+def test_outputs_no_network_can_fit_are_the_ones_where_same_inputs_meet_far_targets():
+    copies = with_wordless_copies(_desk_like_set())[3:]  # the word-less copies only
+    never = indistinguishable(copies, 0.1)
+    assert never.shape == (3, 19, 8)
+    # the touch prediction at t = 9 (of reading 10): objects 0, 1 get touch 1, object 2 gets 0, same inputs
+    assert never[0, 9, 3] and never[1, 9, 3] and never[2, 9, 3]
+    # at t = 10 object 2 has seen touch 0 where 0 and 1 saw 1: told apart; and 0 vs 1 have the same targets
+    assert not never[:, 10:, 3].any()
+    # the words: every copy has another word and the same inputs until contact
+    assert never[:, :9, 5:8].any() and not never[:, 12:, 5:8].any()
+    # a tolerance of 0.5 makes no pair of targets "far" (a difference of 1 is not more than 2 x 0.5)
+    assert not indistinguishable(copies, 0.5).any()
+
+
+def test_the_distinguishable_rule_checks_the_last_step_rule_minus_the_unfittable_outputs():
+    s = with_wordless_copies(_desk_like_set())
+    last = checked_outputs(s, 3, "last-step", 0.1)
+    dist = checked_outputs(s, 3, "distinguishable", 0.1)
+    assert np.array_equal(last, stop_mask(3, 3, 20))
+    assert not (dist & ~last).any()  # never checks more
+    removed = last & ~dist
+    assert removed[:, :, :3].sum() == 0  # the sequences with the word given: all checked
+    # exactly the copies' touch and neck pan predictions at the onset (object 2 touches later, so its
+    # targets there, touch 0 and pan 0, are far from the others' although all saw the same inputs)
+    assert np.array_equal(
+        np.argwhere(removed), [[1, 9, 3], [1, 9, 4], [1, 9, 5], [3, 9, 3], [3, 9, 4], [3, 9, 5]]
+    )
+
+
+def test_the_best_iterate_is_kept_when_the_stop_rule_is_never_met():
+    s = synthetic_training_set()
+    # lr 0.2 without clipping wanders: the last iterate is worse than the best one
+    wander = {"learning_rate": 0.2, "clip_norm": 0.0, "max_epochs": 400, "record_every": 1}
+    last = train_replications(s, 2, seed=0, **wander)
+    best = train_replications(s, 2, seed=0, keep="best", **wander)
+    assert not last.converged.any() and not best.converged.any()
+    assert np.allclose(best.max_abs, last.curve_max_abs.min(axis=0))  # the best recorded epoch
+    assert np.all(best.max_abs <= last.max_abs) and np.any(best.max_abs < last.max_abs)
+
+
+def test_the_plateau_schedule_lowers_the_step_only_after_patience():
+    s = synthetic_training_set()
+    base = train_replications(s, 1, seed=0, max_epochs=300)
+    long_patience = train_replications(s, 1, seed=0, max_epochs=300, lr_patience=10_000)
+    short = train_replications(s, 1, seed=0, max_epochs=300, lr_patience=5)
+    assert np.array_equal(base.params["w_hh"], long_patience.params["w_hh"])  # never lowered: the same
+    assert not np.array_equal(base.params["w_hh"], short.params["w_hh"])
+
+
+def test_new_fields_at_their_defaults_leave_the_stage_key_of_version_02():
+    key = TrainingSettings().key()
+    assert not {"keep", "lr_patience", "lr_factor", "wordless_stop"} & set(key)
+    assert TrainingSettings.settled().key()["keep"] == "best"
+    assert TrainingSettings.settled().key()["wordless_stop"] == "distinguishable"
