@@ -325,7 +325,7 @@ def train_key(run: Run) -> dict:
     return {
         **run.tag,
         "data": _file_digest(run.out / "training_set.npz"),
-        "train": asdict(run.train_settings),
+        "train": run.train_settings.key(),
         "reps": run.settings.replications,
         "seed": run.settings.seed,
     }

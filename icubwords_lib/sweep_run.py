@@ -320,7 +320,7 @@ def run_sweep(
         to_train = []
         for tid, r in trainings.items():
             tsettings = r.training(settings.max_epochs)
-            key = _key([asdict(tsettings), settings.replications, settings.seed, r.fixation])
+            key = _key([tsettings.key(), settings.replications, settings.seed, r.fixation])
             path = out / "train" / f"{tid}.npz"
             data = _load_matching(path, key)
             if data is not None:
