@@ -303,7 +303,7 @@ class Run:
 
 def record_key(run: Run) -> dict:
     """The world's settings and the scripted reach."""
-    return {**run.tag, "world": asdict(run.world), "reach": [REACH_SPEED, REACH_END]}
+    return {**run.tag, "world": run.world.to_json(), "reach": [REACH_SPEED, REACH_END]}
 
 
 def do_record(run: Run) -> None:
@@ -354,7 +354,7 @@ def battery_key(run: Run) -> dict:
         **run.tag,
         "controllers": _file_digest(run.out / "controllers.npz"),
         "test": asdict(run.test),
-        "world": asdict(run.world),
+        "world": run.world.to_json(),
     }
 
 

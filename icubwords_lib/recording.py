@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Collection
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -203,7 +203,7 @@ def save_training_set(path: str | Path, training_set: np.ndarray, settings: Worl
         training_set=np.asarray(training_set, dtype=np.float64),
         unit_names=np.array(UNIT_NAMES),
         objects=np.array(TRAINING_OBJECTS),
-        settings_json=np.array(json.dumps(asdict(settings), sort_keys=True)),
+        settings_json=np.array(json.dumps(settings.to_json(), sort_keys=True)),
         reach_json=np.array(json.dumps({"reach_speed": REACH_SPEED, "reach_end": REACH_END})),
         version=np.array(__version__),
     )

@@ -110,8 +110,8 @@ class ReproduceSettings:
         )
 
     def to_json(self) -> dict:
-        """Plain JSON (the world's tuples become lists)."""
-        return asdict(self)
+        """Plain JSON (the world's tuples become lists; the world as :meth:`WorldSettings.to_json`)."""
+        return {**asdict(self), "world": self.world.to_json()}
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> ReproduceSettings:

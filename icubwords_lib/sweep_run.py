@@ -275,14 +275,15 @@ def run_sweep(
         todo = []
         for fix in fixations:
             world = PaperReading(fixation=fix).world()
-            data = _load_matching(out / "record" / f"{fix}.npz", _key(asdict(world)))
+            data = _load_matching(out / "record" / f"{fix}.npz", _key(world.to_json()))
             if data is not None and "training_set" in data:
                 sets[fix] = data["training_set"]
             else:
                 todo.append((fix, world))
         for i, ts in _each(pool, _record_task, [w for _, w in todo]):
             fix, world = todo[i]
-            save_npz(out / "record" / f"{fix}.npz", training_set=ts, sweep_key=np.array(_key(asdict(world))))
+            sweep_key = np.array(_key(world.to_json()))
+            save_npz(out / "record" / f"{fix}.npz", training_set=ts, sweep_key=sweep_key)
             sets[fix] = ts
             log(f"recorded the training set with {fix} fixation")
         # 2. the controllers of each training, and 3. the open-loop runs of each cell: a training's

@@ -61,6 +61,11 @@ EYE_OFFSET = np.array([0.034, 0.07, 0.06])
 HEAD_FORWARD = np.array([0.0, 0.0, 1.0])
 HEAD_UP = np.array([0.0, 1.0, 0.0])
 
+#: How the eye's measuring frame is made (``WorldSettings.eye_renderer``): pybullet's TinyRenderer
+#: draws it (the default, about 2.3 ms a frame), or :mod:`icubwords_lib.eye_silhouette` computes
+#: the object's silhouette from its pose and shape without drawing (pictures are always drawn).
+EYE_RENDERERS: tuple[str, ...] = ("tinyrenderer", "analytic")
+
 #: Fraction of the measured angular error corrected per cycle by the neck.
 FIXATION_GAIN = 0.9
 #: The fixated points the vision routine can use (see the module docstring).
@@ -155,6 +160,13 @@ def check_camera(fov_deg: float, width: int, height: int) -> None:
             raise InputError(
                 f"eye image {name} {n!r} is not allowed; give a whole number of pixels, 16 to 1024"
             )
+
+
+def check_eye_renderer(renderer: str) -> str:
+    """Return ``renderer`` if it is one of :data:`EYE_RENDERERS`, else raise InputError."""
+    if not isinstance(renderer, str) or renderer not in EYE_RENDERERS:
+        raise InputError(f"eye renderer {renderer!r} is not allowed; allowed: {', '.join(EYE_RENDERERS)}")
+    return renderer
 
 
 def check_fixation(mode: str) -> str:

@@ -10,7 +10,7 @@ re-exports every name.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
@@ -68,11 +68,33 @@ class WorldSettings:
     eye_fov_deg: float = vision.FOV_DEG
     eye_width: int = vision.IMAGE_WIDTH
     eye_height: int = vision.IMAGE_HEIGHT
+    #: How the measuring frame is made: "tinyrenderer" (drawn) or "analytic" (computed; see
+    #: :data:`icubwords_lib.vision.EYE_RENDERERS`). Left out of :meth:`to_json` at its default.
+    eye_renderer: str = "tinyrenderer"
 
     def __post_init__(self) -> None:
         vision.check_fixation(self.fixation)
         vision.check_camera(self.eye_fov_deg, self.eye_width, self.eye_height)
+        vision.check_eye_renderer(self.eye_renderer)
         check_world_settings(self)
+
+    def to_json(self) -> dict:
+        """The settings as plain JSON (``asdict``; tuples stay tuples), as stage keys and files store them.
+
+        The fields of :data:`OMITTED_AT_DEFAULT` are left out while at their default, so that a
+        world that does not use them has the same JSON, and the same stage keys, as before they
+        existed (the committed results stay up to date).
+        """
+        data = asdict(self)
+        for name in OMITTED_AT_DEFAULT:
+            if data[name] == _FIELD_DEFAULTS[name]:
+                del data[name]
+        return data
+
+
+#: Fields added after results were committed: :meth:`WorldSettings.to_json` omits them at their default.
+OMITTED_AT_DEFAULT: tuple[str, ...] = ("eye_renderer",)
+_FIELD_DEFAULTS = {f.name: f.default for f in fields(WorldSettings)}
 
 
 def check_world_settings(s: WorldSettings) -> None:
