@@ -20,7 +20,7 @@ from .recording import (
     run_trial,
     save_training_set,
 )
-from .vision import FIXATION_MODES
+from .vision import EYE_RENDERERS, FIXATION_MODES
 from .world import DEFAULT_SETTINGS, NARROW_EYE, WHOLE_VIEW_EYE, WorldSettings, check_offset
 
 CYCLES_RANGE = f"{MIN_CYCLES} to {MAX_CYCLES:,}"
@@ -56,7 +56,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     offset = check_offset(args.offset)
     scale = check_scale(args.scale)
     cycles = check_cycles(args.cycles)
-    world = simulated_world(args.fixation, args.camera)
+    world = simulated_world(args.fixation, args.camera, args.eye_renderer)
     trial = run_trial(
         spec, offset=(offset[0], offset[1]), scale=scale, cycles=cycles, gui=args.gui, settings=world
     )
@@ -78,13 +78,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 CAMERAS = {"whole": dict(WHOLE_VIEW_EYE), "narrow": dict(NARROW_EYE)}
 
 
-def simulated_world(fixation: str | None, camera: str | None) -> WorldSettings:
-    """The default world with ``fixation`` and ``camera`` (a key of :data:`CAMERAS`) where given."""
+def simulated_world(
+    fixation: str | None, camera: str | None, eye_renderer: str | None = None
+) -> WorldSettings:
+    """The default world with ``fixation``, ``camera`` (a key of :data:`CAMERAS`) and ``eye_renderer``
+    (one of :data:`icubwords_lib.vision.EYE_RENDERERS`) where given."""
     changes: dict = {}
     if fixation is not None:
         changes["fixation"] = fixation
     if camera is not None:
         changes.update(CAMERAS[camera])
+    if eye_renderer is not None:
+        changes["eye_renderer"] = eye_renderer
     return dataclasses.replace(DEFAULT_SETTINGS, **changes)
 
 
@@ -134,6 +139,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="the eye camera: whole (70 deg, 128 x 96, the default: every object whole in view) or narrow "
         "(40 deg, 64 x 48, version 0.2's; docs/sweep.md)",
+    )
+    sim.add_argument(
+        "--eye-renderer",
+        choices=EYE_RENDERERS,
+        default=None,
+        help=f"how the eye's measuring frame is made (default {DEFAULT_SETTINGS.eye_renderer}): drawn by "
+        "pybullet's TinyRenderer, or the object's silhouette computed from its pose and shape (the same "
+        "pixels, about 2 ms less a cycle; icubwords_lib.eye_silhouette)",
     )
     sim.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     sim.add_argument("--gui", action="store_true", help="show pybullet's GUI window (needs a display)")

@@ -269,13 +269,13 @@ class World(WorldEye):
     def eye_picture(self, width: int | None = None, height: int | None = None) -> np.ndarray:
         """RGB picture (height, width, 3) uint8 of what the left eye sees, desk included.
 
-        The same camera as :meth:`eye_frame` (default size: the settings' eye image); for
-        showing only (the measured silhouette comes from :meth:`eye_frame`, which draws the
-        object alone).
+        The same camera as :meth:`eye_frame` (default size: the settings' eye image), always
+        drawn by TinyRenderer whatever the settings' eye renderer; for showing only (the measured
+        silhouette comes from :meth:`eye_frame`, which sees the object alone).
         """
         self._set_desk_visible(True)
         try:
-            return self.eye_frame(width, height).rgb
+            return self.rendered_eye_frame(width, height).rgb
         finally:
             self._set_desk_visible(False)
 

@@ -3,7 +3,9 @@
 :class:`WorldEye` holds the eye's part of :class:`icubwords_lib.world.World` (which inherits
 it): the camera pose and image (:mod:`icubwords_lib.vision` for the measures), the aim of each
 fixation mode, the aim before t = 0 and the proportional servo that moves the neck every cycle.
-It uses the world's pybullet client, robot, joints and settings.
+It uses the world's pybullet client, robot, joints, object and settings. The measuring frame
+is drawn by TinyRenderer or computed (:mod:`icubwords_lib.eye_silhouette`), as
+``WorldSettings.eye_renderer`` says; pictures are always drawn.
 """
 
 from __future__ import annotations
@@ -12,10 +14,21 @@ import math
 
 import numpy as np
 
-from . import vision
+from . import eye_silhouette, vision
 from .quiet import import_pybullet
 
 p = import_pybullet()
+
+
+def _measured(rgb: np.ndarray, mask: np.ndarray) -> vision.EyeFrame:
+    """An eye frame of picture ``rgb`` (H, W, 3) uint8 and object ``mask`` (H, W) bool, with its measures."""
+    return vision.EyeFrame(
+        rgb=rgb,
+        mask=mask,
+        centroid_px=vision.centroid(mask),
+        roundness=vision.roundness(mask),
+        base_px=vision.base_point(mask),
+    )
 
 
 class WorldEye:
@@ -32,29 +45,57 @@ class WorldEye:
         return pos + rot @ vision.EYE_OFFSET, rot @ vision.HEAD_FORWARD, rot @ vision.HEAD_UP
 
     def eye_frame(self, width: int | None = None, height: int | None = None) -> vision.EyeFrame:
-        """Render the left eye's image and measure the object's silhouette in it.
+        """The left eye's measuring frame: the object's silhouette in it and its measures.
 
         ``width`` x ``height`` pixels (default: the settings' eye image, which is the one
-        the sensors are measured on).
+        the sensors are measured on). Made as ``WorldSettings.eye_renderer`` says: drawn by
+        TinyRenderer (:meth:`rendered_eye_frame`) or computed (:meth:`analytic_eye_frame`).
         """
+        if self.settings.eye_renderer == "analytic":
+            return self.analytic_eye_frame(width, height)
+        return self.rendered_eye_frame(width, height)
+
+    def _eye_camera(self, width: int, height: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """pybullet's view and projection matrices (16 numbers each) of the eye for a width x height image."""
+        eye, fwd, up = self.eye_pose()
+        view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist())
+        fov = self.settings.eye_fov_deg
+        proj = p.computeProjectionMatrixFOV(fov, width / height, vision.NEAR, vision.FAR)
+        return view, proj
+
+    def rendered_eye_frame(self, width: int | None = None, height: int | None = None) -> vision.EyeFrame:
+        """The eye frame drawn by TinyRenderer: the segmentation mask gives the object's pixels."""
         s = self.settings
         width = s.eye_width if width is None else width
         height = s.eye_height if height is None else height
-        eye, fwd, up = self.eye_pose()
-        view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist())
-        proj = p.computeProjectionMatrixFOV(s.eye_fov_deg, width / height, vision.NEAR, vision.FAR)
+        view, proj = self._eye_camera(width, height)
         _, _, rgb, _, seg = p.getCameraImage(
             width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=self.client
         )
         rgb = np.reshape(np.asarray(rgb, dtype=np.uint8), (height, width, 4))[..., :3]
         mask = np.reshape(np.asarray(seg), (height, width)) == self.obj
-        return vision.EyeFrame(
-            rgb=rgb,
-            mask=mask,
-            centroid_px=vision.centroid(mask),
-            roundness=vision.roundness(mask),
-            base_px=vision.base_point(mask),
-        )
+        return _measured(rgb, mask)
+
+    def analytic_eye_frame(self, width: int | None = None, height: int | None = None) -> vision.EyeFrame:
+        """The eye frame computed from the object's pose and shape (:mod:`icubwords_lib.eye_silhouette`).
+
+        The same pixels as :meth:`rendered_eye_frame` (see that module) at a fraction of the
+        cost; its picture is the silhouette in the object's colour on TinyRenderer's white. Drawn
+        by TinyRenderer instead in the case the computation does not cover: part of the object
+        nearer the eye than the near plane.
+        """
+        s = self.settings
+        width = s.eye_width if width is None else width
+        height = s.eye_height if height is None else height
+        view, proj = self._eye_camera(width, height)
+        pos, orn = p.getBasePositionAndOrientation(self.obj, physicsClientId=self.client)
+        clip = eye_silhouette.clip_from_world(view, proj)
+        mask = eye_silhouette.object_mask(self.spec, pos, orn, clip, width, height, vision.NEAR)
+        if mask is None:
+            return self.rendered_eye_frame(width, height)
+        rgb = np.full((height, width, 3), 255, dtype=np.uint8)
+        rgb[mask] = np.round(np.asarray(self.spec.rgba[:3]) * 255).astype(np.uint8)
+        return _measured(rgb, mask)
 
     def _aim(self, mode: str) -> tuple[float, float]:
         """(column, row) pixel at which fixation ``mode`` holds its point, in this world's eye image."""

@@ -36,6 +36,15 @@ def test_simulate_table(capsys):
     assert "object cylinder" in out and len(out.strip().splitlines()) == 2 + 3
 
 
+def test_simulate_with_the_analytic_eye_gives_the_same_readings_as_tinyrenderers(capsys):
+    """``--eye-renderer analytic``: the box's silhouette is TinyRenderer's on every cycle."""
+    tables = []
+    for renderer in ("tinyrenderer", "analytic"):
+        assert main(["simulate", "--object", "box", "--cycles", "4", "--eye-renderer", renderer]) == 0
+        tables.append(capsys.readouterr().out)
+    assert tables[0] == tables[1] and len(tables[0].strip().splitlines()) == 2 + 4
+
+
 @pytest.mark.parametrize(
     "args, fragment",
     [
@@ -44,6 +53,7 @@ def test_simulate_table(capsys):
         (["simulate", "--object", "box", "--scale", "-2"], "positive finite"),
         (["simulate", "--object", "box", "--scale", "nan"], "finite"),
         (["simulate", "--object", "box", "--cycles", "0"], "whole number from 2 to 1,000"),
+        (["simulate", "--object", "box", "--eye-renderer", "opengl"], "invalid choice: 'opengl'"),
         (["record", "--out", "/proc/icubwords-cannot-write"], "cannot be created"),
     ],
 )
