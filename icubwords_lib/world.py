@@ -288,7 +288,14 @@ class World(WorldEye):
 
     # ------------------------------------------------------------------ stepping
     def _angle(self, j: int) -> float:
+        """Joint ``j``'s angle (rad) now."""
         return p.getJointState(self.robot, j, physicsClientId=self.client)[0]
+
+    def _joint_angles(self) -> dict[int, float]:
+        """The angles (rad) of the shoulder, neck pan and neck tilt now, by joint index: one batched query."""
+        joints = (self.j_shoulder, self.j_pan, self.j_tilt)
+        states = p.getJointStates(self.robot, joints, physicsClientId=self.client)
+        return {j: state[0] for j, state in zip(joints, states, strict=True)}
 
     def scale_angle(self, j: int, angle: float) -> float:
         lo, hi = self._limits[j]
@@ -305,36 +312,49 @@ class World(WorldEye):
             raise RuntimeError("call reset() before step()")
         check_float(shoulder_target, "shoulder target", 0, 1, why="scaled by the joint's range")
         s, c, r = self.settings, self.client, self.robot
-        self._target = self.unscale_shoulder(shoulder_target)
+        self._target = target = self.unscale_shoulder(shoulder_target)
         dt = s.time_step
         max_move = s.shoulder_speed * dt
         tau_max = s.shoulder_max_torque
+        kp, ki, kd = s.shoulder_kp, s.shoulder_ki, s.shoulder_kd
+        joint, obj, hand, torque_mode = self.j_shoulder, self.obj, self.hand_link, p.TORQUE_CONTROL
+        # One physics step queries only what it needs, with positional arguments (pybullet parses
+        # keywords more slowly): the shoulder's angle and speed, and the hand-object contacts.
+        get_state, set_motor, step, contacts_of = (
+            p.getJointState,
+            p.setJointMotorControl2,
+            p.stepSimulation,
+            p.getContactPoints,
+        )
+        setpoint, integral = self._setpoint, self._integral
         contacts = 0
         for _ in range(self._steps_per_cycle):
             # Trajectory generator: the set-point approaches the target at most shoulder_speed rad/s.
-            self._setpoint += min(max(self._target - self._setpoint, -max_move), max_move)
-            q, dq = p.getJointState(r, self.j_shoulder, physicsClientId=c)[:2]
-            error = self._setpoint - q
+            setpoint += min(max(target - setpoint, -max_move), max_move)
+            q, dq = get_state(r, joint, c)[:2]
+            error = setpoint - q
             # PID: torque = Kp e + Ki integral(e) - Kd dq/dt, clamped to the motor's torque limit.
-            torque = s.shoulder_kp * error + s.shoulder_ki * self._integral - s.shoulder_kd * dq
+            torque = kp * error + ki * integral - kd * dq
             if -tau_max < torque < tau_max:  # anti-windup: integrate only while not saturated
-                self._integral += error * dt
+                integral += error * dt
             else:
                 torque = tau_max if torque > 0 else -tau_max
-            p.setJointMotorControl2(r, self.j_shoulder, p.TORQUE_CONTROL, force=torque, physicsClientId=c)
-            p.stepSimulation(physicsClientId=c)
-            if p.getContactPoints(r, self.obj, self.hand_link, -1, physicsClientId=c):
+            set_motor(r, joint, torque_mode, 0.0, 0.0, torque, physicsClientId=c)
+            step(c)
+            if contacts_of(r, obj, hand, -1, c):
                 contacts += 1
+        self._setpoint, self._integral = setpoint, integral
         self.t += s.cycle
         self._contact_steps = contacts
         return self._read()
 
     def _read(self) -> Reading:
         c = self.client
+        angles = self._joint_angles()
         frame = self.eye_frame()
         point = self._fixated_point(frame)
         if point is not None:
-            self._neck_targets = self._fixation_targets(frame)
+            self._neck_targets = self._fixation_targets(frame, angles)
             self._apply_neck()
             aim = self._aim(self.settings.fixation)
             off = (point[0] - aim[0], point[1] - aim[1])
@@ -344,7 +364,7 @@ class World(WorldEye):
             touching = bool(p.getContactPoints(self.robot, self.obj, self.hand_link, -1, physicsClientId=c))
         else:
             touching = self._contact_steps > 0
-        q_s, q_p, q_t = (self._angle(j) for j in (self.j_shoulder, self.j_pan, self.j_tilt))
+        q_s, q_p, q_t = (angles[j] for j in (self.j_shoulder, self.j_pan, self.j_tilt))
         sensors = np.clip(
             [
                 self.scale_angle(self.j_shoulder, q_s),

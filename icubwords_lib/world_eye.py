@@ -146,7 +146,7 @@ class WorldEye:
                 frame = self.eye_frame()
                 if frame.base_px is None:
                     break
-                pan, tilt = self._fixation_targets(frame)
+                pan, tilt = self._fixation_targets(frame, self._joint_angles())
                 p.resetJointState(self.robot, self.j_pan, pan, physicsClientId=self.client)
                 p.resetJointState(self.robot, self.j_tilt, tilt, physicsClientId=self.client)
         self._neck_targets = (self._angle(self.j_pan), self._angle(self.j_tilt))
@@ -165,8 +165,11 @@ class WorldEye:
             return (s.eye_width - 1) / 2 - f * math.tan(d_pan), (s.eye_height - 1) / 2 - f * math.tan(d_tilt)
         return frame.base_px if mode == "base" else frame.centroid_px
 
-    def _fixation_targets(self, frame: vision.EyeFrame) -> tuple[float, float]:
-        """Neck pan and tilt targets (rad) for the next cycle: the proportional visual servo."""
+    def _fixation_targets(self, frame: vision.EyeFrame, angles: dict[int, float]) -> tuple[float, float]:
+        """Neck pan and tilt targets (rad) for the next cycle: the proportional visual servo.
+
+        ``angles``: the joint angles (rad) now, by joint index (:meth:`_joint_angles`).
+        """
         s = self.settings
         if s.fixation == "desk":
             d_pan, d_tilt = self._angles_to(self._desk_point(), self._below_axis("desk"))
@@ -178,7 +181,7 @@ class WorldEye:
                 aim=self._aim(s.fixation),
                 fov_deg=s.eye_fov_deg,
             )
-        pan, tilt = vision.servo_step(self._angle(self.j_pan), self._angle(self.j_tilt), d_pan, d_tilt)
+        pan, tilt = vision.servo_step(angles[self.j_pan], angles[self.j_tilt], d_pan, d_tilt)
         lo_p, hi_p = self._limits[self.j_pan]
         lo_t, hi_t = self._limits[self.j_tilt]
         return float(np.clip(pan, lo_p, hi_p)), float(np.clip(tilt, lo_t, hi_t))
