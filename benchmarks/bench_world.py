@@ -1,8 +1,11 @@
-"""Benchmark: wall time of one 30-cycle scripted trial, vision included, on one core.
+"""Benchmark: wall time of one 30-cycle scripted trial, vision included, on one core, for both eyes.
 
-Prints the median and best of N trials per object (fresh pybullet client each, as
-in every experiment) and the speed-up over real time (a trial is 15 s of
-simulated time). Target: at most 0.15 s per trial (100x real time); aim 0.075 s.
+Prints, in one run, the median and best of N trials per object (a fresh pybullet client each,
+as in every experiment) with the eye drawn by TinyRenderer and with the analytic eye
+(``WorldSettings.eye_renderer``) side by side, the speed-up over real time (a trial is 15 s of
+simulated time), and the median over the six objects of each. The two eyes' trials alternate
+so that a change in the machine's load hits both alike. Target (issue 21): at most 0.060 s per
+trial with the analytic eye.
 
     python benchmarks/bench_world.py [--repeats N]
 """
@@ -10,38 +13,52 @@ simulated time). Target: at most 0.15 s per trial (100x real time); aim 0.075 s.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+from icubwords_lib.objects import OBJECT_NAMES  # noqa: E402
 from icubwords_lib.recording import run_trial  # noqa: E402
+from icubwords_lib.vision import EYE_RENDERERS  # noqa: E402
 from icubwords_lib.world import DEFAULT_SETTINGS  # noqa: E402
+
+#: The analytic eye's target (s per trial, median over the six objects).
+TARGET_S = 0.060
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=10)
     args = parser.parse_args()
-    run_trial("sphere")  # warm-up: builds the cached reduced URDF
+    worlds = {r: dataclasses.replace(DEFAULT_SETTINGS, eye_renderer=r) for r in EYE_RENDERERS}
+    for world in worlds.values():
+        run_trial("sphere", settings=world)  # warm-up: builds the cached reduced URDF
     simulated = 30 * DEFAULT_SETTINGS.cycle
     print(f"one 30-cycle trial ({simulated:.0f} s simulated), {args.repeats} repeats each, one core")
-    print(f"{'object':18s} {'median s':>9s} {'best s':>8s} {'x real time':>12s}")
-    medians = []
-    for name in ("sphere", "box", "cylinder", "rolling-cylinder", "sliding-cylinder", "fixed-box"):
-        times = []
+    print(f"{'eye:':18s}" + "".join(f"{r:>30s}" for r in EYE_RENDERERS))
+    print(f"{'object':18s}" + f"{'median s':>12s}{'best s':>9s}{'x real':>9s}" * len(EYE_RENDERERS))
+    medians: dict[str, list[float]] = {r: [] for r in EYE_RENDERERS}
+    for name in OBJECT_NAMES:
+        times: dict[str, list[float]] = {r: [] for r in EYE_RENDERERS}
         for _ in range(args.repeats):
-            t0 = time.perf_counter()
-            run_trial(name)
-            times.append(time.perf_counter() - t0)
-        med = statistics.median(times)
-        medians.append(med)
-        print(f"{name:18s} {med:9.3f} {min(times):8.3f} {simulated / med:12.0f}")
-    overall = statistics.median(medians)
+            for renderer, world in worlds.items():
+                t0 = time.perf_counter()
+                run_trial(name, settings=world)
+                times[renderer].append(time.perf_counter() - t0)
+        line = f"{name:18s}"
+        for renderer in EYE_RENDERERS:
+            med = statistics.median(times[renderer])
+            medians[renderer].append(med)
+            line += f"{med:12.3f}{min(times[renderer]):9.3f}{simulated / med:9.0f}"
+        print(line)
+    overall = {r: statistics.median(m) for r, m in medians.items()}
     print(
-        f"overall median {overall:.3f} s per trial = {simulated / overall:.0f}x real time "
-        f"(target <= 0.150 s, aim 0.075 s)"
+        "median over the six objects: "
+        + ", ".join(f"{r} {s:.3f} s ({simulated / s:.0f}x real time)" for r, s in overall.items())
+        + f"; target for the analytic eye <= {TARGET_S:.3f} s"
     )
 
 
