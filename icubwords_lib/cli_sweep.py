@@ -7,6 +7,7 @@ from pathlib import Path
 
 from .cli_args import positive_int
 from .errors import InputError
+from .training import RECIPES
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -25,7 +26,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if unknown:
             raise InputError(f"unknown cell {unknown[0]!r}; allowed: {', '.join(known)}")
         readings = [known[c] for c in wanted]
-    settings = SweepSettings(trials=args.trials, replications=args.replications, max_epochs=args.max_epochs)
+    settings = SweepSettings(
+        trials=args.trials, replications=args.replications, max_epochs=args.max_epochs, recipe=args.recipe
+    )
     result = run_sweep(
         args.out,
         readings,
@@ -73,6 +76,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--replications", type=positive_int, default=10, help="controllers per training (default 10)"
     )
     s.add_argument("--max-epochs", type=positive_int, default=None, help="training cap (default: 100,000)")
+    s.add_argument(
+        "--recipe",
+        choices=RECIPES,
+        default="default",
+        help="training recipe of every cell (default: the default; docs/training_decisions.md)",
+    )
     s.add_argument("--cells", default=None, help="comma-separated cell ids (default: the whole grid)")
     s.add_argument("--no-progress", action="store_true", help="no progress bars")
     s.set_defaults(func=cmd_sweep)

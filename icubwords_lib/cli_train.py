@@ -21,7 +21,7 @@ from .errors import InputError
 from .fileio import ensure_writable_dir
 from .network import MAX_HIDDEN, check_hidden
 from .tables import text_table
-from .training import TrainingSettings, train_replications
+from .training import RECIPES, TrainingSettings, recipe, train_replications
 from .training_files import load_training_set, save_controllers
 
 
@@ -52,10 +52,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=checked_int(check_seed), default=0, metavar="S", help="seed (default 0)")
     p.add_argument(
         "--recipe",
-        choices=("default", "printed"),
+        choices=RECIPES,
         default="default",
         help="'printed': the paper's recipe as printed (lr 0.2, squared error, stop at E < 0.001); "
-        "'default': the measured change that fits (docs/training_decisions.md)",
+        "'default': the measured change that fits; 'settled': the default with the best iterate kept, "
+        "a plateau schedule and a word-less stop rule every replication can meet "
+        "(docs/training_decisions.md)",
     )
     p.add_argument(
         "--max-epochs",
@@ -113,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
         overrides["n_hidden"] = args.hidden
     if args.input_noise is not None:
         overrides["input_noise"] = args.input_noise
-    base = TrainingSettings.printed() if args.recipe == "printed" else TrainingSettings()
+    base = recipe(args.recipe)
     settings = TrainingSettings(**{**base.__dict__, **overrides})
     settings.validate()
 

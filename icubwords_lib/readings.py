@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass
 
 from .errors import InputError
 from .experiments import BatterySettings
-from .training import TrainingSettings
+from .training import TrainingSettings, recipe
 from .world import WHOLE_VIEW_EYE, WorldSettings
 
 FIXATIONS: tuple[str, ...] = ("centroid", "base", "desk")
@@ -81,11 +81,12 @@ class PaperReading:
         """The world of this reading: its fixation, with the whole-view eye camera."""
         return WorldSettings(fixation=self.fixation, **WHOLE_VIEW_EYE)
 
-    def training(self, max_epochs: int | None = None) -> TrainingSettings:
-        """The training recipe: the default one, with this reading's copies and noise."""
+    def training(self, max_epochs: int | None = None, recipe_name: str = "default") -> TrainingSettings:
+        """The training recipe (``recipe_name``: one of :data:`icubwords_lib.training.RECIPES`, the
+        default one unless said), with this reading's copies and noise."""
         extra = {} if max_epochs is None else {"max_epochs": max_epochs}
-        return TrainingSettings(
-            wordless_copies=self.wordless_training, input_noise=float(self.input_noise), **extra
+        return recipe(
+            recipe_name, wordless_copies=self.wordless_training, input_noise=float(self.input_noise), **extra
         )
 
     def battery(self, trials: int, seed: int = 0) -> BatterySettings:

@@ -35,13 +35,22 @@ from pathlib import Path
 
 import numpy as np
 
-from .checks import MAX_CYCLES, MAX_EPOCHS, MIN_CYCLES, check_int, check_replications, check_seed
+from .checks import (
+    MAX_CYCLES,
+    MAX_EPOCHS,
+    MIN_CYCLES,
+    check_choice,
+    check_int,
+    check_replications,
+    check_seed,
+)
 from .errors import InputError
 from .intervals import Interval
 from .objects import PAPER_PROBE_LABELS
 from .readings import PaperReading
 from .recording import N_CYCLES
 from .scores import Scores, distances, overall_distance
+from .training import RECIPES
 from .world import SENSOR_NAMES, WHOLE_VIEW_EYE
 
 #: Format version of the cell files.
@@ -64,6 +73,8 @@ class SweepSettings:
     max_epochs: int | None = None
     #: cycles of every open-loop run (the paper: 30; fewer only to test the machinery quickly)
     cycles: int = N_CYCLES
+    #: the training recipe of every cell (:data:`icubwords_lib.training.RECIPES`; docs/training_decisions.md)
+    recipe: str = "default"
 
     def __post_init__(self) -> None:
         check_int(self.trials, "trials", 3, MAX_TRIALS, "one run of each object at least; 10 x the default")
@@ -72,6 +83,15 @@ class SweepSettings:
         if self.max_epochs is not None:
             check_int(self.max_epochs, "max_epochs", 1, MAX_EPOCHS)
         check_int(self.cycles, "cycles", MIN_CYCLES, MAX_CYCLES)
+        check_choice(self.recipe, "recipe", RECIPES)
+
+    def key(self) -> dict:
+        """These settings as part of a cell's key: without ``recipe`` when it is the default, so the
+        cells of sweeps made before the field existed keep their keys."""
+        out = asdict(self)
+        if out["recipe"] == "default":
+            del out["recipe"]
+        return out
 
     @property
     def probe_trials(self) -> int:

@@ -13,7 +13,6 @@ import json
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, as_completed, wait
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -307,7 +306,7 @@ def run_sweep(
                     if uid in units or jobs.has_unit(uid):
                         continue
                     key = _key(
-                        [r.to_json() if part == "noword" else r.training_id, asdict(settings), CELL_FORMAT]
+                        [r.to_json() if part == "noword" else r.training_id, settings.key(), CELL_FORMAT]
                     )
                     data = _load_matching(out / "cells" / f"{uid}.npz", key)
                     if data is not None:
@@ -320,7 +319,7 @@ def run_sweep(
 
         to_train = []
         for tid, r in trainings.items():
-            tsettings = r.training(settings.max_epochs)
+            tsettings = r.training(settings.max_epochs, settings.recipe)
             key = _key([tsettings.key(), settings.replications, settings.seed, r.fixation])
             path = out / "train" / f"{tid}.npz"
             data = _load_matching(path, key)

@@ -211,6 +211,21 @@ class TrainingSettings:
         check_choice(self.wordless_stop, "wordless_stop", WORDLESS_STOPS)
 
 
+def recipe(name: str, **overrides: object) -> TrainingSettings:
+    """The named recipe (one of :data:`RECIPES`): ``"default"`` (:class:`TrainingSettings`),
+    ``"settled"`` (:meth:`TrainingSettings.settled`) or ``"printed"`` (:meth:`TrainingSettings.printed`)."""
+    check_choice(name, "recipe", RECIPES)
+    if name == "settled":
+        return TrainingSettings.settled(**overrides)
+    if name == "printed":
+        return TrainingSettings.printed(**overrides)
+    return TrainingSettings(**overrides)
+
+
+#: The named recipes of :func:`recipe` (the command line's ``--recipe``).
+RECIPES: tuple[str, ...] = ("default", "settled", "printed")
+
+
 @dataclass(frozen=True)
 class Replication:
     """How one replication's training ended (E, SSE and MSE as in :mod:`icubwords_lib.bptt`)."""
