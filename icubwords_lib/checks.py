@@ -151,3 +151,15 @@ def check_max_epochs(n: object) -> int:
 def check_replications(n: object) -> int:
     """Return ``n`` if it is a whole number in [1, :data:`MAX_REPLICATIONS`], else raise InputError."""
     return check_int(n, "number of replications", 1, MAX_REPLICATIONS, "10 times the paper's 10")
+
+
+#: Largest sd of the training noise on the sensory inputs: 1. The inputs are in [0, 1], so noise of sd 1
+#: already hides their whole range; the readings of the sweep use 0.1 (docs/sweep.md).
+MAX_INPUT_NOISE = 1.0
+
+
+def check_input_noise(sd: object) -> float:
+    """Return ``sd`` if it is a number in [0, :data:`MAX_INPUT_NOISE`], else raise InputError."""
+    return check_float(
+        sd, "input noise sd", 0.0, MAX_INPUT_NOISE, why="the inputs are in [0, 1]; sd 1 hides their range"
+    )

@@ -2,7 +2,11 @@
 
 Each command lives in its own ``cli_*`` module, which exposes
 ``register(subparsers)``; that function adds one or more sub-parsers and sets
-``func`` to a callable taking the parsed namespace and returning an exit status.
+``func`` to a callable taking the parsed namespace and returning an exit status,
+optionally ``check`` (refuses contradictory or empty choices before anything is
+written) and ``writes`` (the output folders of the command: each is locked with
+:func:`~icubwords_lib.fileio.writing_into` while the command runs, so that a
+second command writing the same folder refuses with one line).
 Bad input (an :class:`~icubwords_lib.errors.InputError`, or an argparse error)
 prints one line on stderr and exits with status 2, without a traceback; so does a
 file that cannot be written or read (a full disk, a read-only folder) and running
@@ -16,6 +20,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib
+import importlib.util
 import os
 import signal
 import sys
@@ -24,6 +29,7 @@ from collections.abc import Iterator, Sequence
 from typing import NoReturn
 
 from .errors import InputError
+from .fileio import writing_into
 
 #: Modules that register commands, in the order they appear in ``--help``.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -61,6 +67,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def environment_problem() -> str | None:
+    """Why an environment variable the commands read cannot be used (one line), or None.
+
+    ``MPLBACKEND`` must name a matplotlib backend (matplotlib is imported only when it is set;
+    an interactive backend without a display falls back to Agg by itself). ``ICUBWORDS_CACHE`` is
+    checked where it is used (:func:`icubwords_lib.robot.reduced_urdf`).
+    """
+    backend = os.environ.get("MPLBACKEND")
+    if not backend:
+        return None
+    reason = None
+    try:
+        import matplotlib  # it checks MPLBACKEND when first imported
+
+        matplotlib.rcsetup.validate_backend(backend)
+    except ValueError:
+        reason = "not a matplotlib backend"
+    if reason is None and backend.startswith("module://"):
+        try:
+            found = importlib.util.find_spec(backend.removeprefix("module://")) is not None
+        except (ImportError, ValueError):
+            found = False
+        reason = None if found else "no such module"
+    if reason is None:
+        return None
+    return f"environment variable MPLBACKEND={backend!r} cannot be used ({reason}); unset it, or give Agg"
+
+
 class Terminated(BaseException):
     """Raised in the main thread on SIGTERM, so that files being written are cleaned up."""
 
@@ -84,12 +118,21 @@ def _sigterm_raises() -> Iterator[None]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0 ok, 2 bad input, 130 Ctrl-C, 143 SIGTERM)."""
+    problem = environment_problem()
+    if problem is not None:
+        print(f"{PROG}: error: {problem}", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     where = f"{PROG} {args.command}"
     kept = "finished files are kept, nothing half-written"
     try:
-        with _sigterm_raises():
+        with _sigterm_raises(), contextlib.ExitStack() as folders:
+            check = getattr(args, "check", None)
+            if check is not None:
+                check(args)
+            for folder in getattr(args, "writes", lambda a: [])(args):
+                folders.enter_context(writing_into(folder))
             return int(args.func(args) or 0)
     except InputError as exc:
         print(f"{where}: error: {exc}", file=sys.stderr)

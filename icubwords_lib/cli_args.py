@@ -76,6 +76,23 @@ def checked_int(check: Callable[[int], int]) -> Callable[[str], int]:
     return parse
 
 
+def checked_float(check: Callable[[float], float]) -> Callable[[str], float]:
+    """An argparse type: a number that the library's ``check`` accepts (its bounds, its message)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        try:
+            return check(value)
+        except InputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    parse.__name__ = "number"
+    return parse
+
+
 def path_text(text: str) -> Path:
     """A file or folder name: any text but the empty one (``Path("")`` would mean the current folder)."""
     if not text.strip():

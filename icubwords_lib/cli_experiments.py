@@ -93,7 +93,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--seed", type=checked_int(check_seed), default=0, help="seed of the trial-to-trial variation (0)"
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
-    t.set_defaults(func=cmd_test)
+    t.set_defaults(func=cmd_test, writes=lambda args: [args.out])
 
     p = sub.add_parser(
         "probe",
@@ -120,4 +120,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=checked_int(check_seed), default=0, help="seed of the position jitter (0)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_probe)
+    p.set_defaults(func=cmd_probe, check=check_probe_choice, writes=lambda args: [args.out])
+
+
+def check_probe_choice(args: argparse.Namespace) -> None:
+    """Refuse ``probe`` without a way to choose the controller (before its folder is made)."""
+    if args.controller is None and args.battery is None:
+        raise InputError("say which controller to analyse: --controller I, or --battery FILE from 'test'")

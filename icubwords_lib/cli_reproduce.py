@@ -30,7 +30,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     probes; write every figure, results.json and REPRODUCTION.md into --out (default runs/full, or
     runs/quick), then compare with the committed run of the same reading in figures/. Finished
     stages are reused."""
-    out = args.out if args.out is not None else DEFAULT_OUT[args.quick]
+    out = output_folder(args)
     if args.reading is not None:
         settings = ReproduceSettings.of_reading(PaperReading.from_id(args.reading))
     elif args.fixation is not None:
@@ -54,6 +54,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     )
     print(comparison_with_reference(out, settings))
     return 0
+
+
+def output_folder(args: argparse.Namespace) -> Path:
+    """The folder ``reproduce`` writes: --out, else the default of a full or quick run."""
+    return args.out if args.out is not None else DEFAULT_OUT[args.quick]
 
 
 def comparison_with_reference(out: Path, settings: ReproduceSettings) -> str:
@@ -90,21 +95,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument(
         "--force", action="store_true", help="recompute every stage (and let --quick replace a full run)"
     )
-    r.add_argument(
+    world = r.add_mutually_exclusive_group()  # a reading fixes its own fixation
+    world.add_argument(
         "--fixation",
         choices=FIXATION_MODES,
         default=None,
         help="the point the eye fixates (default: as in the folder's results.json, else "
         f"{DEFAULT_SETTINGS.fixation}; see docs/meaning.md)",
     )
-    r.add_argument(
+    world.add_argument(
         "--reading",
         choices=reading_ids(),
         default=None,
         metavar="ID",
         help="run in one reading of the protocol, e.g. desk-given-noise0-zero: its fixation, eye camera, "
         "word input of no-word runs, word-less copies and noise (docs/sweep.md; ids: python -m "
-        "icubwords_lib sweep --help)",
+        "icubwords_lib sweep --help); not with --fixation, since a reading has its own",
     )
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
-    r.set_defaults(func=cmd_reproduce)
+    r.set_defaults(func=cmd_reproduce, writes=lambda args: [output_folder(args)])

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import re
 from pathlib import Path
 
-from .cli_args import positive_int
+from .checks import check_workers
+from .cli_args import checked_int, positive_int
 from .errors import InputError
 
 
@@ -18,13 +20,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep_run import run_sweep
 
     readings = grid()
-    if args.cells:
-        wanted = [c.strip() for c in args.cells.split(",") if c.strip()]
+    if args.cells is not None:
         known = {r.cell_id: r for r in readings}
-        unknown = [c for c in wanted if c not in known]
-        if unknown:
-            raise InputError(f"unknown cell {unknown[0]!r}; allowed: {', '.join(known)}")
-        readings = [known[c] for c in wanted]
+        readings = [known[c] for c in chosen_cells(args.cells, list(known))]
     settings = SweepSettings(trials=args.trials, replications=args.replications, max_epochs=args.max_epochs)
     result = run_sweep(
         args.out,
@@ -47,6 +45,48 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def chosen_cells(text: str, known: list[str]) -> list[str]:
+    """The cell ids of ``--cells`` text (comma-separated, each once); InputError for an empty list, an
+    empty item, an unknown or a repeated id."""
+    wanted = [c.strip() for c in text.split(",")]
+    if not any(wanted):
+        raise InputError(
+            f"--cells {text!r} names no cell; give comma-separated cell ids, or leave --cells out"
+        )
+    if not all(wanted):
+        raise InputError(f"--cells {text!r} has an empty item; give comma-separated cell ids")
+    unknown = [c for c in wanted if c not in known]
+    if unknown:
+        raise InputError(f"unknown cell {unknown[0]!r}; allowed: {', '.join(known)}")
+    repeated = sorted({c for c in wanted if wanted.count(c) > 1}, key=wanted.index)
+    if repeated:
+        raise InputError(f"--cells names {repeated[0]!r} more than once; give each cell once")
+    return wanted
+
+
+#: A Dask scheduler's address: PROTOCOL://HOST[:PORT] (tcp, tls, ws, wss, ucx, inproc) or HOST:PORT.
+_ADDRESS = re.compile(r"^((tcp|tls|ws|wss|ucx|inproc)://\S+|[^\s:/]+:\d{1,5})$")
+
+
+def check_choices(args: argparse.Namespace) -> None:
+    """Refuse an empty or contradictory choice before the folder is made (see :func:`chosen_cells`)."""
+    from .readings import reading_ids
+
+    if args.cells is not None:
+        chosen_cells(args.cells, reading_ids())
+    if args.scheduler is not None:
+        if not _ADDRESS.match(args.scheduler):
+            raise InputError(
+                f"--scheduler {args.scheduler!r} is not a Dask scheduler address; give tcp://HOST:PORT "
+                "(or leave --scheduler out to run on local worker processes)"
+            )
+        if args.workers is not None:
+            raise InputError(
+                "--workers sets local worker processes, and --scheduler runs the tasks on the cluster's "
+                "workers; give one of them"
+            )
+
+
 def _folder(text: str) -> Path:
     """An output folder: any non-empty path."""
     if not text.strip():
@@ -64,7 +104,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--trials", type=positive_int, default=12, help="runs per condition per controller (default 12)"
     )
     s.add_argument(
-        "--workers", type=positive_int, default=None, help="local worker processes (default: CPUs)"
+        "--workers",
+        type=checked_int(check_workers),
+        default=None,
+        help="local worker processes (default: CPUs; not with --scheduler)",
     )
     s.add_argument(
         "--scheduler", default=None, help="address of a Dask scheduler (tcp://HOST:PORT): run the tasks there"
@@ -75,4 +118,4 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--max-epochs", type=positive_int, default=None, help="training cap (default: 100,000)")
     s.add_argument("--cells", default=None, help="comma-separated cell ids (default: the whole grid)")
     s.add_argument("--no-progress", action="store_true", help="no progress bars")
-    s.set_defaults(func=cmd_sweep)
+    s.set_defaults(func=cmd_sweep, check=check_choices, writes=lambda args: [args.out])

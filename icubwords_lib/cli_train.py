@@ -15,8 +15,16 @@ from pathlib import Path
 import numpy as np
 
 from .bptt import NORMALISATIONS
-from .checks import MAX_EPOCHS, MAX_REPLICATIONS, check_max_epochs, check_replications, check_seed
-from .cli_args import checked_int, nonneg_float, path_text, positive_float
+from .checks import (
+    MAX_EPOCHS,
+    MAX_INPUT_NOISE,
+    MAX_REPLICATIONS,
+    check_input_noise,
+    check_max_epochs,
+    check_replications,
+    check_seed,
+)
+from .cli_args import checked_float, checked_int, path_text, positive_float
 from .errors import InputError
 from .fileio import ensure_writable_dir
 from .network import MAX_HIDDEN, check_hidden
@@ -65,7 +73,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help=f"cap (default: the recipe's; at most {MAX_EPOCHS:,})",
     )
     p.add_argument(
-        "--threshold", type=positive_float, default=None, metavar="E", help="E threshold (default 0.001)"
+        "--threshold",
+        type=positive_float,
+        default=None,
+        metavar="E",
+        help="E threshold of --recipe printed (default 0.001)",
     )
     p.add_argument(
         "--normalisation",
@@ -85,13 +97,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--input-noise",
-        type=nonneg_float,
+        type=checked_float(check_input_noise),
         default=None,
         metavar="SD",
-        help="sd of Gaussian noise on the sensory inputs in training (default 0, as in the paper)",
+        help="sd of Gaussian noise on the sensory inputs in training (default 0, as in the paper; "
+        f"at most {MAX_INPUT_NOISE:g})",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, check=check_choices, writes=lambda args: [args.out])
+
+
+def check_choices(args: argparse.Namespace) -> None:
+    """Refuse a --threshold the recipe would ignore: only the printed recipe stops on E < threshold."""
+    if args.threshold is not None and args.recipe != "printed":
+        raise InputError(
+            f"--threshold {args.threshold:g} is ignored by the default recipe, which stops when every "
+            "output is within 0.1 of its target; give --recipe printed to stop on E < threshold"
+        )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -103,7 +103,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"cycles per sequence (default 30; {CYCLES_RANGE})",
     )
     rec.add_argument("--no-figures", action="store_true", help="write only the training set")
-    rec.set_defaults(func=cmd_record)
+    rec.set_defaults(func=cmd_record, writes=lambda args: [args.out])
 
     sim = sub.add_parser("simulate", help="run one scripted trial", description=cmd_simulate.__doc__)
     sim.add_argument("--object", required=True, metavar="NAME", help=f"one of: {', '.join(OBJECT_NAMES)}")

@@ -211,13 +211,18 @@ def test_stale_temporaries_are_removed_and_live_ones_kept(tmp_path):
     dead = subprocess.run(
         [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
     )
-    stale = tmp_path / f".battery.{int(dead.stdout)}.abcd1234.tmp.json"
-    live = tmp_path / f".battery.{os.getpid()}.abcd1234.tmp.json"
-    other = tmp_path / ".notes.txt"
-    for p in (stale, live, other):
+    stale = tmp_path / f".battery.{int(dead.stdout)}.abcd1234.icubwords.tmp.json"
+    live = tmp_path / f".battery.{os.getpid()}.abcd1234.icubwords.tmp.json"
+    # a user's files, some named like the temporaries of other programs: never removed
+    users = [
+        tmp_path / n for n in (".notes.txt", ".notes.99999999.abc.tmp.txt", f".b.{int(dead.stdout)}.x.tmp")
+    ]
+    for p in (stale, live, *users):
         p.write_text("x")
+    with fileio.atomic_path(tmp_path / "battery.json") as tmp:  # the names the project makes match
+        assert fileio._TEMPORARY.match(tmp.name) and tmp.suffix == ".json"
     fileio.ensure_writable_dir(tmp_path)
-    assert not stale.exists() and live.exists() and other.exists()
+    assert not stale.exists() and live.exists() and all(p.exists() for p in users)
 
 
 @pytest.mark.parametrize(
