@@ -47,7 +47,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
@@ -407,9 +407,20 @@ def battery_summary(battery: BatteryResult) -> dict:
     }
 
 
+#: The lists of fractions in [0, 1] of each condition of a battery summary, one per controller; the
+#: ``*_by_object`` ones hold such a list for each training object.
+_RATE_LISTS = ("rates", "touched")
+_RATE_LISTS_BY_OBJECT = ("by_object", "touched_by_object")
+
+
 def check_battery_summary(summary: object, where: str, n_controllers: int | None = None) -> dict:
-    """Return ``summary`` if it is a :func:`battery_summary` (success rates in [0, 1] for every
-    condition, one per controller, ``n_controllers`` of them if given); else InputError naming ``where``."""
+    """Return ``summary`` if it is a :func:`battery_summary`, with every key its readers use; else
+    InputError naming ``where`` and the first bad key.
+
+    Checked: ``settings`` (the :class:`BatterySettings`), and for every condition ``rates`` and
+    ``touched`` (fractions in [0, 1], one per controller, ``n_controllers`` of them if given),
+    ``by_object`` and ``touched_by_object`` (such a list for each training object).
+    """
     conditions = summary.get("conditions") if isinstance(summary, dict) else None
     if not isinstance(conditions, dict):
         raise InputError(f"{where} is not a battery summary: it has no object 'conditions' (see 'test')")
@@ -417,17 +428,54 @@ def check_battery_summary(summary: object, where: str, n_controllers: int | None
     for c in CONDITIONS:
         entry = conditions.get(c)
         rates = entry.get("rates") if isinstance(entry, dict) else None
-        if not isinstance(rates, list) or not rates or not all(_is_rate(v) for v in rates):
+        if not _is_rate_list(rates):
             raise InputError(f"{where}: conditions.{c}.rates must be a list of success rates in [0, 1]")
         counts.add(len(rates))
     if len(counts) > 1 or (n_controllers is not None and counts != {n_controllers}):
         expected = f"{n_controllers}, as the controllers file" if n_controllers is not None else "one count"
         raise InputError(f"{where} holds rates for {sorted(counts)} controllers; expected {expected}")
+    (n,) = counts
+    for c, entry in conditions.items():
+        if c not in CONDITIONS or not isinstance(entry, dict):
+            raise InputError(f"{where}: conditions.{c} is not a condition; allowed: {', '.join(CONDITIONS)}")
+        for key in _RATE_LISTS:
+            if not _is_rate_list(entry.get(key), n):
+                raise InputError(f"{where}: conditions.{c}.{key} must be a list of {n} fractions in [0, 1]")
+        for key in _RATE_LISTS_BY_OBJECT:
+            by_object = entry.get(key)
+            if not isinstance(by_object, dict) or set(by_object) - set(TRAINING_OBJECTS) or not by_object:
+                raise InputError(
+                    f"{where}: conditions.{c}.{key} must be an object with a list for each of "
+                    f"{', '.join(TRAINING_OBJECTS)}"
+                )
+            for name, values in by_object.items():
+                if not _is_rate_list(values, n):
+                    raise InputError(
+                        f"{where}: conditions.{c}.{key}.{name} must be a list of {n} fractions in [0, 1]"
+                    )
+    settings = summary.get("settings")
+    if not isinstance(settings, dict):
+        raise InputError(f"{where}: settings must be an object (the battery's settings)")
+    known = {f.name for f in fields(BatterySettings)}
+    try:
+        BatterySettings(**{k: v for k, v in settings.items() if k in known})
+    except (InputError, TypeError) as exc:
+        raise InputError(f"{where}: settings are not a battery's settings ({exc})") from None
     return summary
 
 
 def _is_rate(v: object) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v <= 1
+
+
+def _is_rate_list(values: object, n: int | None = None) -> bool:
+    """True if ``values`` is a non-empty list of fractions in [0, 1] (``n`` of them if given)."""
+    return (
+        isinstance(values, list)
+        and bool(values)
+        and (n is None or len(values) == n)
+        and all(_is_rate(v) for v in values)
+    )
 
 
 def load_battery_summary(path: str | os.PathLike[str], n_controllers: int | None = None) -> dict:

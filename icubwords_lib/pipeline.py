@@ -106,13 +106,36 @@ def damage(path: Path) -> str | None:
     return None
 
 
+#: Longest a stage may have taken by its marker: 10,000,000 s (16 weeks); the full run's slowest
+#: stage takes minutes. A marker beyond that (``1e308``) is damaged, not a time to add up.
+MAX_STAGE_SECONDS = 1e7
+
+
+def marker_problem(stored: object) -> str | None:
+    """What is wrong with a stage marker's content, or None: an object with ``key`` a text,
+    ``seconds`` a number in [0, :data:`MAX_STAGE_SECONDS`] and ``quick`` (if there) true or false."""
+    if not isinstance(stored, dict):
+        return "it is not an object"
+    if not isinstance(stored.get("key"), str):
+        return "its key is not a text"
+    seconds = stored.get("seconds")
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)):
+        return f"its seconds {seconds!r} is not a number"
+    if not 0 <= seconds <= MAX_STAGE_SECONDS:
+        return f"its seconds {seconds!r} is not in [0, {MAX_STAGE_SECONDS:g}]"
+    if "quick" in stored and not isinstance(stored["quick"], bool):
+        return f"its quick {stored['quick']!r} is not true or false"
+    return None
+
+
 def _read_marker(marker: Path) -> dict | None:
-    """A stage marker's content, or None if it is missing or damaged (then the stage is redone)."""
+    """A stage marker's content, or None if it is missing or damaged, its fields of the wrong type
+    included (:func:`marker_problem`): then the stage is redone."""
     try:
         stored = read_json(marker, "stage marker")
     except InputError:
         return None
-    return stored if isinstance(stored, dict) else None
+    return stored if marker_problem(stored) is None else None
 
 
 class Stages:
@@ -138,8 +161,7 @@ class Stages:
             problems = [d for d in (damage(self.out / o) for o in outputs) if d]
             if not problems:
                 self.log(f"[{name}] up to date, reused")
-                seconds = stored.get("seconds", 0.0)
-                self.timings[name] = float(seconds) if isinstance(seconds, (int, float)) else 0.0
+                self.timings[name] = float(stored["seconds"])  # checked by _read_marker
                 return False
             self.log(f"[{name}] {problems[0]}; redoing the stage")
         marker.unlink(missing_ok=True)
@@ -448,8 +470,8 @@ def _sweep_of(out: Path) -> dict | None:
     if not path.is_file():
         return None
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        data = read_json(path, "sweep")
+    except InputError:
         return None
     return data if isinstance(data, dict) else None
 

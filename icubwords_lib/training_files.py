@@ -15,7 +15,7 @@ import numpy as np
 
 from .checks import MAX_EPOCHS, check_seed
 from .errors import InputError
-from .fileio import read_npz, save_npz
+from .fileio import parse_json, read_npz, save_npz
 from .network import param_shapes, unstack_params
 from .training import TrainingResult, TrainingSettings, check_training_set
 
@@ -75,7 +75,7 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
     try:
         if settings_json.ndim != 0 or settings_json.dtype.kind != "U":
             raise ValueError("settings_json is not a text")
-        raw = json.loads(str(settings_json))
+        raw = parse_json(str(settings_json), "settings_json")
         if not isinstance(raw, dict):
             raise ValueError(f"settings_json holds {type(raw).__name__}, not an object")
         known = {f.name for f in fields(TrainingSettings)}
