@@ -26,6 +26,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
+from .errors import InputError
 from .experiments import (
     BatteryResult,
     BatterySettings,
@@ -44,8 +45,19 @@ def best_in_generalisation(rates: Mapping[str, Sequence[float]]) -> int:
     ``rates``: success rates per controller, shape (R,), of at least ``position``, ``size``
     and ``noling``.
     """
-    gen = (np.asarray(rates["position"], float) + np.asarray(rates["size"], float)) / 2
-    noling = np.asarray(rates["noling"], float)
+    needed = ("position", "size", "noling")
+    if not isinstance(rates, Mapping) or any(c not in rates for c in needed):
+        raise InputError(
+            f"rates must map each of {', '.join(needed)} to success rates per controller, "
+            f"not {type(rates).__name__} {str(rates)[:60]}"
+        )
+    try:
+        gen = (np.asarray(rates["position"], float) + np.asarray(rates["size"], float)) / 2
+        noling = np.asarray(rates["noling"], float)
+    except (TypeError, ValueError):
+        raise InputError(f"rates {str(rates)[:60]} must be lists of numbers of one length") from None
+    if gen.ndim != 1 or gen.shape != noling.shape or gen.size == 0 or not np.all(np.isfinite(gen)):
+        raise InputError(f"rates {str(rates)[:60]} must be non-empty lists of numbers of one length")
     order = sorted(range(len(gen)), key=lambda r: (-gen[r], -noling[r], r))
     return int(order[0])
 

@@ -54,7 +54,7 @@ import numpy as np
 from .checks import check_cycles, check_float, check_seed, check_trials, check_type
 from .errors import InputError
 from .fileio import read_json
-from .network import WORD_UNITS, hidden_size, initial_hidden, step
+from .network import WORD_UNITS, check_params, hidden_size, initial_hidden, step
 from .objects import MAX_SCALE, MIN_SCALE, TRAINING_OBJECTS, ObjectSpec, get_object
 from .recording import N_CYCLES, Trial, run_trial
 from .workers import run_tasks
@@ -168,8 +168,15 @@ class NetworkPolicy:
         word_feedback: bool = True,
         start_word: float = 0.1,
     ):
-        self.params = params
-        self.start_word = start_word
+        self.params = check_params(params)
+        self.start_word = check_float(start_word, "start_word", 0.0, 1.0)
+        whole = isinstance(word, int | np.integer) and not isinstance(word, bool)
+        if word is not None and not (whole and 0 <= word < len(TRAINING_OBJECTS)):
+            raise InputError(
+                f"word {word!r} is not allowed; give 0, 1, 2 ({', '.join(TRAINING_OBJECTS)}) or None"
+            )
+        for name, flag in (("roundness_input", roundness_input), ("word_feedback", word_feedback)):
+            check_type(flag, name, bool, "True or False")
         self.word = word
         self.word_feedback = word_feedback
         self.roundness_input = roundness_input
@@ -360,6 +367,18 @@ class BatteryResult:
         return self._by_object(self.success(condition))
 
 
+def check_controllers(controllers: object) -> None:
+    """Raise InputError unless ``controllers`` is a non-empty list of controllers' parameters
+    (:func:`icubwords_lib.network.check_params`), as ``training_files.load_controller_list`` gives."""
+    if isinstance(controllers, dict) or not isinstance(controllers, Sequence) or not controllers:
+        raise InputError(
+            f"controllers must be a non-empty list of parameter dicts (load_controller_list gives one), "
+            f"not {type(controllers).__name__} {str(controllers)[:40]}"
+        )
+    for i, params in enumerate(controllers):
+        check_params(params, f"controller {i}")
+
+
 def run_battery(
     controllers: Sequence[dict[str, np.ndarray]],
     test: BatterySettings | None = None,
@@ -370,7 +389,12 @@ def run_battery(
 ) -> BatteryResult:
     """Run ``test.trials`` trials of each condition for each controller (see the module docstring)."""
     test = test or BatterySettings()
+    check_type(test, "test", BatterySettings, "a BatterySettings")
     test.validate()
+    check_controllers(controllers)
+    check_type(settings, "settings", WorldSettings, "a WorldSettings")
+    if isinstance(conditions, str) or not isinstance(conditions, Sequence) or not conditions:
+        raise InputError(f"conditions {conditions!r} is not allowed; give a list of: {', '.join(CONDITIONS)}")
     for c in conditions:
         if c not in CONDITIONS:
             raise InputError(f"unknown condition {c!r}; allowed: {', '.join(CONDITIONS)}")

@@ -44,6 +44,7 @@ from __future__ import annotations
 import numpy as np
 
 from .checks import check_int
+from .errors import InputError
 
 #: Number of input units: 5 sensory + 3 linguistic.
 N_INPUT: int = 8
@@ -96,6 +97,31 @@ def check_hidden(n_hidden: object) -> int:
     return check_int(
         n_hidden, "number of hidden units", 1, MAX_HIDDEN, "20 times the paper's 10; cost grows as its square"
     )
+
+
+def check_params(params: object, name: str = "controller") -> dict[str, np.ndarray]:
+    """Return ``params`` if it is one controller's parameters: a dict with every array of
+    :func:`param_shapes` (for its number of hidden units), finite numbers of those shapes; else
+    InputError naming ``name`` and the first thing wrong."""
+    if not isinstance(params, dict):
+        raise InputError(
+            f"{name} must be a dict of parameter arrays ({', '.join(PARAM_SHAPES)}), "
+            f"not {type(params).__name__}"
+        )
+    missing = [k for k in PARAM_SHAPES if k not in params]
+    if missing:
+        raise InputError(f"{name} lacks the parameter array(s) {', '.join(missing)}")
+    w_hh = np.asarray(params["w_hh"])
+    n_hidden = w_hh.shape[-1] if w_hh.ndim == 2 else 0
+    if not 1 <= n_hidden <= MAX_HIDDEN:
+        raise InputError(f"{name}: w_hh has shape {w_hh.shape}; expected (H, H), H from 1 to {MAX_HIDDEN}")
+    for k, shape in param_shapes(n_hidden).items():
+        a = np.asarray(params[k])
+        if a.shape != shape or a.dtype.kind not in "iuf":
+            raise InputError(f"{name}: {k} has shape {a.shape} ({a.dtype}); expected {shape} numbers")
+        if not np.all(np.isfinite(a)):
+            raise InputError(f"{name}: {k} contains NaN or infinite values")
+    return params
 
 
 def hidden_size(params: dict[str, np.ndarray]) -> int:

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass
 
 from .checks import check_choice, check_float, check_int
@@ -180,11 +181,12 @@ def get_object(name: str | ObjectSpec) -> ObjectSpec:
 
 
 def check_scale(scale: float) -> float:
-    """Return ``scale`` as a float if it is a positive finite number, else raise InputError."""
-    try:
-        s = float(scale)
-    except (TypeError, ValueError):
-        raise InputError(f"scale {scale!r} is not a number; give a positive finite number") from None
+    """Return ``scale`` as a float if it is a positive finite number, else raise InputError.
+
+    A text such as ``'1'`` is not a number (nor is True)."""
+    if isinstance(scale, bool) or not isinstance(scale, numbers.Real):
+        raise InputError(f"scale {scale!r} is not a number; give a positive finite number")
+    s = float(scale)
     if not math.isfinite(s) or s <= 0:
         raise InputError(f"scale {scale!r} is not allowed; give a positive finite number (1 = paper size)")
     if not MIN_SCALE <= s <= MAX_SCALE:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -32,7 +33,7 @@ from functools import cached_property
 from pathlib import Path
 
 from . import __version__, analysis, experiments, plots_experiments, plots_training, plots_world
-from .checks import check_workers
+from .checks import check_type, check_workers
 from .errors import InputError
 from .fileio import ensure_writable_dir, read_json, save_json, save_text
 from .objects import PROBE_OBJECTS, TRAINING_OBJECTS
@@ -252,6 +253,8 @@ def results_settings(folder: Path, if_damaged: ReproduceSettings | None = None) 
     ``results.json`` raises :class:`InputError` naming it (its run could be replaced by one in
     another world), unless ``if_damaged`` gives the settings to use then.
     """
+    if not isinstance(folder, (str, os.PathLike)) or not str(folder).strip():
+        raise InputError(f"results folder {folder!r} is not a folder name; give a path")
     path = Path(folder) / "results.json"
     if not path.exists():
         return ReproduceSettings()
@@ -488,7 +491,10 @@ def reproduce(
 
     ``settings``: None is the full run, ``ReproduceSettings()``.
     """
-    settings = settings or ReproduceSettings()
+    settings = ReproduceSettings() if settings is None else settings
+    check_type(
+        settings, "settings", ReproduceSettings, "a ReproduceSettings (ReproduceSettings().reduced(): quick)"
+    )
     out = ensure_writable_dir(out)
     if settings.quick and not force and holds_full_run(out):
         raise InputError(

@@ -29,9 +29,11 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .checks import MAX_CYCLES, MIN_CYCLES, check_cycles  # noqa: F401 - re-exported
+from .checks import MAX_CYCLES, MIN_CYCLES, check_cycles, check_type  # noqa: F401 - re-exported
+from .errors import InputError
 from .fileio import save_npz
 from .objects import TRAINING_OBJECTS, ObjectSpec, get_object
+from .vision import check_frame_size
 from .world import DEFAULT_SETTINGS, SENSOR_NAMES, Reading, World, WorldSettings
 
 N_CYCLES = 30
@@ -135,9 +137,23 @@ def run_trial(
     eye picture are rendered at every reading (slower: the robot's meshes are loaded), or only at
     the readings in ``frame_cycles`` (the others get None: a viewer picture costs a tenth to a
     third of a second, the physics is the same either way).
-    ``gui=True`` opens pybullet's window (needs a display); the physics is the same.
+    ``gui=True`` opens pybullet's window (needs a display); the physics is the same. ``frame_size``
+    is (width, height), 16 to 2,048 pixels each (:func:`icubwords_lib.vision.check_frame_size`).
     """
     cycles = check_cycles(cycles)
+    check_type(frames, "frames", bool, "True or False")
+    if frames:
+        frame_size = check_frame_size(frame_size)
+    if policy is not None and not callable(policy):
+        raise InputError(f"policy {policy!r} is not allowed; give a function (k, reading) -> target, or None")
+    if frame_cycles is not None and (
+        isinstance(frame_cycles, str)
+        or not isinstance(frame_cycles, Collection)
+        or not all(isinstance(k, int | np.integer) and not isinstance(k, bool) for k in frame_cycles)
+    ):
+        raise InputError(
+            f"frame_cycles {frame_cycles!r} is not allowed; give a set of cycle numbers, or None"
+        )
     spec = get_object(obj)
     world = World(spec, offset=offset, scale=scale, settings=settings, visuals=frames or gui, gui=gui)
     script = scripted_targets(cycles, settings)
@@ -197,10 +213,22 @@ def record_training_set(
 
 
 def save_training_set(path: str | Path, training_set: np.ndarray, settings: WorldSettings = DEFAULT_SETTINGS):
-    """Write the training set and what made it to ``path`` (.npz, no pickles), atomically."""
+    """Write the training set and what made it to ``path`` (.npz, no pickles), atomically.
+
+    The training set is checked as it is when read (:func:`icubwords_lib.training.check_training_set`:
+    shape (S, T, 8), finite values in [0, 1]): a file is not written that could not be read back.
+    """
+    from .training import check_training_set  # the training code only when a set is saved
+
+    check_type(settings, "settings", WorldSettings, "a WorldSettings")
+    try:
+        array = np.asarray(training_set, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"training set {type(training_set).__name__} is not an array of numbers") from None
+    check_training_set(array, "training set")
     return save_npz(
         path,
-        training_set=np.asarray(training_set, dtype=np.float64),
+        training_set=array,
         unit_names=np.array(UNIT_NAMES),
         objects=np.array(TRAINING_OBJECTS),
         settings_json=np.array(json.dumps(asdict(settings), sort_keys=True)),

@@ -99,6 +99,19 @@ def focal_px(height: int = IMAGE_HEIGHT, fov_deg: float = FOV_DEG) -> float:
     return 0.5 * height / np.tan(np.radians(fov_deg) / 2)
 
 
+def check_mask(mask: object, name: str = "mask") -> np.ndarray:
+    """Return ``mask`` as a boolean (H, W) array if it is a 2-d array of booleans (or of 0 and 1);
+    else InputError (``None`` or a 0-d array is not an empty mask)."""
+    try:
+        a = np.asarray(mask)
+    except (TypeError, ValueError):
+        a = np.asarray(None)
+    if a.ndim != 2 or a.dtype.kind not in "biuf" or (a.dtype.kind != "b" and not np.isin(a, (0, 1)).all()):
+        what = f"array of shape {a.shape} ({a.dtype})" if a.dtype != object else type(mask).__name__
+        raise InputError(f"{name} must be a 2-d array of booleans (an image's silhouette), not {what}")
+    return a.astype(bool, copy=False)
+
+
 def roundness(mask: np.ndarray) -> float:
     """Circularity 4 pi A / P^2 of the largest silhouette in a boolean mask (0 if empty).
 
@@ -106,7 +119,7 @@ def roundness(mask: np.ndarray) -> float:
     length (pixels) of the mask padded by one empty pixel. Result in [0, ~1.1];
     clipped to [0, 1].
     """
-    mask = np.asarray(mask, dtype=bool)
+    mask = check_mask(mask)
     area = int(mask.sum())
     if area < 3:
         return 0.0
@@ -119,7 +132,7 @@ def roundness(mask: np.ndarray) -> float:
 
 def whole_in_view(mask: np.ndarray) -> bool:
     """True when the boolean (H, W) mask has object pixels and none on the image's border."""
-    mask = np.asarray(mask, dtype=bool)
+    mask = check_mask(mask)
     if not mask.any():
         return False
     return not (mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
@@ -127,7 +140,7 @@ def whole_in_view(mask: np.ndarray) -> bool:
 
 def centroid(mask: np.ndarray) -> tuple[float, float] | None:
     """(column, row) centroid of the mask in pixels, or None when it is empty."""
-    rows, cols = np.nonzero(mask)
+    rows, cols = np.nonzero(check_mask(mask))
     if rows.size == 0:
         return None
     return float(cols.mean()), float(rows.mean())
@@ -135,7 +148,7 @@ def centroid(mask: np.ndarray) -> tuple[float, float] | None:
 
 def base_point(mask: np.ndarray) -> tuple[float, float] | None:
     """(centroid column, lowest row) of the mask in pixels, or None when it is empty."""
-    rows, cols = np.nonzero(mask)
+    rows, cols = np.nonzero(check_mask(mask))
     if rows.size == 0:
         return None
     return float(cols.mean()), float(rows.max())
@@ -155,6 +168,38 @@ def check_camera(fov_deg: float, width: int, height: int) -> None:
             raise InputError(
                 f"eye image {name} {n!r} is not allowed; give a whole number of pixels, 16 to 1024"
             )
+
+
+#: Sides of a rendered picture (``frame_size``, ``viewer_image``, ``eye_picture``): 16 to 2,048 pixels.
+#: TinyRenderer draws on the CPU: 2,048 x 2,048 takes about 2 s a picture (measured; the figures use
+#: 320 x 240). pybullet ends the whole Python process (std::bad_alloc) for a size it cannot allocate,
+#: or a negative one, and a side of 0 divides by zero.
+MIN_PICTURE_SIDE, MAX_PICTURE_SIDE = 16, 2048
+
+
+def check_picture_size(width: object, height: object, name: str = "picture size") -> tuple[int, int]:
+    """Return (width, height) if both are whole numbers of pixels in [:data:`MIN_PICTURE_SIDE`,
+    :data:`MAX_PICTURE_SIDE`], else InputError naming ``name``."""
+    for n in (width, height):
+        if (
+            isinstance(n, bool)
+            or not isinstance(n, int | np.integer)
+            or not (MIN_PICTURE_SIDE <= n <= MAX_PICTURE_SIDE)
+        ):
+            raise InputError(
+                f"{name} {(width, height)!r} is not allowed; give (width, height), whole numbers of pixels "
+                f"from {MIN_PICTURE_SIDE} to {MAX_PICTURE_SIDE:,} (a 2,048 x 2,048 picture takes about 2 s)"
+            )
+    return int(width), int(height)
+
+
+def check_frame_size(size: object) -> tuple[int, int]:
+    """Return a ``frame_size`` (width, height) checked by :func:`check_picture_size`."""
+    if isinstance(size, (str, bytes)) or not hasattr(size, "__len__") or len(size) != 2:
+        raise InputError(
+            f"frame_size {size!r} is not allowed; give (width, height) in pixels, e.g. (320, 240)"
+        )
+    return check_picture_size(size[0], size[1], "frame_size")
 
 
 def check_fixation(mode: str) -> str:

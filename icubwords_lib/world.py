@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import objects as objects_mod
-from . import robot
+from . import robot, vision
 from .checks import check_float, check_type
 from .errors import InputError
 from .objects import ObjectSpec
@@ -134,6 +134,8 @@ class World(WorldEye):
         visuals: bool = False,
     ) -> None:
         check_type(settings, "settings", WorldSettings, "a WorldSettings")
+        check_type(gui, "gui", bool, "True or False")
+        check_type(visuals, "visuals", bool, "True or False")
         self.spec = objects_mod.get_object(obj).scaled(objects_mod.check_scale(scale))
         self.offset = check_offset(offset, settings)
         if gui:
@@ -386,8 +388,13 @@ class World(WorldEye):
 
         ``yaw``/``pitch`` (degrees) and ``distance`` (m) place the camera around the
         desk's working area. Shows the robot's meshes when the world was made with
-        ``visuals=True`` (otherwise only its hand and wrist collision shapes).
+        ``visuals=True`` (otherwise only its hand and wrist collision shapes). Sides of 16 to 2,048
+        pixels (:data:`icubwords_lib.vision.MAX_PICTURE_SIDE`).
         """
+        width, height = vision.check_picture_size(width, height, "viewer picture size")
+        for name, value in (("yaw", yaw), ("pitch", pitch)):
+            check_float(value, f"viewer {name}", -360.0, 360.0, unit="degrees")
+        check_float(distance, "viewer distance", 0.1, 5.0, unit="m", why="the far plane is at 5 m")
         target = [0.3, -0.1, 0.8]
         view = p.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2)
         proj = p.computeProjectionMatrixFOV(45.0, width / height, 0.05, 5.0)

@@ -40,6 +40,7 @@ class WorldEye:
         s = self.settings
         width = s.eye_width if width is None else width
         height = s.eye_height if height is None else height
+        width, height = vision.check_picture_size(width, height, "eye picture size")
         eye, fwd, up = self.eye_pose()
         view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist())
         proj = p.computeProjectionMatrixFOV(s.eye_fov_deg, width / height, vision.NEAR, vision.FAR)
