@@ -54,7 +54,6 @@ def files(tmp_path_factory) -> dict[str, Path]:
     }
     for name, change in changes.items():
         np.savez(d / f"{name}.npz", **{**good, **change})
-    rates = {"rates": [0.5, 1.0]}
     batteries = {
         "empty": {},
         "list": [1, 2, 3],
@@ -63,7 +62,7 @@ def files(tmp_path_factory) -> dict[str, Path]:
             "conditions": {c: {"rates": ["a", "b"]} for c in ("ling", "noling", "position", "size")}
         },
         "twelve": {"conditions": {c: {"rates": [0.5] * 12} for c in ("ling", "noling", "position", "size")}},
-        "good": {"conditions": {c: rates for c in ("ling", "noling", "position", "size")}},
+        "good": GOOD_BATTERY,
     }
     for name, content in batteries.items():
         (d / f"b_{name}.json").write_text(json.dumps(content))
@@ -75,6 +74,19 @@ def files(tmp_path_factory) -> dict[str, Path]:
     (d / "abc" / "results.json").write_text(json.dumps({"settings": {"world": {"cycle": "abc"}}}))
     (d / "b_garbage.json").write_text("{not json")
     return {p.stem: p for p in d.iterdir()} | {"dir": d}
+
+
+def _battery_condition(rates: list[float]) -> dict:
+    """One condition of a battery summary with every key its readers use."""
+    by_object = {name: rates for name in ("sphere", "box", "cylinder")}
+    return {"rates": rates, "touched": rates, "by_object": by_object, "touched_by_object": by_object}
+
+
+#: A battery summary of two controllers with every key its readers use (as ``test`` writes it).
+GOOD_BATTERY = {
+    "settings": {"trials": 3, "seed": 0},
+    "conditions": {c: _battery_condition([0.5, 1.0]) for c in ("ling", "noling", "position", "size")},
+}
 
 
 # (command line with {name} placeholders for the files above, a fragment of the one line)
