@@ -370,7 +370,7 @@ def read_npz(path: str | os.PathLike[str], what: str) -> dict[str, np.ndarray]:
 #: Largest JSON file read: 16 MB. The largest the project writes, a sweep's ``sweep.json``, is
 #: about 50 kB; a results file about 25 kB.
 MAX_JSON_BYTES = 16 * 2**20
-#: Deepest nesting of JSON arrays and objects read: 32. The project's files nest at most 7 deep;
+#: Deepest nesting of JSON arrays and objects read: 32. The committed files nest at most 6 deep;
 #: Python's parser would raise RecursionError near a thousand.
 MAX_JSON_DEPTH = 32
 
@@ -417,7 +417,7 @@ def parse_json(text: str, where: str) -> Any:
     if depth > MAX_JSON_DEPTH:
         raise InputError(
             f"{where} nests {depth:,} levels deep; at most {MAX_JSON_DEPTH} are read "
-            "(the project's files nest at most 7)"
+            "(the project's files nest at most 6)"
         )
     try:
         return json.loads(text, parse_constant=_refuse_constant, parse_float=_finite_float)

@@ -66,7 +66,7 @@ def test_train_another_network_size(tmp_path, data_file, capsys):
         cli.main([*args, "--input-noise", "-1"])
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "-1 is not allowed; give a number >= 0" in err[0]
+    assert len(err) == 1 and "-1.0 is not allowed; give a number in [0, 1]" in err[0]
 
 
 def test_bad_arguments(tmp_path, data_file, capsys):
