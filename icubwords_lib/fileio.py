@@ -126,8 +126,10 @@ def writing_into(folder: str | os.PathLike[str]) -> Iterator[Path]:
     A second writer (another process) gets InputError with one line naming the folder and the
     holder, at once: it does not wait, since a command can run for hours. Nested blocks on the
     same folder in this process are allowed (a command's own calls). The lock ends with the block,
-    or with the process however it ends (SIGKILL included): the operating system releases it.
+    or with the process however it ends (SIGKILL included): the operating system releases it. A
+    folder the block made is removed again if the block fails and leaves it empty.
     """
+    created = isinstance(folder, (str, os.PathLike)) and not os.path.lexists(folder)
     path = ensure_writable_dir(folder)
     key = path.resolve()
     with _held_guard:
@@ -156,6 +158,7 @@ def writing_into(folder: str | os.PathLike[str]) -> Iterator[Path]:
     with _held_guard:
         _held[key] = 1
     holder = path / HOLDER_NAME
+    failed = False
     try:
         command = " ".join(
             ["python -m icubwords_lib" if sys.argv[0].endswith("__main__.py") else sys.argv[0]] + sys.argv[1:]
@@ -163,7 +166,11 @@ def writing_into(folder: str | os.PathLike[str]) -> Iterator[Path]:
         since = time.strftime("%Y-%m-%d %H:%M:%S")
         with contextlib.suppress(InputError):  # only informative: the lock holds without it
             save_json(holder, {"pid": os.getpid(), "command": command, "since": since})
-        yield path
+        try:
+            yield path
+        except BaseException:
+            failed = True
+            raise
     finally:
         with _held_guard:
             _held.pop(key, None)
@@ -172,6 +179,9 @@ def writing_into(folder: str | os.PathLike[str]) -> Iterator[Path]:
         with contextlib.suppress(OSError):  # removed while held: a racing writer finds it gone
             os.unlink(path / LOCK_NAME)
         lock.release()
+        if created and failed:  # a command that failed leaves no new folder behind (if still empty)
+            with contextlib.suppress(OSError):
+                path.rmdir()
 
 
 #: What ends the name of every temporary this module makes (before the final name's suffix).

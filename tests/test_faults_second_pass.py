@@ -146,7 +146,7 @@ def test_bad_shapes_and_choices(line, fragment, files, tmp_path, capsys, nothing
     student = files["student"].read_bytes()
     argv = line.format(**names).split(" ")
     assert fragment in one_line_exit_2(argv, capsys)
-    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())  # nothing written
+    assert not (tmp_path / "out").exists()  # nothing written, not even the folder
     assert files["student"].read_bytes() == student
 
 
