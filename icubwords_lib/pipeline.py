@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -32,7 +33,7 @@ from functools import cached_property
 from pathlib import Path
 
 from . import __version__, analysis, experiments, plots_experiments, plots_training, plots_world
-from .checks import check_workers
+from .checks import check_type, check_workers
 from .errors import InputError
 from .fileio import ensure_writable_dir, read_json, save_json, save_text
 from .objects import PROBE_OBJECTS, TRAINING_OBJECTS
@@ -106,13 +107,36 @@ def damage(path: Path) -> str | None:
     return None
 
 
+#: Longest a stage may have taken by its marker: 10,000,000 s (16 weeks); the full run's slowest
+#: stage takes minutes. A marker beyond that (``1e308``) is damaged, not a time to add up.
+MAX_STAGE_SECONDS = 1e7
+
+
+def marker_problem(stored: object) -> str | None:
+    """What is wrong with a stage marker's content, or None: an object with ``key`` a text,
+    ``seconds`` a number in [0, :data:`MAX_STAGE_SECONDS`] and ``quick`` (if there) true or false."""
+    if not isinstance(stored, dict):
+        return "it is not an object"
+    if not isinstance(stored.get("key"), str):
+        return "its key is not a text"
+    seconds = stored.get("seconds")
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)):
+        return f"its seconds {seconds!r} is not a number"
+    if not 0 <= seconds <= MAX_STAGE_SECONDS:
+        return f"its seconds {seconds!r} is not in [0, {MAX_STAGE_SECONDS:g}]"
+    if "quick" in stored and not isinstance(stored["quick"], bool):
+        return f"its quick {stored['quick']!r} is not true or false"
+    return None
+
+
 def _read_marker(marker: Path) -> dict | None:
-    """A stage marker's content, or None if it is missing or damaged (then the stage is redone)."""
+    """A stage marker's content, or None if it is missing or damaged, its fields of the wrong type
+    included (:func:`marker_problem`): then the stage is redone."""
     try:
         stored = read_json(marker, "stage marker")
     except InputError:
         return None
-    return stored if isinstance(stored, dict) else None
+    return stored if marker_problem(stored) is None else None
 
 
 class Stages:
@@ -138,8 +162,7 @@ class Stages:
             problems = [d for d in (damage(self.out / o) for o in outputs) if d]
             if not problems:
                 self.log(f"[{name}] up to date, reused")
-                seconds = stored.get("seconds", 0.0)
-                self.timings[name] = float(seconds) if isinstance(seconds, (int, float)) else 0.0
+                self.timings[name] = float(stored["seconds"])  # checked by _read_marker
                 return False
             self.log(f"[{name}] {problems[0]}; redoing the stage")
         marker.unlink(missing_ok=True)
@@ -230,6 +253,8 @@ def results_settings(folder: Path, if_damaged: ReproduceSettings | None = None) 
     ``results.json`` raises :class:`InputError` naming it (its run could be replaced by one in
     another world), unless ``if_damaged`` gives the settings to use then.
     """
+    if not isinstance(folder, (str, os.PathLike)) or not str(folder).strip():
+        raise InputError(f"results folder {folder!r} is not a folder name; give a path")
     path = Path(folder) / "results.json"
     if not path.exists():
         return ReproduceSettings()
@@ -448,8 +473,8 @@ def _sweep_of(out: Path) -> dict | None:
     if not path.is_file():
         return None
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        data = read_json(path, "sweep")
+    except InputError:
         return None
     return data if isinstance(data, dict) else None
 
@@ -481,7 +506,10 @@ def reproduce(
 
     ``settings``: None is the full run, ``ReproduceSettings()``.
     """
-    settings = settings or ReproduceSettings()
+    settings = ReproduceSettings() if settings is None else settings
+    check_type(
+        settings, "settings", ReproduceSettings, "a ReproduceSettings (ReproduceSettings().reduced(): quick)"
+    )
     out = ensure_writable_dir(out)
     if settings.quick and not force and holds_full_run(out):
         raise InputError(

@@ -27,7 +27,6 @@ results are identical whichever runs them.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -45,6 +44,7 @@ from .checks import (
     check_seed,
 )
 from .errors import InputError
+from .fileio import read_json
 from .intervals import Interval
 from .objects import PAPER_PROBE_LABELS
 from .readings import PaperReading
@@ -221,12 +221,7 @@ def choose_default(cells: Sequence[Cell]) -> dict:
 def load_sweep(path: str | Path) -> dict:
     """Read ``sweep.json`` (InputError, one line, when it is missing or not a sweep)."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"sweep file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"sweep file {str(path)!r} is not readable JSON ({type(exc).__name__})") from None
+    data = read_json(path, "sweep")
     if not isinstance(data, dict) or not isinstance(data.get("cells"), list):
         raise InputError(f"sweep file {str(path)!r} has no list of cells")
     return data

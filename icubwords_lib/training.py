@@ -51,6 +51,7 @@ from .checks import (
     MIN_CYCLES,
     check_choice,
     check_float,
+    check_input_noise,
     check_int,
     check_max_epochs,
     check_replications,
@@ -202,7 +203,7 @@ class TrainingSettings:
         check_float(self.clip_norm, "clip norm (0: no clipping)", 0)
         check_int(self.record_every, "record_every", 1, MAX_EPOCHS)
         check_hidden(self.n_hidden)
-        check_float(self.input_noise, "input noise (0: none)", 0)
+        check_input_noise(self.input_noise)
         for name in ("feedback_gradient", "mix_start_word", "wordless_copies"):
             check_type(getattr(self, name), name, bool, "true or false")
         check_choice(self.keep, "keep", KEEP)

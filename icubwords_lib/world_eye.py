@@ -68,6 +68,7 @@ class WorldEye:
         s = self.settings
         width = s.eye_width if width is None else width
         height = s.eye_height if height is None else height
+        width, height = vision.check_picture_size(width, height, "eye picture size")
         view, proj = self._eye_camera(width, height)
         _, _, rgb, _, seg = p.getCameraImage(
             width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=self.client
