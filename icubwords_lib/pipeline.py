@@ -22,6 +22,7 @@ runs a reduced version (fewer trials, capped epochs) and says so in every output
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -489,6 +490,9 @@ def rewrite_report(out: str | Path) -> Results:
     """
     out = Path(out)
     results = read_results_file(Results, out / "results.json", "results")
+    order = [stage.name for stage in STAGES] + ["total"]  # the stages' order (the JSON file sorts its keys)
+    timings = {k: results.timings[k] for k in order if k in results.timings}
+    results = dataclasses.replace(results, timings={**timings, **results.timings})
     save_json(out / "results.json", results.to_json(), keep_same=True)
     save_text(out / "REPRODUCTION.md", reproduction_report(results, _sweep_of(out)), keep_same=True)
     return results

@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.colors import ListedColormap
 
+from .intervals import over_controllers
+from .objects import PAPER_PROBE_LABELS
 from .plots_world import plt, save_figure
 from .results import Generalization, MeaningMap, ProbeCounts
 from .tables import text_table
@@ -184,15 +186,27 @@ def hidden_figure(result: Mapping, path=None) -> plt.Figure:
 
 
 def probe_table_text(stats: Mapping[str, ProbeCounts]) -> str:
-    """The all-controller probe statistics as a plain-text table."""
+    """The all-controller probe statistics as a plain-text table: the share of each label, the
+    majority, and the share given the paper's label with its 95 % interval over controllers."""
     columns = [
         ("probe", "<18"),
         ("label 1", ">9.0%"),
         ("label 2", ">9.0%"),
         ("label 3", ">9.0%"),
         ("  majority", "<10"),
+        ("  paper's label [95 % interval]", "<32"),
     ]
-    return text_table(columns, [[name, *s.rates, f"  label {s.majority_label}"] for name, s in stats.items()])
+    rows = []
+    for name, s in stats.items():
+        paper = ""
+        if name in PAPER_PROBE_LABELS:
+            k = PAPER_PROBE_LABELS[name] - 1
+            per = np.asarray(s.per_controller, dtype=float).reshape(-1, 3)
+            table = np.column_stack([per[:, k], per.sum(axis=1)])
+            iv = over_controllers(table, lambda t: [t[0] / t[1] if t[1] else 0.0], ["share"])["share"]
+            paper = f"  {k + 1}: {iv.text(0, percent=True)}"
+        rows.append([name, *s.rates, f"  label {s.majority_label}", paper])
+    return text_table(columns, rows)
 
 
 def open_loop_strip(

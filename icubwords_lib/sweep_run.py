@@ -390,6 +390,22 @@ def run_sweep(
     return result
 
 
+def start_from_training_set(out: str | Path, fixation: str, training_set: np.ndarray) -> None:
+    """Make the sweep in ``out`` use ``training_set`` for ``fixation`` instead of recording one.
+
+    The training set is stored as if it had been recorded (``record/<fixation>.npz`` with the
+    record's key), so every cell of that fixation trains on it. Used to measure how far the
+    scores move when the training set moves by one ulp (``benchmarks/sensitivity.py``).
+    """
+    from .training import check_training_set
+
+    a = np.asarray(training_set, dtype=float)
+    check_training_set(a)
+    world = PaperReading(fixation=fixation).world()
+    folder = ensure_writable_dir(Path(out) / "record")
+    save_npz(folder / f"{fixation}.npz", training_set=a, sweep_key=np.array(_key(world.to_json())))
+
+
 def rewrite_sweep_report(out: str | Path) -> SweepResult:
     """Rewrite ``sweep.json``, ``sweep.md`` and the map of a finished sweep from its stored runs.
 

@@ -78,9 +78,10 @@ PAPER_EPOCHS_MOST = 28_000
 NOISE_STREAM = 1
 #: Stop rules: the paper's E < threshold, or every output within fit_tolerance of its target.
 STOP_RULES: tuple[str, ...] = ("E", "fit")
-#: Which weights a replication that never meets its stop rule ends with: the last (at the cap) or
-#: the best by the stop rule's own measure (max |err| over the checked outputs, or E).
-KEEP: tuple[str, ...] = ("last", "best")
+#: Which weights a replication that never meets its stop rule ends with: the last (at the cap), the
+#: best by the stop rule's own measure (max |err| over the checked outputs, or E: "best"), or the one
+#: with the lowest SSE over the checked outputs ("best-sse"; docs/training_decisions.md measures why).
+KEEP: tuple[str, ...] = ("last", "best", "best-sse")
 #: With the plateau schedule (lr_patience > 0) the learning rate never falls below this share of
 #: ``learning_rate``; an improvement is a new best smaller by at least this share.
 LR_FLOOR, LR_IMPROVEMENT = 1.0 / 16.0, 0.01
@@ -133,7 +134,8 @@ class TrainingSettings:
     #: :func:`with_wordless_copies` for the copies and their stop rule (docs/sweep.md)
     wordless_copies: bool = False
     #: the weights a replication that never meets the stop rule ends with (:data:`KEEP`): "last",
-    #: or "best" by the stop rule's own measure over the epochs (issue 17: the error wanders)
+    #: "best" by the stop rule's own measure over the epochs, or "best-sse" (the lowest SSE over the
+    #: checked outputs; issue 17: the error wanders at the end)
     keep: str = "last"
     #: 0: a constant learning rate (the paper); P > 0: the plateau schedule, learning rate times
     #: ``lr_factor`` when a replication's best stop measure has not improved by 1 % for P epochs,
@@ -214,17 +216,22 @@ class TrainingSettings:
 
 def recipe(name: str, **overrides: object) -> TrainingSettings:
     """The named recipe (one of :data:`RECIPES`): ``"default"`` (:class:`TrainingSettings`),
-    ``"settled"`` (:meth:`TrainingSettings.settled`) or ``"printed"`` (:meth:`TrainingSettings.printed`)."""
+    ``"settled"`` (:meth:`TrainingSettings.settled`), ``"settled-noschedule"`` (the same without the
+    plateau schedule) or ``"printed"`` (:meth:`TrainingSettings.printed`)."""
     check_choice(name, "recipe", RECIPES)
     if name == "settled":
         return TrainingSettings.settled(**overrides)
+    if name == "settled-noschedule":
+        return TrainingSettings.settled(**{"lr_patience": 0, **overrides})
+    if name == "settled-sse":
+        return TrainingSettings.settled(**{"lr_patience": 0, "keep": "best-sse", **overrides})
     if name == "printed":
         return TrainingSettings.printed(**overrides)
     return TrainingSettings(**overrides)
 
 
 #: The named recipes of :func:`recipe` (the command line's ``--recipe``).
-RECIPES: tuple[str, ...] = ("default", "settled", "printed")
+RECIPES: tuple[str, ...] = ("default", "settled", "settled-noschedule", "settled-sse", "printed")
 
 
 @dataclass(frozen=True)
@@ -383,7 +390,7 @@ def train_replications(
     curves = {k: np.full((n_rec, n_rep), np.nan) for k in ("E", "sse", "max_abs")}
     last_E = np.full(n_rep, np.nan)
     # keep="best": each replication's best iterate by the stop rule's own measure, and its metrics
-    keep_best = settings.keep == "best"
+    keep_best = settings.keep in ("best", "best-sse")
     best = {
         k: np.full(n_rep, np.inf if k == "measure" else np.nan) for k in ("measure", "E", "sse", "max_abs")
     }
@@ -420,12 +427,21 @@ def train_replications(
             m.max_abs = np.abs(engine.last_error[:, checked]).max(axis=1)
         last_E[active] = m.E
         measure = m.E if settings.stop == "E" else m.max_abs  # the stop rule's own measure
+        if settings.keep == "best-sse":  # rank the iterates by their SSE over the checked outputs
+            err = (
+                engine.last_error.reshape(active.size, -1)
+                if checked is None
+                else engine.last_error[:, checked]
+            )
+            kept_by = np.einsum("ij,ij->i", err, err)
+        else:
+            kept_by = measure
         if keep_best:
-            better = measure < best["measure"][active]
+            better = kept_by < best["measure"][active]
             if better.any():
                 idx = active[better]
                 best["measure"][idx], best["E"][idx], best["sse"][idx], best["max_abs"][idx] = (
-                    measure[better],
+                    kept_by[better],
                     m.E[better],
                     m.sse[better],
                     m.max_abs[better],
@@ -462,7 +478,7 @@ def train_replications(
                 m.max_abs[done],
             )
             if keep_best:  # a replication that never met the rule ends with its best iterate
-                use = idx[~reached[done] & (best["measure"][idx] < measure[done])]
+                use = idx[~reached[done] & (best["measure"][idx] < kept_by[done])]
                 w_h_all[use], w_y_all[use] = best_h[use], best_y[use]
                 final["E"][use], final["sse"][use], final["max_abs"][use] = (
                     best["E"][use],

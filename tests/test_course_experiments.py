@@ -341,9 +341,12 @@ def test_static_cues_touch_and_variant_comparison(tmp_path):
     }
     assert rows["fixation"] == ["centroid", "base"]
     assert rows["tilt spread at t = 0"] == ["0.250", "0.030"]
-    assert rows["NoLing: hand touched"] == ["50", "%", "0", "%"]
+    # the share over controllers with its 95 % interval (3 controllers touching 100 %, 50 %, 0 %)
+    assert rows["NoLing: hand touched"] == ["50", "%", "[0,", "100]", "0", "%", "[0,", "0]"]
     assert rows["Fig. 7, no roundness, box"] == ["2" * 30, "2" * 30]
-    assert rows["Fig. 8, fixed box (paper 3)"] == "3 (all: 90 % label 2) 2 (all: 90 % label 2)".split()
+    assert rows["Fig. 8, fixed box (paper 3)"] == (
+        "3 (all: the paper's label in 0 % [0, 0]) 2 (all: the paper's label in 0 % [0, 0])".split()
+    )
     assert rows["no-word runs: word input"] == ["feedback", "feedback"]
     three = course.runs_comparison_text([default.results, loaded, default.results]).splitlines()
     assert three[0].split()[1:] == ["centroid", "base", "centroid"]

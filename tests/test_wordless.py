@@ -95,6 +95,15 @@ def test_the_best_iterate_is_kept_when_the_stop_rule_is_never_met():
     assert np.all(best.max_abs <= last.max_abs) and np.any(best.max_abs < last.max_abs)
 
 
+def test_best_sse_keeps_the_iterate_with_the_lowest_plain_error():
+    s = synthetic_training_set()
+    wander = {"learning_rate": 0.2, "clip_norm": 0.0, "max_epochs": 400, "record_every": 1}
+    last = train_replications(s, 2, seed=0, **wander)
+    kept = train_replications(s, 2, seed=0, keep="best-sse", **wander)
+    assert np.allclose(kept.sse, last.curve_sse.min(axis=0))
+    assert np.all(kept.sse <= last.sse) and np.any(kept.sse < last.sse)
+
+
 def test_the_plateau_schedule_lowers_the_step_only_after_patience():
     s = synthetic_training_set()
     base = train_replications(s, 1, seed=0, max_epochs=300)

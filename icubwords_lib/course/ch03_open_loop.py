@@ -123,15 +123,18 @@ def conditions_table(condition: str, controller: int = 0, n: int = 6, test=None)
 
 
 def replication_table(results: Results) -> str:
-    """Success (%) per replication and condition, with the epochs of training."""
+    """Success (%) per replication and condition, with the epochs of training; the mean over the
+    controllers and its 95 % interval (resampling controllers, :mod:`icubwords_lib.intervals`)."""
     g = results.generalization.rates
     columns = [("rep", ">3"), ("epochs", ">8d")] + [(c, ">10") for c in CONDITIONS]
     rows = [
         [r, rep.epochs, *(f"{100 * g[c][r]:.0f}%" for c in CONDITIONS)]
         for r, rep in enumerate(results.training.replications)
     ]
-    rows.append(["", "mean", *(f"{100 * np.mean(g[c]):.1f}%" for c in CONDITIONS)])
-    rows.append(["", "sd", *(f"{100 * np.std(g[c]):.1f}%" for c in CONDITIONS)])
+    iv = results.intervals()
+    rows.append(["", "mean", *(f"{100 * iv[c].value:.1f}%" for c in CONDITIONS)])
+    rows.append(["", "95% from", *(f"{100 * iv[c].low:.1f}%" for c in CONDITIONS)])
+    rows.append(["", "to", *(f"{100 * iv[c].high:.1f}%" for c in CONDITIONS)])
     return text_table(columns, rows)
 
 

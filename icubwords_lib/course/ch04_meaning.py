@@ -104,25 +104,25 @@ def fixation_comparison_text(run: CourseRun, variant: Results | None) -> str:
 
 
 def runs_comparison_text(runs: list[Results]) -> str:
-    """Runs side by side, one column each: reading, training, battery, reach, labels, probes."""
+    """Runs side by side, one column each: reading, training, battery, reach, labels, probes; every
+    score over controllers with its 95 % interval in brackets (:meth:`Results.intervals`)."""
 
     def column(r: Results) -> list[str]:
         eps, conv = r.training.epochs, r.training.converged
-        g, m = r.generalization, r.meaning
-        stats, w = m.probe_statistics, r.settings.world
+        m, iv = r.meaning, r.intervals()
+        w = r.settings.world
         return [
             w.fixation,
             f"{w.eye_fov_deg:g} deg, {w.eye_width}x{w.eye_height}",
             r.settings.noling_word,
             f"{r.static_cues.tilt_spread:.3f}",
             f"{int(conv.sum())}/{len(eps)}, {eps.min()}-{eps.max()}",
-            *(f"{100 * g.mean(c):.1f} %" for c in CONDITIONS),
-            f"{100 * np.mean(g.touched['noling']):.0f} %",
+            *(iv[c].text(0, percent=True) for c in CONDITIONS),
+            iv["touch_noling"].text(0, percent=True),
             str(m.analysis_controller),
             *("".join(map(str, m.figure7.without_roundness[n].label_track)) for n in TRAINING_OBJECTS),
             *(
-                f"{m.probes[n].label} (all: {100 * max(stats[n].rates):.0f} % label "
-                f"{int(np.argmax(stats[n].rates)) + 1})"
+                f"{m.probes[n].label} (all: the paper's label in {iv[f'probe.{n}'].text(0, percent=True)})"
                 for n in ("rolling-cylinder", "sliding-cylinder", "fixed-box")
             ),
         ]
