@@ -18,6 +18,7 @@ from .training_files import load_controller_list
 
 def cmd_test(args: argparse.Namespace) -> int:
     """Run the four conditions (Ling, NoLing, position, size) for every controller; draw Figure 6."""
+    pipeline.guard_run_files(args.out, list(pipeline.STAGE_OUTPUTS["test"]), "test", args.force)
     out = ensure_writable_dir(args.out)
     workers = check_workers(args.workers)
     controllers, training = load_controller_list(args.controllers)
@@ -37,6 +38,7 @@ def cmd_test(args: argparse.Namespace) -> int:
 
 def cmd_probe(args: argparse.Namespace) -> int:
     """Figures 7 and 8 for one controller, the probe table for all, the meaning map and hidden states."""
+    pipeline.guard_run_files(args.out, list(pipeline.STAGE_OUTPUTS["meaning"]), "probe", args.force)
     out = ensure_writable_dir(args.out)
     workers = check_workers(args.workers)
     controllers, _ = load_controller_list(args.controllers)
@@ -93,6 +95,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--seed", type=checked_int(check_seed), default=0, help="seed of the trial-to-trial variation (0)"
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.add_argument(
+        "--force", action="store_true", help="replace the files of a folder that holds a reproduction run"
+    )
     t.set_defaults(func=cmd_test, writes=lambda args: [args.out])
 
     p = sub.add_parser(
@@ -120,6 +125,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=checked_int(check_seed), default=0, help="seed of the position jitter (0)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--force", action="store_true", help="replace the files of a folder that holds a reproduction run"
+    )
     p.set_defaults(func=cmd_probe, check=check_probe_choice, writes=lambda args: [args.out])
 
 

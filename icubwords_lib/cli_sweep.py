@@ -34,6 +34,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         workers=args.workers,
         scheduler=args.scheduler,
         progress=not args.no_progress,
+        force=args.force,
     )
     cost = cell_cost(result)
     print(
@@ -126,5 +127,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="training recipe of every cell (default: the default; docs/training_decisions.md)",
     )
     s.add_argument("--cells", default=None, help="comma-separated cell ids (default: the whole grid)")
+    s.add_argument(
+        "--force",
+        action="store_true",
+        help="recompute files made with other settings, and replace a finished sweep",
+    )
     s.add_argument("--no-progress", action="store_true", help="no progress bars")
     s.set_defaults(func=cmd_sweep, check=check_choices, writes=lambda args: [args.out])

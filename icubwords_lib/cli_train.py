@@ -106,6 +106,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         f"at most {MAX_INPUT_NOISE:g})",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--force", action="store_true", help="replace the files of a folder that holds a reproduction run"
+    )
     p.set_defaults(func=run, check=check_choices, writes=lambda args: [args.out])
 
 
@@ -123,6 +126,9 @@ def run(args: argparse.Namespace) -> int:
     from .plots_training import plot_figure5  # matplotlib only when needed
 
     s_star = load_training_set(args.data)
+    from .pipeline import STAGE_OUTPUTS, guard_run_files
+
+    guard_run_files(args.out, list(STAGE_OUTPUTS["train"]), "train", args.force)
     out = ensure_writable_dir(args.out)
     overrides: dict[str, object] = {}
     if args.max_epochs is not None:

@@ -28,8 +28,11 @@ CYCLES_RANGE = f"{MIN_CYCLES} to {MAX_CYCLES:,}"
 
 def cmd_record(args: argparse.Namespace) -> int:
     """Record the training set (6, 30, 8) and draw Figures 3 and 4 into --out."""
-    out = ensure_writable_dir(args.out)
     check_cycles(args.cycles)
+    from .pipeline import STAGE_OUTPUTS, guard_run_files  # matplotlib only when needed
+
+    guard_run_files(args.out, list(STAGE_OUTPUTS["record"]), "record", args.force)
+    out = ensure_writable_dir(args.out)
     print(f"recording the scripted reach for {', '.join(TRAINING_OBJECTS)} ...", file=sys.stderr)
     training_set, trials = record_training_set(cycles=args.cycles)
     path = save_training_set(out / "training_set.npz", training_set)
@@ -108,6 +111,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"cycles per sequence (default 30; {CYCLES_RANGE})",
     )
     rec.add_argument("--no-figures", action="store_true", help="write only the training set")
+    rec.add_argument(
+        "--force", action="store_true", help="replace the files of a folder that holds a reproduction run"
+    )
     rec.set_defaults(func=cmd_record, writes=lambda args: [args.out])
 
     sim = sub.add_parser("simulate", help="run one scripted trial", description=cmd_simulate.__doc__)

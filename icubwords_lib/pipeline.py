@@ -159,7 +159,13 @@ class Stages:
         marker = self.out / f".stage-{name}.json"
         k = _key(key)
         stored = None if self.force else _read_marker(marker)
-        if stored is not None and stored.get("key") == k:
+        if stored is not None and stored.get("key") != k:
+            raise InputError(
+                f"stage {name!r} of {str(self.out)!r} was made with other settings, or by another version "
+                "of the code (its key differs); recomputing it would replace the folder's files: give "
+                "--force to recompute, or --out another folder"
+            )
+        if stored is not None:
             problems = [d for d in (damage(self.out / o) for o in outputs) if d]
             if not problems:
                 self.log(f"[{name}] up to date, reused")
@@ -175,6 +181,29 @@ class Stages:
         save_json(marker, {"key": k, "seconds": round(seconds, 2), "quick": self.quick})
         self.log(f"[{name}] done in {seconds:.1f} s")
         return True
+
+
+def holds_run(folder: str | Path) -> bool:
+    """True if ``folder`` holds a reproduction run, finished or not (a ``results.json`` or a stage marker)."""
+    folder = Path(folder)
+    return folder.is_dir() and ((folder / "results.json").is_file() or any(folder.glob(".stage-*.json")))
+
+
+def guard_run_files(folder: str | Path, files: list[str], command: str, force: bool) -> None:
+    """Refuse (InputError, one line) to let ``command`` replace ``files`` of a folder holding a run.
+
+    A folder made by ``reproduce`` (the committed ``figures/`` and every run folder) keeps its
+    files as one run; a single-stage command writing into it would mix runs. With ``force`` the
+    files are replaced.
+    """
+    if force or not holds_run(folder):
+        return
+    present = [f for f in files if (Path(folder) / f).exists()]
+    if present:
+        raise InputError(
+            f"{str(folder)!r} holds a reproduction run; '{command}' would replace its {', '.join(present)}: "
+            "give --force to replace them, or --out another folder"
+        )
 
 
 def holds_full_run(folder: Path) -> bool:
@@ -452,6 +481,8 @@ STAGES: tuple[Stage, ...] = (
         do_meaning,
     ),
 )
+#: The files each stage writes, by stage name.
+STAGE_OUTPUTS: dict[str, tuple[str, ...]] = {stage.name: tuple(stage.outputs) for stage in STAGES}
 
 
 def build_results(run: Run, timings: dict[str, float]) -> Results:

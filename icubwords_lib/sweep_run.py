@@ -130,16 +130,27 @@ def _key(obj: object) -> str:
     return json.dumps(obj, sort_keys=True, default=str)
 
 
-def _load_matching(path: Path, key: str) -> dict[str, np.ndarray] | None:
-    """The arrays of ``path`` if it exists, is readable and was made with ``key``; else None."""
+def _load_matching(path: Path, key: str, force: bool = False) -> dict[str, np.ndarray] | None:
+    """The arrays of ``path`` if it exists, is readable and was made with ``key``; else None.
+
+    A readable file made with another key (other settings or another version of the code) is not
+    replaced without ``force``: InputError, one line. A damaged file is redone.
+    """
     if not path.is_file():
         return None
     try:
         data = read_npz(path, "sweep")
     except InputError:
         return None
-    if "sweep_key" not in data or str(data["sweep_key"]) != key:
+    if "sweep_key" not in data:
         return None
+    if str(data["sweep_key"]) != key:
+        if force:
+            return None
+        raise InputError(
+            f"{str(path)!r} was made with other settings, or by another version of the code; the sweep "
+            "would replace it: give --force to recompute, or --out another folder"
+        )
     return data
 
 
@@ -256,15 +267,19 @@ def run_sweep(
     scheduler: str | None = None,
     progress: bool = True,
     log: Callable[[str], None] = print,
+    force: bool = False,
 ) -> SweepResult:
     """Run (or finish) the sweep into ``out``; write ``sweep.json``, ``sweep.md`` and ``sweep_map.png``.
 
-    ``readings`` defaults to the full :func:`grid`. Finished stage files that match are reused.
+    ``readings`` defaults to the full :func:`grid`. Finished stage files that match are reused; a
+    file made with other settings is refused (InputError) unless ``force``, and so is a finished
+    sweep (``sweep.json``) made with other settings or other cells.
     """
     readings = list(grid() if readings is None else readings)
     if not readings:
         raise InputError("no readings to run")
     settings = settings or SweepSettings()
+    _refuse_other_sweep(Path(out), settings, readings, force)
     out = ensure_writable_dir(out)
     for sub in ("record", "train", "cells"):
         ensure_writable_dir(out / sub)
@@ -276,7 +291,7 @@ def run_sweep(
         todo = []
         for fix in fixations:
             world = PaperReading(fixation=fix).world()
-            data = _load_matching(out / "record" / f"{fix}.npz", _key(world.to_json()))
+            data = _load_matching(out / "record" / f"{fix}.npz", _key(world.to_json()), force)
             if data is not None and "training_set" in data:
                 sets[fix] = data["training_set"]
             else:
@@ -308,7 +323,7 @@ def run_sweep(
                     key = _key(
                         [r.to_json() if part == "noword" else r.training_id, settings.key(), CELL_FORMAT]
                     )
-                    data = _load_matching(out / "cells" / f"{uid}.npz", key)
+                    data = _load_matching(out / "cells" / f"{uid}.npz", key, force)
                     if data is not None:
                         try:
                             units[uid] = load_cell_runs(data)
@@ -322,14 +337,15 @@ def run_sweep(
             tsettings = r.training(settings.max_epochs, settings.recipe)
             key = _key([tsettings.key(), settings.replications, settings.seed, r.fixation])
             path = out / "train" / f"{tid}.npz"
-            data = _load_matching(path, key)
+            data = _load_matching(path, key, force)
             if data is not None:
                 try:
                     controllers[tid] = (load_controllers(path), float(data["train_seconds"]))
-                    submit_units(tid)
-                    continue
-                except (InputError, KeyError):
+                except (InputError, KeyError):  # damaged: trained again
                     pass
+                else:
+                    submit_units(tid)  # outside the try: a refused cell file must not retrain
+                    continue
             to_train.append(tid)
             jobs.submit(
                 _train_task,
@@ -388,6 +404,25 @@ def run_sweep(
     save_text(out / "sweep.md", sweep_table(result))
     draw_sweep_map(result, out / "sweep_map.png")
     return result
+
+
+def _refuse_other_sweep(
+    out: Path, settings: SweepSettings, readings: Sequence[PaperReading], force: bool
+) -> None:
+    """InputError unless ``out`` holds no finished sweep, or one made with these settings and cells."""
+    if force or not (out / "sweep.json").is_file():
+        return
+    doc = load_sweep(out / "sweep.json")
+    try:
+        same = SweepSettings(**doc["settings"]) == settings
+    except (KeyError, TypeError, InputError):
+        same = False
+    cells = sorted(str(c.get("id")) for c in doc["cells"] if isinstance(c, dict))
+    if not same or cells != sorted(r.cell_id for r in readings):
+        raise InputError(
+            f"{str(out)!r} holds a finished sweep of {len(cells)} cells made with other settings or other "
+            "cells; it would be replaced: give --force, or --out another folder"
+        )
 
 
 def start_from_training_set(out: str | Path, fixation: str, training_set: np.ndarray) -> None:

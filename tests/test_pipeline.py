@@ -209,9 +209,13 @@ def test_stage_key_change_and_force(tmp_path):
 
     assert s.run("a", {"k": 1}, ["x.txt"], make) is True
     assert s.run("a", {"k": 1}, ["x.txt"], make) is False
-    assert s.run("a", {"k": 2}, ["x.txt"], make) is True
+    # a stage made with other settings is never replaced without --force (issue 22: nothing lost)
+    with pytest.raises(InputError, match="stage 'a' of .* was made with other settings.*give --force"):
+        s.run("a", {"k": 2}, ["x.txt"], make)
+    assert out.read_text() == "x" and len(calls) == 1
     assert Stages(tmp_path, force=True, log=lambda m: None).run("a", {"k": 2}, ["x.txt"], make) is True
-    assert len(calls) == 3
+    assert s.run("a", {"k": 2}, ["x.txt"], make) is False
+    assert len(calls) == 2
 
 
 def test_compare_with_paper_verdicts():

@@ -85,7 +85,16 @@ def test_a_half_finished_sweep_is_finished_and_damaged_files_are_redone(local_ru
 def test_other_settings_are_not_reused(local_run, tmp_path):
     out, *_ = local_run
     other = SweepSettings(trials=4, replications=1, max_epochs=20, cycles=8)
-    result = run_sweep(out, CELLS[:1], other, workers=1, progress=False, log=lambda s: None)
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    # without --force, a finished sweep made with other settings is refused and nothing changes
+    with pytest.raises(InputError, match="holds a finished sweep of 2 cells made with other settings"):
+        run_sweep(out, CELLS[:1], other, workers=1, progress=False, log=lambda s: None)
+    (out / "sweep.json").rename(out / "sweep.json.kept")  # an unfinished sweep: its files are refused too
+    with pytest.raises(InputError, match="was made with other settings.*give --force"):
+        run_sweep(out, CELLS[:1], other, workers=1, progress=False, log=lambda s: None)
+    (out / "sweep.json.kept").rename(out / "sweep.json")
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    result = run_sweep(out, CELLS[:1], other, workers=1, progress=False, log=lambda s: None, force=True)
     assert sum(result.cells[0].scores.probes["fixed-box"]) == 1  # 4 // 3 runs per probe
     assert json.loads((out / "sweep.json").read_text())["settings"]["trials"] == 4
 
