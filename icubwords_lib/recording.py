@@ -93,6 +93,18 @@ class Trial:
         return None if k is None else float(self.t[k])
 
     @property
+    def contact_cycles(self) -> int:
+        """Number of readings with touch = 1 (the hand touched the object during that cycle)."""
+        return int(np.count_nonzero(self.sensors[:, 3] > 0.5))
+
+    @property
+    def turn(self) -> np.ndarray:
+        """Angle (rad, 0 to pi) of the rotation that takes the object from its pose at the first
+        reading to its pose at each reading, about any axis (rolling included): shape (T,)."""
+        q = self.object_quat / np.linalg.norm(self.object_quat, axis=1, keepdims=True)
+        return 2.0 * np.arccos(np.clip(np.abs(q @ q[0]), 0.0, 1.0))
+
+    @property
     def displacement(self) -> np.ndarray:
         """Horizontal distance (m) of the object from where it started, at every reading: shape (T,)."""
         xy = self.object_xyz[:, :2]

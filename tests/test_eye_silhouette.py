@@ -73,9 +73,10 @@ def both_eyes_on_the_scripted_reach(name: str) -> list[dict]:
 
 def test_the_analytic_eye_sees_what_tinyrenderer_draws_on_every_cycle_of_the_scripted_reach():
     """Masks within 1 % of the object's pixels, roundness within 0.005, centroid and fixated point
-    within 0.5 pixel, on each of the 180 frames of the six objects' reach.
+    within 0.5 pixel, on each of the 30 frames of every preset's reach.
 
-    Measured: 178 frames identical; two frames of the rolling cylinder differ by one pixel. At
+    Measured on the six objects before sliding-cylinder-v2 (180 frames): 178 frames identical;
+    two frames of the rolling cylinder differ by one pixel (v2 added 30 identical frames). At
     t = 0.5 s (350 pixels) a pixel centre lies 0.0006 pixel inside the polygon's edge (a rounding
     tie with TinyRenderer's float arithmetic); at t = 7.5 s the cylinder has rolled off the desk
     and lies on the floor 1.4 m from the eye (21 pixels): one pixel 0.04 pixel inside the edge
@@ -95,7 +96,7 @@ def test_the_analytic_eye_sees_what_tinyrenderer_draws_on_every_cycle_of_the_scr
                 assert row["differ"] <= 0.01 * row["pixels"] and row["roundness"] <= 0.005, where
             else:
                 assert row["differ"] <= 1, where
-    assert frames == 180 and identical >= 178
+    assert frames == 30 * len(OBJECT_NAMES) and identical >= frames - 2
 
 
 def test_an_analytic_eye_trial_moves_the_object_exactly_as_a_tinyrenderer_trial():

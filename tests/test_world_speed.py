@@ -14,7 +14,15 @@ REFERENCE = Path(__file__).resolve().parent / "data" / "scripted_trials.npz"
 FIELDS = ("sensors", "object_xyz", "object_quat", "object_velocity", "object_angular_velocity", "targets")
 
 
-@pytest.mark.parametrize("name", OBJECT_NAMES)
+#: The presets the reference holds (those made later, as ``sliding-cylinder-v2``, have no reference).
+REFERENCE_OBJECTS = ("sphere", "box", "cylinder", "rolling-cylinder", "sliding-cylinder", "fixed-box")
+
+
+def test_the_reference_objects_are_presets():
+    assert set(REFERENCE_OBJECTS) <= set(OBJECT_NAMES)
+
+
+@pytest.mark.parametrize("name", REFERENCE_OBJECTS)
 def test_the_scripted_trial_is_bit_identical_to_the_recorded_one(trials, name):
     with np.load(REFERENCE, allow_pickle=False) as ref:
         for field in FIELDS:
