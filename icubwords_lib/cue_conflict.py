@@ -37,9 +37,9 @@ Determinism: trial ``i`` of object ``name`` for controller ``r`` is displaced by
 offset of at most :attr:`CueConflictSettings.jitter` in x and y drawn from
 ``default_rng([seed, crc32(name), r, i])``; every run is a fresh pybullet client (a task of
 :func:`icubwords_lib.workers.run_tasks`), so results do not depend on the number of workers.
-Cost, measured: one run (one controller, one object, one swap, 30 cycles) takes about
-0.1 to 0.2 s; the default test over 10 controllers (6 objects x 5 units x 2 donors, plus
-the 60 clean runs) is 660 runs, about 1.5 minutes in one process.
+Cost, measured: the default test over the 10 controllers of ``desk-wordless-noise0.1-feedback``
+(6 objects x 5 units x 2 donors = 600 swapped runs, plus 60 clean runs) took 97.7 s in one
+process on a shared 2-core machine, 148 ms a run (one controller, one object, 30 cycles).
 """
 
 from __future__ import annotations
@@ -247,9 +247,18 @@ def swapped_trial(
     )
 
 
-def _record(run: OpenLoopTrial, name: str, r: int, i: int, unit, donor, donor_object) -> CueConflictRun:
-    words = tuple(float(v) for v in run.word_outputs[-1])
-    return CueConflictRun(name, r, i, unit, donor, donor_object, run.label, words)  # type: ignore[arg-type]
+def _record(
+    run: OpenLoopTrial,
+    name: str,
+    r: int,
+    i: int,
+    unit: str | None,
+    donor: str | None,
+    donor_object: str | None,
+) -> CueConflictRun:
+    """What is kept of one run: its label and final word outputs, with what was swapped."""
+    w1, w2, w3 = (float(v) for v in run.word_outputs[-1])
+    return CueConflictRun(name, r, i, unit, donor, donor_object, run.label, (w1, w2, w3))
 
 
 def _clean_task(task: tuple) -> tuple[CueConflictRun, np.ndarray, np.ndarray]:
@@ -293,8 +302,9 @@ def run_cue_conflict(
     check_controllers(controllers)
     from .workers import run_tasks  # the process pool only when a test is run
 
-    donor_objects = {s.donor_object(n, d) for n in s.objects for d in s.donors} - {None}
-    names = list(s.objects) + sorted(donor_objects - set(s.objects))  # type: ignore[operator]
+    resolved = (s.donor_object(n, d) for n in s.objects for d in s.donors)
+    donor_objects = {name for name in resolved if name is not None}
+    names = list(s.objects) + sorted(donor_objects - set(s.objects))
     runs = range(len(controllers))
     clean_tasks = [(controllers[r], r, n, i, s, world) for r in runs for n in names for i in range(s.trials)]
     clean_out = run_tasks(_clean_task, clean_tasks, workers, progress)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,6 +21,8 @@ from icubwords_lib.plots_cue_conflict import cue_conflict_figure, label_grid
 from icubwords_lib.recording import scripted_targets
 from icubwords_lib.training_files import load_controller_list
 
+#: The committed runs (read only).
+COMMITTED = Path(__file__).resolve().parents[1] / "figures"
 ROUND, TOUCH = UNIT_NAMES.index("roundness"), UNIT_NAMES.index("touch")
 WORD1, WORD2, WORD3 = 5, 6, 7
 #: Roundness between the rolling cylinder's (0.44-0.55 in the reach) and the box's (0.72-0.75).
@@ -149,7 +152,7 @@ def test_settings_are_checked():
 
 def test_a_real_controller_is_deterministic_and_the_same_with_two_workers():
     """A committed controller, the fixed box and its twin, roundness swapped; the scripted donor too."""
-    controllers, _ = load_controller_list("figures/desk-wordless-noise0.1-feedback/controllers.npz")
+    controllers, _ = load_controller_list(COMMITTED / "desk-wordless-noise0.1-feedback" / "controllers.npz")
     s = CueConflictSettings(objects=("fixed-box",), units=("roundness",), donors=("twin", "zero"))
     one = run_cue_conflict(controllers[:2], s)
     two = run_cue_conflict(controllers[:2], s, workers=2)
