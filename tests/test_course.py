@@ -179,7 +179,7 @@ def test_check_first_contact(training, capsys):
     )
     out = capsys.readouterr().out
     assert out.count("not yet") == 5 and out.count("right") == 1
-    assert "without any touch" in out and "IndexError" in out
+    assert "with its touch removed (no contact)" in out and "IndexError" in out
     assert course.training_trials(cycles=2)[0].first_contact_s is None
 
 

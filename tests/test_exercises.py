@@ -41,7 +41,7 @@ def _perimeter(contours) -> float:
 
 def test_check_roundness_tells_right_from_wrong(capsys):
     assert course.check_roundness(solutions.ex1_3_roundness) is True
-    assert course.check_roundness(vision.roundness) is True
+    assert course.check_roundness(vision.roundness) is False  # the library's own: refused
     assert course.check_roundness(None) is False
 
     def no_padding(mask):  # a shape touching the border gets an open contour
@@ -57,7 +57,8 @@ def test_check_roundness_tells_right_from_wrong(capsys):
     for wrong in (no_padding, pixel_perimeter, without_square, lambda m: 1 / 0):
         assert course.check_roundness(wrong) is False
     out = capsys.readouterr().out
-    assert out.count("right") == 2 and out.count("not yet") == 5 and "ZeroDivisionError" in out
+    assert out.count("right") == 1 and out.count("not yet") == 6 and "ZeroDivisionError" in out
+    assert "use your own code: this is the library's function icubwords_lib.vision.roundness" in out
 
 
 def test_check_servo_step_tells_right_from_wrong(capsys):
@@ -102,17 +103,14 @@ def test_check_network_step_tells_right_from_wrong(capsys):
         hh = s(p["w_hx"] @ x + p["w_hh"] @ h - p["k_h"])
         return s(p["w_yh"] @ hh - p["k_y"]), hh
 
+    def swapped(p, x, h):
+        return solutions.ex2_2_network_step(p, x, h)[::-1]
+
     assert course.check_network_step(solutions.ex2_2_network_step) is True
-    assert course.check_network_step(network.step) is True
-    for fn in (
-        no_recurrence,
-        bias_added,
-        misprinted_logistic,
-        lambda p, x, h: network.step(p, x, h)[::-1],
-        None,
-    ):
+    for fn in (no_recurrence, bias_added, misprinted_logistic, swapped, None, network.step):
         assert course.check_network_step(fn) is False
-    assert capsys.readouterr().out.count("not yet") == 5
+    out = capsys.readouterr().out
+    assert out.count("not yet") == 6 and "library's function icubwords_lib.network.step" in out
 
 
 def test_check_hidden_gradient_uses_the_gradient_check(capsys):
@@ -120,8 +118,8 @@ def test_check_hidden_gradient_uses_the_gradient_check(capsys):
     assert course.check_hidden_gradient(solutions.ex2_5_hidden_gradient, ts) is True
     from icubwords_lib.bptt import hidden_net_input_gradient
 
-    assert course.check_hidden_gradient(hidden_net_input_gradient, ts) is True
     wrong = [
+        hidden_net_input_gradient,  # the library's own: refused
         lambda du, w, dn, h: (du @ w) * h * (1 - h),  # truncated: no error from step t+1
         lambda du, w, dn, h: du @ w + dn,  # not back through Eq. 2
         lambda du, w, dn, h: (du @ w + dn) * h,  # a wrong derivative
@@ -131,7 +129,7 @@ def test_check_hidden_gradient_uses_the_gradient_check(capsys):
     for fn in wrong:
         assert course.check_hidden_gradient(fn, ts) is False
     out = capsys.readouterr().out
-    assert out.count("right") == 2 and out.count("not yet") == len(wrong) and "ZeroDivisionError" in out
+    assert out.count("right") == 1 and out.count("not yet") == len(wrong) and "ZeroDivisionError" in out
 
 
 def test_reference_bptt_takes_the_hidden_term():
@@ -387,3 +385,244 @@ def test_committed_form_keeps_the_picture_of_an_executed_widget_cell(tmp_path, c
     nbformat.write(done, path)
     assert committed.main([str(path)]) == 2
     assert "widget cell 1" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- the student's own work, staged hints
+
+
+@pytest.fixture(scope="module")
+def notebook_context(training):
+    """Notebook variables the checks read, as in the notebooks (the results are faked)."""
+    from factories import make_results
+
+    from icubwords_lib import analysis
+
+    params = network.init_params(np.random.default_rng(0), scale=1.0)
+    return {
+        "trials": training,
+        "training_set": synthetic_training_set(),
+        "results": make_results(probe_labels=(1, 2, 3)),
+        "params": params,
+        "world": DEFAULT_SETTINGS,
+        "with_roundness": analysis.word_runs(params, roundness_input=True),
+    }
+
+
+def _run_check(exercise_id: str, answer: object, context: dict) -> tuple[bool, str]:
+    ex = exercises.exercise(exercise_id)
+    return ex.check(answer, *(context[name] for name in ex.context))
+
+
+def _library_answers() -> list[tuple[str, str, object]]:
+    """(exercise, how, answer): every library function that answers an exercise, and wrappers of it."""
+    import functools
+
+    from icubwords_lib import bptt, experiments
+    from icubwords_lib.bptt import hidden_net_input_gradient as hidden_term  # an alias
+    from icubwords_lib.experiments import word_success
+
+    def wrapped_roundness(mask):
+        helper = vision.roundness
+        return float(helper(mask))
+
+    def imports_inside(trial):
+        from icubwords_lib.course import touch_cycles
+
+        return touch_cycles(trial)
+
+    def drive_by_library(params, world, word):
+        return experiments.open_loop_trial(params, ("sphere", "box")[word], word=word).outputs
+
+    def drive_by_policy(params, world, word):
+        policy = experiments.NetworkPolicy(params, word)
+        return policy
+
+    return [
+        ("0.2", "property", lambda trial: trial.first_contact_s),
+        ("0.2", "summary", lambda trial: course.summarise(trial)["first_contact_s"]),
+        ("1.1", "identity", course.touch_cycles),
+        ("1.1", "import inside", imports_inside),
+        ("1.3", "identity", vision.roundness),
+        ("1.3", "wrapper", wrapped_roundness),
+        ("1.3", "partial", functools.partial(vision.roundness)),
+        ("1.4", "wrapper", lambda p, t, c: vision.servo_step(p, t, *vision.angular_error(c))),
+        ("1.4", "identity", vision.servo_step),
+        ("2.2", "identity", network.step),
+        ("2.2", "wrapper", lambda params, x, h_prev: network.step(params, x, h_prev)),
+        ("2.3", "identity", bptt.recorded_part),
+        ("2.5", "identity", bptt.hidden_net_input_gradient),
+        ("2.5", "alias wrapper", lambda du, w, dn, h: hidden_term(du, w, dn, h)),
+        ("3.1", "identity", word_success),
+        ("3.1", "wrapper", lambda words, correct: bool(word_success(words, correct))),
+        ("3.3", "wrapper", drive_by_library),
+        ("3.3", "policy", drive_by_policy),
+        ("4.2", "property", lambda run: run.label_track),
+        ("5.1", "identity", course.zero_unit),
+        ("5.1", "lru_cache", functools.lru_cache(course.zero_unit)),
+        ("5.2", "identity", course.relabel),
+        ("5.2", "wrapper", lambda ts, words: course.relabel(ts, words)),
+    ]
+
+
+@pytest.mark.parametrize(("exercise_id", "how", "answer"), _library_answers())
+def test_a_library_answer_is_refused(exercise_id, how, answer, notebook_context, capsys):
+    """The library's function, or a function calling it, is not the student's own work: one line why."""
+    assert _run_check(exercise_id, answer, notebook_context) is False, (exercise_id, how)
+    out = capsys.readouterr().out
+    assert out.startswith("not yet: use your own code: ") and out.count("\n") == 1, out
+    assert "icubwords_lib." in out and ("this is the library's" in out or "the library's" in out)
+
+
+def test_every_task_exercise_refuses_some_library_answer():
+    covered = {ex for ex, _, _ in _library_answers()}
+    tasks = {e.id for e in exercises.EXERCISES if e.task and e.id != "2.4"}  # 2.4: no library function
+    assert tasks <= covered, tasks - covered
+
+
+def test_what_library_use_detects():
+    """Identity, wrappers of every kind, helpers; not a student's own function of the same name."""
+    import functools
+    import types
+
+    from icubwords_lib.course.own_work import library_use, refusal
+
+    lib = (vision.roundness,)
+
+    def helper(mask):
+        return vision.roundness(mask)
+
+    def local_import(mask):
+        import icubwords_lib.vision as v
+
+        return v.roundness(mask)
+
+    def by_getattr(mask):
+        return getattr(vision, "roundness")(mask)  # noqa: B009 - the case detected
+
+    class Callable:
+        def __call__(self, mask):
+            return helper(mask)
+
+    def roundness(mask):  # the student's own function, with the library's name
+        return solutions.ex1_3_roundness(mask)
+
+    def uses_own_roundness(mask):
+        return roundness(mask)
+
+    found = {
+        "identity": vision.roundness,
+        "copied code": types.FunctionType(vision.roundness.__code__, vision.roundness.__globals__),
+        "vectorize": np.vectorize(vision.roundness),
+        "bound default": lambda mask, r=vision.roundness: r(mask),
+        "helper": lambda mask: helper(mask),
+        "local import": local_import,
+        "getattr": by_getattr,
+        "callable object": Callable(),
+        "wraps": functools.wraps(vision.roundness)(lambda mask: 0.0),
+    }
+    for how, fn in found.items():
+        assert library_use(fn, lib) is not None, how
+    assert library_use(vision.roundness, lib)[0] == "is"
+    assert library_use(helper, lib) == ("calls", vision.roundness)
+    for fn in (solutions.ex1_3_roundness, roundness, uses_own_roundness, np.mean, None, 3, "x"):
+        assert library_use(fn, lib) is None and refusal(fn, lib) is None, fn
+    # the control loop may use network.step: only the library's own loop is refused
+    assert course.check_drive.__module__ and library_use(solutions.ex3_3_drive, (network.step,))[0] == "calls"
+    from icubwords_lib.course.ch03_open_loop import DRIVE_LIBRARY
+
+    assert library_use(solutions.ex3_3_drive, DRIVE_LIBRARY) is None
+
+
+def test_the_worked_solutions_are_not_refused(notebook_context, capsys):
+    for ex in exercises.EXERCISES:
+        ns = dict(notebook_context)
+        exec(f"from icubwords_lib import solutions\n{ex.use}", ns)  # noqa: S102 - the documented use line
+        assert _run_check(ex.id, ns[ex.answer], ns) is True, ex.id
+    assert "use your own code" not in capsys.readouterr().out
+
+
+def _wrong_answers() -> dict[str, object]:
+    """A wrong answer to every exercise (each check must say what differs and point to the hints)."""
+    return {
+        "0.1": "cylinder",
+        "0.2": lambda trial: 3.0,
+        "1.1": lambda trial: 0,
+        "1.2": np.zeros((96, 128), bool),
+        "1.3": lambda mask: 0.5,
+        "1.4": lambda pan, tilt, point: (pan, tilt),
+        "2.1": 100,
+        "2.2": lambda params, x, h: (np.zeros(8), np.zeros(10)),
+        "2.3": lambda s, y: 0.9 * s + 0.1 * y,
+        "2.4": lambda y_star, y: y_star - y,
+        "2.5": lambda du, w, dn, h: (du @ w) * h * (1 - h),
+        "3.1": lambda words, correct: True,
+        "3.2": "ling",
+        "3.3": lambda params, world, word: np.zeros((30, 8)),
+        "4.1": 1,
+        "4.2": lambda run: [0] * 30,
+        "5.1": lambda ts, unit: np.array(ts),
+        "5.2": lambda ts, words: np.array(ts),
+    }
+
+
+@pytest.mark.parametrize("exercise_id", [e.id for e in exercises.EXERCISES])
+def test_a_wrong_answer_gets_the_first_stage_only(exercise_id, notebook_context, capsys):
+    """Which case differs, one line, and where the hint is; never the formula (the last hint)."""
+    ex = exercises.exercise(exercise_id)
+    assert _run_check(exercise_id, _wrong_answers()[exercise_id], notebook_context) is False
+    out = capsys.readouterr().out
+    assert out.startswith("not yet: ") and out.count("\n") == 1, out
+    assert out.rstrip().endswith(f'for a hint: course.show_hint("{exercise_id}")'), out
+    assert len(ex.hints) >= 2
+    formula = ex.hints[-1]
+    assert formula not in out and formula[:40] not in out, out
+
+
+@pytest.mark.parametrize(
+    ("exercise_id", "answer", "fragments"),
+    [
+        ("1.3", lambda mask: 0.5, ("case 1 of 4 (the disc", "got 0.5, wanted 0.898")),
+        (
+            "1.4",
+            lambda pan, tilt, point: (pan, tilt),
+            ("case 2 of 4 (pan 0.1, tilt -0.2, point (20, 47.5))",),
+        ),
+        ("2.2", lambda p, x, h: (np.zeros(8), np.zeros(10)), ("case 1 of 3", "result 1 of the 2", "wanted")),
+        ("2.3", lambda s, y: 0.9 * s + 0.1 * y, ("case 1 of", "sequence 0, unit shoulder", "got")),
+        ("2.5", lambda du, w, dn, h: (du @ w) * h * (1 - h), ("not below 1e-6", "dL/du_h at [0, ", "wanted")),
+        (
+            "3.1",
+            lambda words, correct: True,
+            ("(0.95, 0.05, 0.0) and correct_word 1", "got True, wanted False"),
+        ),
+        (
+            "3.3",
+            lambda p, w, word: np.zeros((30, 8)),
+            ("for the sphere", "first at cycle 0, output shoulder"),
+        ),
+        ("0.2", lambda trial: 3.0, ("for the cylinder: got 3, wanted 3.5",)),
+    ],
+)
+def test_the_first_stage_names_the_case_and_both_values(
+    exercise_id, answer, fragments, notebook_context, capsys
+):
+    _run_check(exercise_id, answer, notebook_context)
+    out = capsys.readouterr().out
+    for fragment in fragments:
+        assert fragment in out, (fragment, out)
+
+
+def test_show_hint_gives_the_stages_in_order(capsys):
+    course.show_hint("2.2")
+    first = capsys.readouterr().out
+    assert first.startswith("Hint 1 of 2 for Exercise 2.2") and "1 / (1 + exp(-u))" not in first
+    assert 'course.show_hint("2.2", 2)' in first
+    course.show_hint("2.2", 2)
+    second = capsys.readouterr().out
+    assert "u_h = w_hx x + w_hh h_prev - k_h" in second and 'course.show_solution("2.2")' in second
+    assert course.hint_text("2.2", 9) == course.hint_text("2.2", 2)  # past the last: the last
+    for bad in (0, -1, 1.5, True, "1"):
+        with pytest.raises(InputError, match="hint level"):
+            course.hint_text("2.2", bad)
+    with pytest.raises(InputError, match="does not exist"):
+        course.show_hint("9.9")

@@ -9,8 +9,10 @@ in the library), and each function has a unit test (``tests/test_course*.py``).
 * :mod:`.runs`: the results folder notebooks 02-05 read (:class:`CourseRun`);
 * :mod:`.ch02_network`, :mod:`.ch03_open_loop`, :mod:`.ch04_meaning`,
   :mod:`.ch05_questions`: notebooks 02 to 05;
-* :mod:`.exercises`: every checked exercise in one table, and :func:`show_solution`, which shows a
-  worked solution only when a student asks for it.
+* :mod:`.exercises`: every checked exercise in one table, :func:`show_hint` (the hints in stages,
+  the formula last) and :func:`show_solution`, which shows a worked solution only when a student
+  asks for it;
+* :mod:`.own_work`: whether an answer is, or calls, the library's own answer (then it is refused).
 
 Exercise checks (``check_*``) never raise: they print ``right: ...`` or ``not yet: ...``
 with a hint and return True or False, so a notebook with a blank answer still runs.
@@ -108,7 +110,7 @@ from .display import (
     FRAME_SIZE,
     text_table,
 )
-from .exercises import EXERCISES, Exercise, check, show_solution, solution_text
+from .exercises import EXERCISES, Exercise, check, hint_text, show_hint, show_solution, solution_text
 from .runs import (
     QUICK_ENV,
     RESULTS_ENV,
@@ -135,6 +137,8 @@ __all__ = [
     "check_roundness",
     "check_servo_step",
     "show_solution",
+    "show_hint",
+    "hint_text",
     "train_live",
     "touching_controller",
     "touching_text",

@@ -11,7 +11,7 @@ from .. import plots_world
 from ..objects import TRAINING_OBJECTS
 from ..recording import N_CYCLES, Trial, run_trial
 from ..world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSettings
-from .display import FRAME_SIZE, call_safely, plt, text_table, verdict
+from .display import FRAME_SIZE, call_safely, not_yet, own_work, plt, short, text_table, verdict
 
 TOUCH = SENSOR_NAMES.index("touch")
 
@@ -109,11 +109,9 @@ def check_farthest(answer: object, trials: Sequence[Trial]) -> bool:
     moved = next(t for t in trials if t.object_name == truth).displacement[-1]
     if not isinstance(answer, str):
         return verdict(False, "", "set `farthest` to one of the names 'sphere', 'box', 'cylinder'")
-    return verdict(
-        answer.strip().lower() == truth,
-        f"the {truth} moves farthest ({moved:.2f} m)",
-        "compare trial.displacement[-1] for the three trials",
-    )
+    if answer.strip().lower() != truth:
+        return not_yet("0.1", f"the {answer.strip()!r} is not the object that ends farthest from its start")
+    return verdict(True, f"the {truth} moves farthest ({moved:.2f} m)", "")
 
 
 def _without_touch(trial: Trial) -> Trial:
@@ -123,30 +121,37 @@ def _without_touch(trial: Trial) -> Trial:
     return dataclasses.replace(trial, sensors=sensors)
 
 
+#: What answers exercise 0.2 in the library: an answer that uses it is not the student's own work.
+FIRST_CONTACT_LIBRARY: tuple[object, ...] = (
+    vars(Trial)["first_contact"],
+    vars(Trial)["first_contact_s"],
+    summarise,
+)
+
+
 def check_first_contact(fn: object, trials: Sequence[Trial]) -> bool:
     """Exercise 0.2 (your task): ``fn(trial)`` must return the time (s) of the first reading whose
     touch sensor is 1, or None for a trial without contact; checked on every trial and on a copy of
-    the first one with the touch removed."""
+    the first one with the touch removed. ``Trial.first_contact_s`` is not the student's own work."""
     if not callable(fn):
         return verdict(False, "", "define a function first_contact(trial) returning seconds or None")
+    if not own_work(fn, FIRST_CONTACT_LIBRARY):
+        return False
     cases = [*trials, _without_touch(trials[0])]
     for trial in cases:
         ok, got = call_safely(fn, trial)
-        if not ok:
-            return verdict(False, "", str(got))
+        what = f"the {trial.object_name}" if trial.object_name else "the trial"
         truth = trial.first_contact_s
+        if truth is None:
+            what = f"the {trial.object_name} with its touch removed (no contact)"
+        if not ok:
+            return not_yet("0.2", f"for {what}: {got}")
         if truth is None:
             good = got is None
         else:
             good = isinstance(got, int | float | np.number) and not isinstance(got, bool)
             good = good and abs(float(got) - truth) < 1e-9
         if not good:
-            what = "a trial without any touch" if truth is None else f"the {trial.object_name}"
-            return verdict(
-                False,
-                "",
-                f"for {what} it returned {got!r}; find the first index k where trial.sensors[:, 3] is 1 "
-                "and return trial.t[k] (None when there is no such k)",
-            )
+            return not_yet("0.2", f"for {what}: got {short(got)}, wanted {short(truth)}")
     times = ", ".join(f"{t.object_name} {t.first_contact_s} s" for t in trials)
     return verdict(True, f"first contact: {times}; None without contact", "")

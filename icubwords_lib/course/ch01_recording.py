@@ -12,13 +12,17 @@ from .. import plots_world, vision
 from ..objects import OBJECT_NAMES
 from ..recording import N_CYCLES, Trial, run_trial, scripted_targets
 from ..world import DEFAULT_SETTINGS, World
-from .ch00_question import show_cycle, touch_cycles
+from .ch00_question import show_cycle, summarise, touch_cycles
 from .display import (
     FRAME_SIZE,
     PicturedVBox,
+    call_safely,
     check_cases,
     figure_png,
+    not_yet,
+    own_work,
     plt,
+    short,
     show_and_close,
     text_table,
     verdict,
@@ -165,17 +169,19 @@ def make_explorer() -> PicturedVBox:
 
 
 def check_touch_counter(fn: Callable[[Trial], object] | None, trials: Sequence[Trial]) -> bool:
-    """Exercise 1.1: ``fn(trial)`` must return the number of readings with touch = 1."""
+    """Exercise 1.1: ``fn(trial)`` must return the number of readings with touch = 1
+    (``course.touch_cycles`` is not the student's own work)."""
     if not callable(fn):
         return verdict(False, "", "define a function touch_counter(trial) that returns an int")
+    if not own_work(fn, (touch_cycles, summarise)):
+        return False
     for trial in trials:
-        try:
-            got = fn(trial)
-        except Exception as exc:  # a student's function may fail in any way: report, never raise
-            return verdict(False, "", f"your function raised {type(exc).__name__}: {exc}")
+        ok, got = call_safely(fn, trial)
+        if not ok:
+            return not_yet("1.1", f"for the {trial.object_name}: {got}")
         if got is None or isinstance(got, bool) or not np.isscalar(got) or got != touch_cycles(trial):
-            return verdict(
-                False, "", f"for the {trial.object_name} it returned {got!r}; count sensors[:, 3] == 1"
+            return not_yet(
+                "1.1", f"for the {trial.object_name}: got {short(got)}, wanted {touch_cycles(trial)}"
             )
     counts = ", ".join(f"{t.object_name} {touch_cycles(t)}" for t in trials)
     return verdict(True, f"touch readings: {counts}", "")
@@ -189,19 +195,17 @@ def check_disc_mask(mask: object, radius: float = 15.0) -> bool:
         return verdict(False, "", f"set `mask` to a {shape} boolean array holding a disc of radius 15 px")
     arr = np.asarray(mask)
     if arr.shape != (vision.IMAGE_HEIGHT, vision.IMAGE_WIDTH):
-        return verdict(False, "", f"the mask has shape {arr.shape}; it must be {shape} like the eye image")
+        return not_yet("1.2", f"the mask has shape {arr.shape}; it must be {shape} like the eye image")
     area = int(arr.astype(bool).sum())
     expected = np.pi * radius**2
     if abs(area - expected) > 0.1 * expected:
-        return verdict(
-            False, "", f"the mask has {area} pixels; a disc of radius {radius:g} has about {expected:.0f}"
+        return not_yet(
+            "1.2", f"the mask has {area} pixels; a disc of radius {radius:g} has about {expected:.0f}"
         )
     r = vision.roundness(arr.astype(bool))
-    return verdict(
-        r > 0.8,
-        f"roundness of your disc: {r:.3f} (a perfect circle would give 1)",
-        f"roundness {r:.3f} is too low for a disc",
-    )
+    if r <= 0.8:
+        return not_yet("1.2", f"roundness {r:.3f} is too low for a disc")
+    return verdict(True, f"roundness of your disc: {r:.3f} (a perfect circle would give 1)", "")
 
 
 def _test_masks() -> list[np.ndarray]:
@@ -219,7 +223,8 @@ def _test_masks() -> list[np.ndarray]:
 
 def check_roundness(fn: object) -> bool:
     """Exercise 1.3 (your task): ``fn(mask)`` must return the circularity 4 pi A / P^2 of a boolean
-    mask, as :func:`icubwords_lib.vision.roundness` measures it, within 1e-9."""
+    mask, as :func:`icubwords_lib.vision.roundness` measures it (which is refused as the answer),
+    within 1e-9."""
     masks = _test_masks()
     values = ", ".join(
         f"{name} {vision.roundness(m):.3f}" for name, m in zip(_MASK_NAMES, masks, strict=True)
@@ -228,11 +233,11 @@ def check_roundness(fn: object) -> bool:
         fn,
         [(m,) for m in masks],
         vision.roundness,
+        exercise="1.3",
         blank="define a function my_roundness(mask) returning a number",
-        recipe="A = number of True pixels; P = total length of the contours that "
-        "skimage.measure.find_contours gives for the mask padded by one empty pixel at level 0.5; "
-        "roundness = 4 pi A / P^2",
         right=f"roundness of the test shapes: {values}",
+        library=(vision.roundness,),
+        case_names=[f"the {name}, {int(m.sum())} pixels" for name, m in zip(_MASK_NAMES, masks, strict=True)],
     )
 
 
@@ -242,7 +247,8 @@ _MASK_NAMES = ("disc", "square", "bar", "corner block")
 def check_servo_step(fn: object) -> bool:
     """Exercise 1.4 (your task): ``fn(pan, tilt, point_px)`` must return the neck angles (rad) after one
     step of the proportional visual servo that brings ``point_px`` (column, row) towards the centre of
-    the default 128 x 96, 70-degree eye image, without clipping."""
+    the default 128 x 96, 70-degree eye image, without clipping (``vision.servo_step`` and
+    ``vision.angular_error`` are not the student's own work)."""
 
     def want(pan: float, tilt: float, point: tuple[float, float]) -> tuple[float, float]:
         return vision.servo_step(pan, tilt, *vision.angular_error(point))
@@ -258,10 +264,11 @@ def check_servo_step(fn: object) -> bool:
         fn,
         cases,
         want,
+        exercise="1.4",
         blank="define a function servo_step(pan, tilt, point_px) returning (pan, tilt)",
-        recipe="The angle of a pixel column c from the optical axis is arctan((63.5 - c) / f) "
-        "with f = vision.focal_px() (rows likewise with 47.5); add vision.FIXATION_GAIN times that "
-        "angle to the current pan (tilt); a point left of (above) the centre turns the eye left (up)",
+        library=(vision.servo_step, vision.angular_error),
+        case_names=[f"pan {p:g}, tilt {t:g}, point ({c:g}, {r:g})" for p, t, (c, r) in cases],
+        where=lambda idx: ("the pan", "the tilt")[idx[0]] if len(idx) == 1 else f"at {idx}",
         right=f"an object 43.5 px left of the centre: the pan goes from 0.100 to {pan:.3f} rad, "
         f"the tilt stays at {tilt:.3f} rad",
     )

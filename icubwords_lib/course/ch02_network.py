@@ -7,11 +7,29 @@ from collections.abc import Sequence
 import numpy as np
 from IPython import display as ipython_display
 
-from ..bptt import ClosedLoopSpec, forward_closed_loop, gradient_check
-from ..network import N_HIDDEN, N_INPUT, PARAM_SHAPES, init_params, step
+from ..bptt import (
+    ClosedLoopSpec,
+    forward_closed_loop,
+    gradient_check,
+    hidden_net_input_gradient,
+    loss_and_gradients,
+    recorded_part,
+)
+from ..network import N_HIDDEN, N_INPUT, PARAM_SHAPES, UNIT_NAMES, init_params, run_open_loop, step
 from ..results import Results
 from ..training import Replication, TrainingResult, TrainingSettings, train_replications
-from .display import call_safely, check_cases, claim, plt, text_table, verdict
+from .display import (
+    call_safely,
+    check_cases,
+    claim,
+    first_difference,
+    matches,
+    not_yet,
+    own_work,
+    plt,
+    text_table,
+    verdict,
+)
 
 #: Epochs of notebook 02's live training (seconds of training; a full run trains tens of thousands).
 LIVE_EPOCHS = 15_000
@@ -92,16 +110,15 @@ def check_parameter_count(answer: object) -> bool:
     truth = int(sum(np.prod(s) for s in PARAM_SHAPES.values()))
     if isinstance(answer, bool) or not isinstance(answer, int | np.integer):
         return verdict(False, "", "set `n_parameters` to a whole number")
-    return verdict(
-        int(answer) == truth,
-        f"{truth} = 10 x 8 + 10 x 10 + 10 + 8 x 10 + 8",
-        "count w_hx (10 x 8), w_hh (10 x 10), k_h (10), w_yh (8 x 10) and k_y (8)",
-    )
+    if int(answer) != truth:
+        return not_yet("2.1", f"{int(answer)} is not the number of weights and biases")
+    return verdict(True, f"{truth} = 10 x 8 + 10 x 10 + 10 + 8 x 10 + 8", "")
 
 
 def check_network_step(fn: object) -> bool:
     """Exercise 2.2 (your task): ``fn(params, x, h_prev)`` must return (y, h) of one network step
-    (Eqs. 1-2) for one controller, as :func:`icubwords_lib.network.step` does."""
+    (Eqs. 1-2) for one controller, as :func:`icubwords_lib.network.step` does (the student's own
+    code: ``network.step`` itself, or a function calling it, is refused)."""
     rng = np.random.default_rng(3)
     cases = []
     for _ in range(3):
@@ -112,9 +129,10 @@ def check_network_step(fn: object) -> bool:
         cases,
         step,
         atol=1e-12,
+        exercise="2.2",
         blank="define a function my_step(params, x, h_prev) returning (y, h)",
-        recipe="Return (y, h): u_h = w_hx x + w_hh h_prev - k_h, h = sigma(u_h), "
-        "u_y = w_yh h - k_y, y = sigma(u_y), with sigma(u) = 1 / (1 + exp(-u))",
+        library=(step, run_open_loop),
+        case_names=["random weights of size about 1, x and h_prev in [0, 1]"] * len(cases),
         right="your step gives the same y and h as network.step (to 1e-12)",
     )
 
@@ -133,9 +151,13 @@ def check_closed_loop_input(fn: object, training_set: np.ndarray) -> bool:
         cases,
         fed,
         atol=1e-12,
+        exercise="2.3",
         blank="define a function next_input(s_star_next, y) returning an array",
-        recipe="x(t+1) = 0.1 s*(t+1) + 0.9 y(t) for the five sensors; the word units get "
-        "0.9 y(t) only, because the word is given at the start alone (m* = 0 after t = 0)",
+        library=(forward_closed_loop, recorded_part),
+        case_names=[
+            f"t = {t}: s*(t+1) = training_set[:, {t + 1}], y = the outputs at t" for t in range(steps - 1)
+        ],
+        where=lambda idx: f"sequence {idx[0]}, unit {UNIT_NAMES[idx[1]]}" if len(idx) == 2 else f"at {idx}",
         right=f"the same inputs as forward_closed_loop at all {steps - 1} steps after t = 0: "
         "the network mostly hears its own prediction",
     )
@@ -143,24 +165,50 @@ def check_closed_loop_input(fn: object, training_set: np.ndarray) -> bool:
 
 def check_hidden_gradient(fn: object, training_set: np.ndarray) -> bool:
     """Exercise 2.5 (your task): ``fn(du_y, w_yh, dh_next, h_t)`` must return dL/du_h(t) (S, H); it is
-    put into the reference BPTT and the gradient check must then pass (relative error below 1e-6)."""
+    put into the reference BPTT and the gradient check must then pass (relative error below 1e-6).
+
+    ``bptt.hidden_net_input_gradient`` itself, or a function calling it, is refused. A failed
+    gradient check also names the first input where the term differs from the library's."""
     if not callable(fn):
         return verdict(False, "", "define a function hidden_gradient(du_y, w_yh, dh_next, h_t)")
+    if not own_work(fn, (hidden_net_input_gradient, loss_and_gradients, gradient_check)):
+        return False
     params = init_params(np.random.default_rng(1), scale=0.5)
     seq = np.asarray(training_set, dtype=float)[:2, :8]  # two short sequences keep the check fast
     try:
         error = gradient_check(params, seq, TrainingSettings().closed_loop(), hidden_term=fn)
     except Exception as exc:  # a student's function may fail in any way: report, never raise
-        return verdict(False, "", f"the BPTT with your function raised {type(exc).__name__}: {exc}")
+        return not_yet("2.5", f"the BPTT with your function raised {type(exc).__name__}: {exc}")
     if not np.isfinite(error):
         error = np.inf
-    return verdict(
-        error < 1e-6,
-        f"gradient check with your term: largest relative error {error:.1e} (below 1e-6)",
-        f"gradient check with your term: largest relative error {error:.1e}, not below 1e-6. "
-        "dL/dh(t) has two parts: from the outputs (du_y @ w_yh) and from the next step (dh_next); "
-        "then multiply by sigma'(u_h) = h (1 - h)",
+    if error < 1e-6:
+        return verdict(
+            True, f"gradient check with your term: largest relative error {error:.1e} (below 1e-6)", ""
+        )
+    return not_yet(
+        "2.5",
+        f"gradient check with your term: largest relative error {error:.1e}, not below 1e-6; "
+        + _hidden_term_difference(fn),
     )
+
+
+def _hidden_term_difference(fn: object) -> str:
+    """Where ``fn`` differs from the library's term on one random input (S = 2, H = 10), in words."""
+    rng = np.random.default_rng(2)
+    case = (
+        rng.normal(size=(2, 8)),
+        rng.normal(size=(8, 10)),
+        rng.normal(size=(2, 10)),
+        rng.uniform(size=(2, 10)),
+    )
+    ok, got = call_safely(fn, *case)
+    if not ok:
+        return f"on random inputs {got}"
+    want = hidden_net_input_gradient(*case)
+    if matches(got, want):
+        return "on random inputs (S = 2 sequences, H = 10) your term equals the library's"
+    names = "du_y (2, 8), w_yh (8, 10), dh_next (2, 10), h_t (2, 10)"
+    return f"on random inputs {names}, dL/du_h {first_difference(got, want)}"
 
 
 def check_output_delta(fn: object) -> bool:
@@ -171,16 +219,22 @@ def check_output_delta(fn: object) -> bool:
     y = np.array([0.9, 0.2, 1e-6, 0.5])
     ok, got = call_safely(fn, y_star, y)
     if not ok:
-        return verdict(False, "", str(got))
+        return not_yet("2.4", f"for y* = {list(y_star)} and y = {list(y)}: {got}")
     want = (y_star - y) * y * (1 - y)
     try:
         good = np.allclose(np.asarray(got, dtype=float), want, rtol=1e-9, atol=1e-15)
     except (TypeError, ValueError):
         good = False
+    if not good:
+
+        def where(idx: tuple[int, ...]) -> str:
+            return f"for y* = {y_star[idx[0]]:g} and y = {y[idx[0]]:g}" if len(idx) == 1 else f"at {idx}"
+
+        return not_yet("2.4", first_difference(got, want, 1e-15, where))
     return verdict(
-        good,
+        True,
         f"delta for y* = 1 and a saturated y = 1e-6: {want[2]:.1e}, almost 0 although the output is wrong",
-        "delta = (y* - y) y (1 - y), elementwise",
+        "",
     )
 
 

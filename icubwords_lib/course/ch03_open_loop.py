@@ -13,11 +13,13 @@ from ..analysis import spearman
 from ..experiments import (
     CONDITIONS,
     BatterySettings,
+    NetworkPolicy,
     OpenLoopTrial,
     open_loop_trial,
     trial_conditions,
     word_success,
 )
+from ..network import UNIT_NAMES, run_open_loop
 from ..objects import OBJECT_NAMES, ObjectSpec, get_object
 from ..plots_experiments import plot_word_outputs
 from ..results import Results
@@ -25,10 +27,13 @@ from ..world import DEFAULT_SETTINGS, World, WorldSettings
 from .display import (
     PicturedInteractive,
     call_safely,
-    describe_difference,
     figure_png,
+    first_difference,
     matches,
+    not_yet,
+    own_work,
     plt,
+    short,
     show_and_close,
     text_table,
     verdict,
@@ -198,9 +203,12 @@ def make_open_loop_widget(controllers: Sequence[dict]) -> PicturedInteractive:
 
 
 def check_success_fn(fn: object) -> bool:
-    """Exercise 3.1: ``fn(final_words, correct_word)`` must apply the paper's success test."""
+    """Exercise 3.1: ``fn(final_words, correct_word)`` must apply the paper's success test
+    (``experiments.word_success`` and ``OpenLoopTrial.success`` are not the student's own work)."""
     if not callable(fn):
         return verdict(False, "", "define a function is_success(final_words, correct_word) returning a bool")
+    if not own_work(fn, (word_success, OpenLoopTrial.success)):
+        return False
     cases = [
         ((0.95, 0.05, 0.0), 0),
         ((0.95, 0.05, 0.0), 1),
@@ -212,15 +220,14 @@ def check_success_fn(fn: object) -> bool:
     ]
     for words, correct in cases:
         ok, got = call_safely(fn, np.array(words), correct)
+        what = f"for outputs {words} and correct_word {correct} (word {correct + 1})"
         if not ok:
-            return verdict(False, "", str(got))
-        if not isinstance(got, bool | np.bool_) or bool(got) != word_success(words, correct):
-            return verdict(
-                False,
-                "",
-                f"for outputs {words} and word {correct + 1} it returned {got!r}; "
-                "every output must be within 0.1 of the one-hot word",
-            )
+            return not_yet("3.1", f"{what}: {got}")
+        want = word_success(words, correct)
+        if not isinstance(got, bool | np.bool_):
+            return not_yet("3.1", f"{what}: got {short(got)}, wanted {want} (a bool)")
+        if bool(got) != want:
+            return not_yet("3.1", f"{what}: got {bool(got)}, wanted {want}")
     return verdict(True, "a label alone is not enough: all three outputs must be within 0.1", "")
 
 
@@ -237,36 +244,42 @@ def check_lowest_condition(answer: object, results: Results) -> bool:
     if not isinstance(answer, str) or answer.strip().lower() not in CONDITIONS:
         return verdict(False, "", f"set `lowest` to one of {', '.join(map(repr, CONDITIONS))}")
     mean = 100 * results.generalization.mean(truth[0])
-    return verdict(
-        answer.strip().lower() in truth,
-        f"{' and '.join(truth)}: {mean:.1f} % on average",
-        "average results.generalization.rates[condition] over the controllers, for each condition",
-    )
+    if answer.strip().lower() not in truth:
+        return not_yet("3.2", f"{answer.strip()!r} is not the condition with the lowest mean success")
+    return verdict(True, f"{' and '.join(truth)}: {mean:.1f} % on average", "")
+
+
+#: What answers exercise 3.3 in the library: an answer that uses it is not the student's own work.
+DRIVE_LIBRARY: tuple[object, ...] = (open_loop_trial, NetworkPolicy, run_open_loop, open_loop_run)
 
 
 def check_drive(fn: object, params: dict[str, np.ndarray], world: WorldSettings = DEFAULT_SETTINGS) -> bool:
     """Exercise 3.3 (your task): ``fn(params, world, word)`` must run the open-loop control loop on a
     reset :class:`~icubwords_lib.world.World` for 30 cycles and return the network's outputs (30, 8),
-    equal (to 1e-9) to those of :func:`icubwords_lib.experiments.open_loop_trial` with the word given."""
+    equal (to 1e-9) to those of :func:`icubwords_lib.experiments.open_loop_trial` with the word given.
+
+    ``network.step`` may be used; :data:`DRIVE_LIBRARY` (the library's own loop) may not."""
     if not callable(fn):
         return verdict(False, "", "define a function drive(params, world, word) returning a (30, 8) array")
+    if not own_work(fn, DRIVE_LIBRARY):
+        return False
     for name in ("sphere", "box"):
         spec = get_object(name)
         want = open_loop_trial(params, spec, word=spec.word, settings=world)
         with World(spec, settings=world) as w:
             ok, got = call_safely(fn, params, w, spec.word)
         if not ok:
-            return verdict(False, "", str(got))
+            return not_yet("3.3", f"for the {name} (word {spec.word}): {got}")
         if not matches(got, want.outputs):
-            return verdict(
-                False,
-                "",
-                f"for the {name}: {describe_difference(got, want.outputs)}. Each cycle k: x = the five "
-                "sensors of the reading, then the word (k = 0: 0.1 on the given word, 0 elsewhere; "
-                "later: the network's own word outputs y[5:8] of the cycle before); (y, h) = "
-                "network.step(params, x, h) with h carried from cycle to cycle (network.initial_hidden() "
-                "at the start); then, "
-                "except after the last cycle, reading = world.step(y[0])",
+
+            def where(idx: tuple[int, ...]) -> str:
+                if len(idx) != 2:
+                    return f"at {idx}"
+                return f"first at cycle {idx[0]}, output {UNIT_NAMES[idx[1]]}"
+
+            return not_yet(
+                "3.3",
+                f"for the {name} (word {spec.word}): {first_difference(got, want.outputs, 1e-9, where)}",
             )
     shoulder = want.trial.sensors[-1, 0]
     return verdict(

@@ -21,7 +21,10 @@ from .display import (
     PicturedInteractive,
     call_safely,
     figure_png,
+    not_yet,
+    own_work,
     plt,
+    short,
     show_and_close,
     text_table,
     verdict,
@@ -280,28 +283,40 @@ def check_probe_label(answer: object, results: Results, probe: str = "fixed-box"
     if isinstance(answer, bool) or not isinstance(answer, int | np.integer) or answer not in (1, 2, 3):
         return verdict(False, "", "set `fixed_box_label` to 1, 2 or 3")
 
+    if int(answer) != truth:
+        return not_yet(
+            "4.1",
+            f"controller {results.meaning.analysis_controller} does not give the {probe} label {answer}",
+        )
     return verdict(
-        int(answer) == truth,
+        True,
         f"the {probe} gets {label_name(truth)} from controller {results.meaning.analysis_controller}",
-        f"read results.meaning.probes[{probe!r}] or the title of its panel in Figure 8",
+        "",
     )
 
 
 def check_label_track(fn: object, runs: dict) -> bool:
-    """Exercise 4.2: ``fn(run)`` must return the label (1-3) at every cycle, as a list of ints."""
+    """Exercise 4.2: ``fn(run)`` must return the label (1-3) at every cycle, as a list of ints
+    (``OpenLoopTrial.label_track`` is not the student's own work)."""
     if not callable(fn):
         return verdict(False, "", "define a function labels_over_time(run) returning a list of ints")
+    if not own_work(fn, (vars(OpenLoopTrial)["label_track"], label_tracks_text)):
+        return False
     for name, run in runs.items():
         ok, got = call_safely(fn, run)
         if not ok:
-            return verdict(False, "", str(got))
+            return not_yet("4.2", f"for the {name}: {got}")
+        want = run.label_track
         try:
-            good = [int(v) for v in got] == run.label_track
+            mine = [int(v) for v in got]
         except (TypeError, ValueError):
-            good = False
-        if not good:
-            return verdict(
-                False, "", f"for the {name} it returned {got!r}; use argmax of run.word_outputs + 1"
+            return not_yet("4.2", f"for the {name}: got {short(got)}, wanted a list of {len(want)} ints")
+        if mine != want:
+            if len(mine) != len(want):
+                return not_yet("4.2", f"for the {name}: got {len(mine)} labels, wanted {len(want)}")
+            k = next(i for i, (a, b) in enumerate(zip(mine, want, strict=True)) if a != b)
+            return not_yet(
+                "4.2", f"for the {name}, first at cycle {k}: got label {mine[k]}, wanted {want[k]}"
             )
     first = next(iter(runs))
     return verdict(True, f"{first}: {''.join(map(str, runs[first].label_track))}", "")

@@ -17,7 +17,7 @@ from ..training import (
 )
 from .ch00_question import summarise
 from .ch03_open_loop import open_loop_run
-from .display import call_safely, claim, plt, text_table, verdict
+from .display import call_safely, claim, first_difference, not_yet, own_work, plt, text_table, verdict
 
 #: Epoch cap of notebook 05's retrained variants (two replications each: seconds, not a result).
 VARIANT_EPOCHS = 8_000
@@ -118,52 +118,59 @@ def try_object(params: dict[str, np.ndarray], spec: ObjectSpec, word_on: bool = 
     )
 
 
+def _column_where(idx: tuple[int, ...]) -> str:
+    """An element of a (6, 30, 8) training set in words: sequence, cycle and unit."""
+    if len(idx) != 3:
+        return f"at {idx}"
+    return f"first at sequence {idx[0]}, cycle {idx[1]}, unit {UNIT_NAMES[idx[2]]}"
+
+
 def check_zero_unit(fn: object, training_set: np.ndarray) -> bool:
-    """Exercise 5.1: ``fn(training_set, "touch")``: a copy with the touch unit 0, the rest unchanged."""
+    """Exercise 5.1: ``fn(training_set, "touch")``: a copy with the touch unit 0, the rest unchanged
+    (``course.zero_unit`` is not the student's own work)."""
     if not callable(fn):
         return verdict(False, "", "define a function without_unit(training_set, unit) returning a new array")
+    if not own_work(fn, (zero_unit,)):
+        return False
     original = np.array(training_set, copy=True)
     ok, got = call_safely(fn, training_set, "touch")
     if not ok:
-        return verdict(False, "", str(got))
+        return not_yet("5.1", f"for unit 'touch': {got}")
     if not np.array_equal(training_set, original):
         training_set[...] = original
-        return verdict(
-            False, "", "your function changed the training set itself; work on a copy (np.array(...))"
-        )
+        return not_yet("5.1", "your function changed the training set itself; work on a copy")
+    want = zero_unit(training_set, "touch")
     try:
-        good = np.array_equal(np.asarray(got, dtype=float), zero_unit(training_set, "touch"))
+        good = np.array_equal(np.asarray(got, dtype=float), want)
     except (TypeError, ValueError):
         good = False
-    return verdict(
-        good,
-        "column 3 (touch) is 0 everywhere, the other seven columns are untouched",
-        "set column UNIT_NAMES.index(unit) of the last axis to 0, nothing else",
-    )
+    if not good:
+        return not_yet("5.1", f"for unit 'touch': {first_difference(got, want, 0.0, _column_where)}")
+    return verdict(True, "column 3 (touch) is 0 everywhere, the other seven columns are untouched", "")
 
 
 def check_relabel(fn: object, training_set: np.ndarray) -> bool:
-    """Exercise 5.2: ``fn(training_set, words)``: object i (and its copy i + 3) gets one-hot word words[i]."""
+    """Exercise 5.2: ``fn(training_set, words)``: object i (and its copy i + 3) gets one-hot word words[i]
+    (``course.relabel`` is not the student's own work)."""
     if not callable(fn):
         return verdict(False, "", "define a function with_words(training_set, words) returning a new array")
+    if not own_work(fn, (relabel,)):
+        return False
     original = np.array(training_set, copy=True)
     for words in ((0, 0, 2), (2, 1, 0)):
         ok, got = call_safely(fn, training_set, words)
         if not ok:
-            return verdict(False, "", str(got))
+            return not_yet("5.2", f"with words {words}: {got}")
         if not np.array_equal(training_set, original):
             training_set[...] = original
-            return verdict(False, "", "your function changed the training set itself; work on a copy")
+            return not_yet("5.2", "your function changed the training set itself; work on a copy")
+        want = relabel(training_set, words)
         try:
-            good = np.array_equal(np.asarray(got, dtype=float), relabel(training_set, words))
+            good = np.array_equal(np.asarray(got, dtype=float), want)
         except (TypeError, ValueError):
             good = False
         if not good:
-            return verdict(
-                False,
-                "",
-                f"with words {words}: sequence i and i + 3 must hold one-hot word words[i] in columns 5-7",
-            )
+            return not_yet("5.2", f"with words {words}: {first_difference(got, want, 0.0, _column_where)}")
     return verdict(True, "the sensors are unchanged; only the word columns 5-7 are rewritten", "")
 
 

@@ -21,11 +21,16 @@ import numpy as np  # noqa: E402
 from IPython import display as ipython_display  # noqa: E402
 
 from ..tables import text_table  # noqa: E402
+from .own_work import refusal  # noqa: E402
 
 __all__ = [
     "FRAME_SIZE",
     "call_safely",
-    "describe_difference",
+    "first_difference",
+    "hint_pointer",
+    "not_yet",
+    "own_work",
+    "short",
     "PictureFallback",
     "PicturedInteractive",
     "PicturedVBox",
@@ -80,50 +85,113 @@ def matches(got: object, want: object, atol: float = 1e-9) -> bool:
     return g.shape == w.shape and bool(np.allclose(g, w, rtol=0.0, atol=atol))
 
 
+def hint_pointer(exercise_id: str) -> str:
+    """The end of a "not yet" line: where the next hint is, ``for a hint: course.show_hint("2.2")``."""
+    return f'for a hint: course.show_hint("{exercise_id}")'
+
+
+def not_yet(exercise_id: str, problem: str) -> bool:
+    """Print ``not yet: {problem}; for a hint: course.show_hint(...)`` and return False.
+
+    The first wrong answer says what differs, never the formula: the formula is a hint the
+    student asks for (:func:`icubwords_lib.course.exercises.show_hint`).
+    """
+    return verdict(False, "", f"{problem}; {hint_pointer(exercise_id)}")
+
+
+def own_work(fn: object, library: Sequence[object]) -> bool:
+    """True when ``fn`` may be checked; else print the one-line refusal (the answer is, or calls, one
+    of the ``library`` objects: :func:`~.own_work.refusal`) and return False. Never raises."""
+    reason = refusal(fn, library)
+    if reason is None:
+        return True
+    verdict(False, "", reason)
+    return False
+
+
 def check_cases(
     fn: object,
     cases: Sequence[tuple],
     want: Callable[..., object] | Sequence[object],
     *,
+    exercise: str,
     blank: str,
-    recipe: str,
     right: str,
+    library: Sequence[object] = (),
+    case_names: Sequence[str] | None = None,
+    where: Callable[[tuple[int, ...]], str] | None = None,
     atol: float = 1e-9,
 ) -> bool:
     """The verdict on a student's function: ``fn(*case)`` must equal ``want(*case)`` (or ``want[i]``
     when ``want`` is a sequence of expected results) within ``atol`` for every case.
 
-    Prints ``not yet: {blank}`` when ``fn`` is not a function, ``not yet: {which case failed and
-    how}. {recipe}`` when a case fails (or raises), else ``right: {right}``; returns True or False
-    and never raises.
+    Prints ``not yet: {blank}`` when ``fn`` is not a function; the refusal of :func:`own_work`
+    when it is (or calls) one of the ``library`` objects; ``not yet: case i of n ({case name}):
+    {where it differs, what it got and what was wanted}; for a hint: ...`` when a case fails (or
+    raises); else ``right: {right}``. ``where`` names an element of the result from its index.
+    Returns True or False and never raises.
     """
     if not callable(fn):
         return verdict(False, "", blank)
+    if not own_work(fn, library):
+        return False
     for i, case in enumerate(cases):
+        name = f"case {i + 1} of {len(cases)}" + (f" ({case_names[i]})" if case_names else "")
         ok, got = call_safely(fn, *case)
         if not ok:
-            return verdict(False, "", f"{got}. {recipe}")
+            return not_yet(exercise, f"{name}: {got}")
         expected = want(*case) if callable(want) else want[i]
         if not matches(got, expected, atol):
-            problem = f"case {i + 1} of {len(cases)}: {describe_difference(got, expected)}"
-            return verdict(False, "", f"{problem}. {recipe}")
+            return not_yet(exercise, f"{name}: {first_difference(got, expected, atol, where)}")
     return verdict(True, right, "")
 
 
-def describe_difference(got: object, want: object) -> str:
-    """How a student's result differs from the expected one, in a few words (never raises)."""
-    if isinstance(want, tuple):
-        if not isinstance(got, tuple | list) or len(got) != len(want):
-            return f"expected a tuple of {len(want)} results, got {type(got).__name__}"
-        k = next(i for i, (g, w) in enumerate(zip(got, want, strict=True)) if not matches(g, w))
-        return f"result {k + 1} of the {len(want)}: {describe_difference(got[k], want[k])}"
+def short(value: object) -> str:
+    """A result in a few characters: a number to 4 significant digits, an array's first values."""
+    if value is None or isinstance(value, bool | str):
+        return repr(value)
     try:
-        g, w = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+        arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        return f"it returned {type(got).__name__}, not numbers"
-    if g.shape != w.shape:
-        return f"the result has shape {g.shape}, expected {w.shape}"
-    return f"the result is off by up to {float(np.max(np.abs(g - w))):.3g}"
+        return f"a {type(value).__name__}"
+    if arr.ndim == 0:
+        return f"{float(arr):.4g}"
+    flat = ", ".join(f"{v:.4g}" for v in arr.ravel()[:4])
+    more = ", ..." if arr.size > 4 else ""
+    return f"[{flat}{more}]" if arr.ndim == 1 else f"an array of shape {arr.shape} [{flat}{more}]"
+
+
+def first_difference(
+    got: object,
+    want: object,
+    atol: float = 1e-9,
+    where: Callable[[tuple[int, ...]], str] | None = None,
+) -> str:
+    """Where a student's result first differs from the expected one, with both values (never raises).
+
+    E.g. ``result 1 of the 2, at [3]: got 0.5213, wanted 0.6101 (off by up to 0.09)``.
+    """
+    try:
+        if isinstance(want, tuple):
+            if not isinstance(got, tuple | list) or len(got) != len(want):
+                return f"expected a tuple of {len(want)} results, got {short(got)}"
+            k = next(i for i, (g, w) in enumerate(zip(got, want, strict=True)) if not matches(g, w, atol))
+            return f"result {k + 1} of the {len(want)}, " + first_difference(got[k], want[k], atol, where)
+        try:
+            g, w = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+        except (TypeError, ValueError):
+            return f"it returned {short(got)}, not numbers"
+        if g.shape != w.shape:
+            return f"it returned shape {g.shape}, wanted shape {w.shape}"
+        if g.ndim == 0:
+            return f"got {short(g)}, wanted {short(w)}"
+        bad = ~np.isclose(g, w, rtol=0.0, atol=atol)
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        place = where(idx) if where else f"at [{', '.join(map(str, idx))}]"
+        off = float(np.nanmax(np.abs(g - w))) if np.isfinite(g).all() else float("nan")
+        return f"{place}: got {g[idx]:.4g}, wanted {w[idx]:.4g} (off by up to {off:.3g} over all)"
+    except Exception:  # a student's result may be anything: describe it plainly, never raise
+        return f"it returned {short(got)}"
 
 
 def figure_png(fig: plt.Figure) -> bytes:

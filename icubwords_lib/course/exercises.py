@@ -58,6 +58,9 @@ class Exercise:
     use: str
     #: True for a "your task" exercise: the student writes a real piece of the model
     task: bool = False
+    #: the hints, in stages (:func:`show_hint`): first an idea, last the formula; a wrong answer's
+    #: check says only which case differs and points here
+    hints: tuple[str, ...] = ()
 
     @property
     def chapter(self) -> int:
@@ -74,6 +77,10 @@ EXERCISES: tuple[Exercise, ...] = (
         check_farthest,
         solutions.ex0_1_farthest,
         "farthest = solutions.ex0_1_farthest(trials)",
+        hints=(
+            "Compare how far each object ends from where it started.",
+            "trial.displacement[-1] is that distance (m) at the last reading of each trial.",
+        ),
     ),
     Exercise(
         "0.2",
@@ -84,6 +91,12 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex0_2_first_contact,
         "first_contact = solutions.ex0_2_first_contact",
         task=True,
+        hints=(
+            "The touch sensor is column 3 of trial.sensors (1 while the hand touches the object); "
+            "the time of each reading is in trial.t.",
+            "k = the first index where trial.sensors[:, 3] > 0.5; return float(trial.t[k]), or "
+            "None when there is no such k (np.flatnonzero gives the indices).",
+        ),
     ),
     Exercise(
         "1.1",
@@ -94,6 +107,10 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex1_1_touch_counter,
         "touch_counter = solutions.ex1_1_touch_counter",
         task=True,
+        hints=(
+            "The touch sensor is column 3 of trial.sensors.",
+            "Count the readings with trial.sensors[:, 3] > 0.5 and return the count as an int.",
+        ),
     ),
     Exercise(
         "1.2",
@@ -103,6 +120,11 @@ EXERCISES: tuple[Exercise, ...] = (
         check_disc_mask,
         solutions.ex1_2_disc_mask,
         "mask = solutions.ex1_2_disc_mask()",
+        hints=(
+            "A pixel (row, col) belongs to the disc when its distance from the image centre is at "
+            "most the radius.",
+            "rows, cols = np.mgrid[0:96, 0:128]; mask = (rows - 47.5) ** 2 + (cols - 63.5) ** 2 <= 15 ** 2.",
+        ),
     ),
     Exercise(
         "1.3",
@@ -113,6 +135,13 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex1_3_roundness,
         "my_roundness = solutions.ex1_3_roundness",
         task=True,
+        hints=(
+            "Roundness (circularity) is 4 pi A / P^2: A the area and P the perimeter of the "
+            "silhouette, in pixels.",
+            "A = number of True pixels; P = total length of the contours that "
+            "skimage.measure.find_contours gives for the mask padded by one empty pixel "
+            "(np.pad(mask, 1)), at level 0.5; roundness = 4 pi A / P^2.",
+        ),
     ),
     Exercise(
         "1.4",
@@ -123,6 +152,14 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex1_4_servo_step,
         "servo_step = solutions.ex1_4_servo_step",
         task=True,
+        hints=(
+            "Each neck angle turns by the gain times the angle between the optical axis and the "
+            "point; a point left of (above) the centre turns the eye left (up), to a larger pan "
+            "(tilt).",
+            "The angle of pixel column c from the optical axis is arctan((63.5 - c) / f), with f ="
+            " vision.focal_px() (rows likewise with 47.5); return (pan + vision.FIXATION_GAIN * "
+            "that angle, tilt + vision.FIXATION_GAIN * the row's angle).",
+        ),
     ),
     Exercise(
         "2.1",
@@ -132,6 +169,10 @@ EXERCISES: tuple[Exercise, ...] = (
         check_parameter_count,
         solutions.ex2_1_parameter_count,
         "n_parameters = solutions.ex2_1_parameter_count()",
+        hints=(
+            "Count the entries of every array of one controller (the parameter table above lists them).",
+            "w_hx (10 x 8), w_hh (10 x 10), k_h (10), w_yh (8 x 10) and k_y (8).",
+        ),
     ),
     Exercise(
         "2.2",
@@ -142,6 +183,13 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex2_2_network_step,
         "my_step = solutions.ex2_2_network_step",
         task=True,
+        hints=(
+            "Eqs. 1-2: the hidden units from the input and the previous hidden state, then the "
+            "outputs from the new hidden units; the biases k are subtracted, and sigma is the "
+            "logistic.",
+            "Return (y, h): u_h = w_hx x + w_hh h_prev - k_h, h = sigma(u_h), u_y = w_yh h - k_y, "
+            "y = sigma(u_y), with sigma(u) = 1 / (1 + exp(-u)).",
+        ),
     ),
     Exercise(
         "2.3",
@@ -152,6 +200,12 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex2_3_closed_loop_input,
         "next_input = solutions.ex2_3_closed_loop_input",
         task=True,
+        hints=(
+            "In training the network mostly hears its own prediction and only a little of the "
+            "recording; the word is given at t = 0 only.",
+            "x(t+1) = 0.1 s*(t+1) + 0.9 y(t) for the five sensors; the word units get 0.9 y(t) "
+            "only (m* = 0 after t = 0).",
+        ),
     ),
     Exercise(
         "2.4",
@@ -162,6 +216,10 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex2_4_output_delta,
         "output_delta = solutions.ex2_4_output_delta",
         task=True,
+        hints=(
+            "The delta of a logistic output unit is its error times the slope of the logistic at its output.",
+            "delta = (y* - y) y (1 - y), elementwise.",
+        ),
     ),
     Exercise(
         "2.5",
@@ -172,6 +230,11 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex2_5_hidden_gradient,
         "hidden_gradient = solutions.ex2_5_hidden_gradient",
         task=True,
+        hints=(
+            "The error reaching h(t) comes from two places: the outputs at t (through w_yh) and "
+            "the hidden units at t + 1 (dh_next); then it goes back through the logistic of Eq. 2.",
+            "(du_y @ w_yh + dh_next) * h_t * (1 - h_t).",
+        ),
     ),
     Exercise(
         "3.1",
@@ -182,6 +245,11 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex3_1_is_success,
         "is_success = solutions.ex3_1_is_success",
         task=True,
+        hints=(
+            "The paper's test looks at all three word outputs at the last cycle, not only the largest one.",
+            "Success when every |final_words[i] - d[i]| <= 0.1, where d is the one-hot word: "
+            "d[correct_word] = 1, the others 0.",
+        ),
     ),
     Exercise(
         "3.2",
@@ -191,6 +259,11 @@ EXERCISES: tuple[Exercise, ...] = (
         check_lowest_condition,
         solutions.ex3_2_lowest_condition,
         "lowest = solutions.ex3_2_lowest_condition(results)",
+        hints=(
+            "Compare the mean success of the four conditions over the controllers.",
+            "np.mean(results.generalization.rates[c]) for each condition c in "
+            "('ling', 'noling', 'position', 'size').",
+        ),
     ),
     Exercise(
         "3.3",
@@ -201,6 +274,15 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex3_3_drive,
         "drive = solutions.ex3_3_drive",
         task=True,
+        hints=(
+            "Each cycle: build the input from the reading and the word, step the network (keeping "
+            "its hidden state), and send the shoulder output to the arm.",
+            "Each cycle k: x = the five sensors of the reading, then the word (k = 0: 0.1 on the "
+            "given word, 0 elsewhere; later: the network's own word outputs y[5:8] of the cycle "
+            "before); (y, h) = network.step(params, x, h) with h carried from cycle to cycle "
+            "(network.initial_hidden() at the start); then, except after the last cycle, reading ="
+            " world.step(y[0]). Return the 30 outputs y.",
+        ),
     ),
     Exercise(
         "4.1",
@@ -210,6 +292,10 @@ EXERCISES: tuple[Exercise, ...] = (
         check_probe_label,
         solutions.ex4_1_probe_label,
         'fixed_box_label = solutions.ex4_1_probe_label(results, "fixed-box")',
+        hints=(
+            "Figure 8 shows each probe with the label the analysis controller gives it.",
+            "results.meaning.probes['fixed-box'].label holds it.",
+        ),
     ),
     Exercise(
         "4.2",
@@ -220,6 +306,11 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex4_2_labels_over_time,
         "labels_over_time = solutions.ex4_2_labels_over_time",
         task=True,
+        hints=(
+            "The label at a cycle is the word unit with the largest output, numbered 1 to 3.",
+            "np.argmax(run.word_outputs, axis=1) + 1 (run.word_outputs is run.outputs[:, 5:8]), as"
+            " a list of ints.",
+        ),
     ),
     Exercise(
         "5.1",
@@ -230,6 +321,11 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex5_1_without_unit,
         "without_unit = solutions.ex5_1_without_unit",
         task=True,
+        hints=(
+            "Work on a copy: only the unit's column changes, in every sequence and cycle.",
+            "out = np.array(training_set); out[..., UNIT_NAMES.index(unit)] = 0.0; return out "
+            "(from icubwords_lib.network import UNIT_NAMES).",
+        ),
     ),
     Exercise(
         "5.2",
@@ -240,6 +336,12 @@ EXERCISES: tuple[Exercise, ...] = (
         solutions.ex5_2_with_words,
         "with_words = solutions.ex5_2_with_words",
         task=True,
+        hints=(
+            "Work on a copy: only the word columns 5-7 change; sequence i + 3 is the no-roundness "
+            "copy of sequence i.",
+            "out = np.array(training_set); for i in range(6): out[i, :, 5:8] = 0 and out[i, :, 5 +"
+            " words[i % 3]] = 1.",
+        ),
     ),
 )
 
@@ -266,6 +368,35 @@ def check(exercise_id: str, answer: object, *context: object) -> None:
     grader uses that).
     """
     exercise(exercise_id).check(answer, *context)
+
+
+def hint_text(exercise_id: str, level: int = 1) -> str:
+    """Hint ``level`` (1 = the first) of an exercise, with where the next one is.
+
+    The hints come in stages: first an idea, last the formula; after the last comes the worked
+    solution (:func:`show_solution`). A level past the last gives the last hint. InputError for an
+    unknown exercise or a level that is not a whole number from 1.
+    """
+    ex = exercise(exercise_id)
+    if isinstance(level, bool) or not isinstance(level, int) or level < 1:
+        raise InputError(f"hint level {level!r} is not allowed; give 1, 2, ... (1 is the first hint)")
+    if not ex.hints:
+        return f"Exercise {ex.id} has no hints; the worked solution: course.show_solution({ex.id!r})"
+    n = len(ex.hints)
+    k = min(level, n)
+    head = f"Hint {k} of {n} for Exercise {ex.id} ({ex.title}): {ex.hints[k - 1]}"
+    if k < n:
+        return f'{head}\nStill stuck? The next hint: course.show_hint("{ex.id}", {k + 1})'
+    return f'{head}\nStill stuck? The worked solution: course.show_solution("{ex.id}")'
+
+
+def show_hint(exercise_id: str, level: int = 1) -> None:
+    """Print hint ``level`` of an exercise (e.g. ``course.show_hint("2.2")``, then ``("2.2", 2)``).
+
+    A wrong answer's check says which case differs and points here; the formula is the last hint,
+    shown only when asked for. Nothing of the notebook is set or changed.
+    """
+    print(hint_text(exercise_id, level))
 
 
 def solution_text(exercise_id: str) -> str:
