@@ -59,6 +59,8 @@ from .world import WorldSettings
 __all__ = [
     "STAGES",
     "ReproduceSettings",
+    "StageState",
+    "stage_states",
     "Stages",
     "meaning_stage",
     "reproduce",
@@ -451,6 +453,57 @@ STAGES: tuple[Stage, ...] = (
         do_meaning,
     ),
 )
+
+
+@dataclass(frozen=True)
+class StageState:
+    """Whether one stage of a folder is finished for some settings (:func:`stage_states`)."""
+
+    name: str
+    #: None when the stage is up to date (it would be reused), else why it would run
+    problem: str | None
+    #: how long the stage took when it last ran in this folder (its marker, if of the same kind,
+    #: quick or full), or None
+    seconds: float | None
+
+
+def stage_states(out: str | Path, settings: ReproduceSettings) -> list[StageState]:
+    """What :func:`reproduce` would reuse and what it would run in ``out`` for ``settings``, in stage
+    order, without running or writing anything.
+
+    A stage is up to date when its marker holds the key of these settings and its outputs are
+    whole (as :class:`Stages` decides); a stage after one that is not is "redone after" it, since its
+    key depends on the earlier stage's outputs.
+    """
+    out = Path(out)
+    run = Run(out, settings, 1, False)
+    states: list[StageState] = []
+    first_stale: str | None = None
+    for stage in STAGES:
+        marker = _read_marker(out / f".stage-{stage.name}.json")
+        same_kind = marker is not None and bool(marker.get("quick", False)) == settings.quick
+        seconds = float(marker["seconds"]) if marker is not None and same_kind else None
+        if first_stale is not None:
+            states.append(StageState(stage.name, f"redone after {first_stale}", seconds))
+            continue
+        problem: str | None
+        if marker is None:
+            exists = (out / f".stage-{stage.name}.json").exists()
+            problem = "its stage marker is damaged" if exists else "it has not run here"
+        else:
+            try:
+                key = _key(stage.key(run))
+            except (InputError, OSError) as exc:
+                key, problem = None, f"an earlier output cannot be read ({exc})"
+            if key is not None:
+                if marker.get("key") != key:
+                    problem = "it was made with other settings or by another version of the library"
+                else:
+                    problem = next((d for d in (damage(out / o) for o in stage.outputs) if d), None)
+        if problem is not None:
+            first_stale = stage.name
+        states.append(StageState(stage.name, problem, seconds))
+    return states
 
 
 def build_results(run: Run, timings: dict[str, float]) -> Results:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 from factories import make_results
 
+from conftest import TINY
 from icubwords_lib import course, pipeline, solutions
 from icubwords_lib.bptt import ClosedLoopSpec, forward_closed_loop
 from icubwords_lib.errors import InputError
@@ -19,7 +21,6 @@ from icubwords_lib.network import init_params, unstack_params
 from icubwords_lib.objects import get_object
 from icubwords_lib.readings import PaperReading
 from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
-from icubwords_lib.training_files import save_controllers
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
 
 
@@ -76,32 +77,142 @@ def test_results_dir_default_and_env(monkeypatch, tmp_path):
     assert course.results_dir() == tmp_path
 
 
-@pytest.mark.parametrize(("env", "quick"), [("", False), ("1", True), ("0", False)])
-def test_load_results_reuses_pipeline(monkeypatch, tmp_path, small_training, env, quick):
-    monkeypatch.setenv(course.RESULTS_ENV, str(tmp_path))
-    monkeypatch.setenv(course.QUICK_ENV, env)
-    calls = []
+def _snapshot(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file under ``folder`` with its size and modification time (to see that nothing was written)."""
+    return {str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns) for p in folder.rglob("*")}
 
-    def fake_reproduce(out, settings, workers, show_progress, log):
-        calls.append((out, settings, workers, show_progress))
-        log("silent")
-        save_controllers(out / "controllers.npz", small_training)
-        fake = make_results(quick=settings.quick)
-        (out / "results.json").write_text(json.dumps(fake.to_json()))
-        return fake
 
-    monkeypatch.setattr(pipeline, "reproduce", fake_reproduce)
-    r = course.load_results()
-    (out, settings, workers, show_progress) = calls[0]
-    assert out == tmp_path and workers is None and show_progress is False
-    assert settings == (
-        pipeline.ReproduceSettings.quick_settings() if quick else pipeline.ReproduceSettings()
+@pytest.fixture
+def no_run(monkeypatch):
+    """Any stage run fails the test: load_results must not start one."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("load_results started a run")
+
+    monkeypatch.setattr(pipeline, "reproduce", refuse)
+
+
+@pytest.fixture
+def folder(tiny_run, tmp_path, monkeypatch):
+    """A copy of the tiny run as the results folder (and a committed figures/ that is not there)."""
+    from icubwords_lib.course import runs
+
+    out = tmp_path / "results"
+    shutil.copytree(tiny_run[0], out)
+    monkeypatch.setenv(course.RESULTS_ENV, str(out))
+    monkeypatch.delenv(course.QUICK_ENV, raising=False)
+    monkeypatch.setattr(runs, "committed_dir", lambda: tmp_path / "no-committed-figures")
+    return out
+
+
+def test_load_results_reads_a_complete_folder_and_writes_nothing(folder, no_run, capsys):
+    before = _snapshot(folder)
+    r = course.load_results(settings=TINY)
+    assert r.folder == folder and len(r.controllers) == 2 and r.results.quick is True
+    assert capsys.readouterr() == ("", "")  # no message
+    assert _snapshot(folder) == before
+
+
+def test_load_results_refuses_an_incomplete_folder(folder, no_run):
+    from icubwords_lib.course import runs
+
+    (folder / "battery.json").unlink()
+    with pytest.raises(runs.ResultsNotReady) as err:
+        course.load_results(settings=TINY)
+    text = str(err.value)
+    assert text.startswith(f"the results folder {str(folder)!r} is not complete: 2 of 4 stages must run")
+    assert "test (battery.json is missing; about " in text and "meaning (redone after test; about " in text
+    assert "course.load_results(run=True)" in text and f"reproduce --quick --out {folder}" in text
+    assert "\n" not in text and err.value._render_traceback_() == [f"ResultsNotReady: {text}"]
+    (folder / ".stage-record.json").write_text('{"key": "other", "seconds": 1, "quick": true}')
+    with pytest.raises(runs.ResultsNotReady, match="record \\(it was made with other settings"):
+        course.load_results(settings=TINY)
+
+
+def test_load_results_with_run_runs_the_missing_stages_with_progress(folder, capsys):
+    (folder / "probes.json").unlink()
+    r = course.load_results(run=True, settings=TINY)
+    out = capsys.readouterr()
+    assert f"running meaning into {folder} (about " in out.out
+    assert "[record] up to date, reused" in out.out and "[meaning] done in" in out.out
+    assert (folder / "probes.json").is_file() and len(r.controllers) == 2
+
+
+def test_load_results_in_a_read_only_folder(folder, no_run, monkeypatch, capsys):
+    """A complete read-only folder is read; an incomplete one names the variable to set, even with run."""
+    from icubwords_lib.course import runs
+
+    monkeypatch.setattr(runs, "folder_writable", lambda path: False)
+    for p in [folder, *folder.rglob("*")]:
+        p.chmod(p.stat().st_mode & ~0o222)
+    try:
+        before = _snapshot(folder)
+        assert len(course.load_results(settings=TINY).controllers) == 2
+        assert capsys.readouterr() == ("", "") and _snapshot(folder) == before
+        (folder / "probes.json").chmod(0o644)
+        (folder / "probes.json").unlink()
+        for run in (False, True):
+            with pytest.raises(
+                runs.ResultsNotReady, match="cannot be written: set ICUBWORDS_RESULTS to a folder"
+            ):
+                course.load_results(run=run, settings=TINY)
+    finally:
+        for p in [folder, *folder.rglob("*")]:
+            p.chmod(p.stat().st_mode | 0o200)
+
+
+def test_a_new_results_folder_starts_from_the_committed_one(tiny_run, tmp_path, monkeypatch, capsys):
+    """$ICUBWORDS_RESULTS names a new folder: the committed stages are copied, only missing ones run."""
+    from icubwords_lib.course import runs
+
+    committed = tmp_path / "figures"
+    shutil.copytree(tiny_run[0], committed)
+    (committed / "base-fixation").mkdir()
+    (committed / "base-fixation" / "results.json").write_text("{}")
+    monkeypatch.setattr(runs, "committed_dir", lambda: committed)
+    monkeypatch.delenv(course.QUICK_ENV, raising=False)
+    before = _snapshot(committed)
+
+    mine = tmp_path / "home" / "results"
+    monkeypatch.setenv(course.RESULTS_ENV, str(mine))
+    monkeypatch.setattr(pipeline, "reproduce", lambda *a, **k: pytest.fail("no run needed"))
+    r = course.load_results(settings=TINY)
+    assert r.folder == mine and (mine / "base-fixation" / "results.json").is_file()
+    out = capsys.readouterr().out
+    assert out.startswith(
+        f"copied from the committed results {committed} into {mine}: record, train, test, meaning"
     )
-    assert r.results.quick is quick and r.folder == tmp_path
-    assert len(r.controllers) == 3 and r.controllers[0]["w_hx"].shape == (10, 8)
-    assert r.training.n_replications == 3
-    course.load_results(quick=True)
-    assert calls[1][1].quick is True
+    assert out.count("\n") == 1
+
+    # a committed folder without its last stage: three stages copied, the last refused, then run on request
+    monkeypatch.undo()
+    monkeypatch.setattr(runs, "committed_dir", lambda: committed)
+    (committed / "probes.json").unlink()
+    before = _snapshot(committed)
+    other = tmp_path / "home" / "other"
+    monkeypatch.setenv(course.RESULTS_ENV, str(other))
+    with pytest.raises(
+        runs.ResultsNotReady, match="1 of 4 stages must run.*meaning \\(it has not run here"
+    ):
+        course.load_results(settings=TINY)
+    assert (other / "battery.json").is_file() and not (other / "results.json").exists()
+    assert len(course.load_results(run=True, settings=TINY).controllers) == 2
+    assert "running meaning into" in capsys.readouterr().out
+    assert _snapshot(committed) == before  # the committed folder is only read
+
+
+@pytest.mark.parametrize(("env", "flag"), [("1", " --quick"), ("", "")])
+def test_the_quick_environment_variable_chooses_the_quick_settings(env, flag, tmp_path, monkeypatch, no_run):
+    from icubwords_lib.course import runs
+
+    monkeypatch.setenv(course.RESULTS_ENV, str(tmp_path / "empty"))
+    monkeypatch.setenv(course.QUICK_ENV, env)
+    monkeypatch.setattr(runs, "committed_dir", lambda: tmp_path / "none")
+    with pytest.raises(runs.ResultsNotReady) as err:
+        course.load_results()
+    assert f"reproduce{flag} --out {tmp_path / 'empty'}" in str(err.value)
+    assert "record (it has not run here; about " in str(err.value)
+    assert ("about 31 s in all" if flag else "about 28 min in all") in str(err.value)
 
 
 def test_results_world_reads_the_world_a_folder_was_made_in(tmp_path):
