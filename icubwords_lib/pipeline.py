@@ -465,6 +465,9 @@ class StageState:
     #: how long the stage took when it last ran in this folder (its marker, if of the same kind,
     #: quick or full), or None
     seconds: float | None
+    #: True when the folder holds this stage made with other settings (another key): running it
+    #: would replace a run made otherwise
+    replaces: bool = False
 
 
 def stage_states(out: str | Path, settings: ReproduceSettings) -> list[StageState]:
@@ -487,6 +490,7 @@ def stage_states(out: str | Path, settings: ReproduceSettings) -> list[StageStat
             states.append(StageState(stage.name, f"redone after {first_stale}", seconds))
             continue
         problem: str | None
+        replaces = False
         if marker is None:
             exists = (out / f".stage-{stage.name}.json").exists()
             problem = "its stage marker is damaged" if exists else "it has not run here"
@@ -498,11 +502,12 @@ def stage_states(out: str | Path, settings: ReproduceSettings) -> list[StageStat
             if key is not None:
                 if marker.get("key") != key:
                     problem = "it was made with other settings or by another version of the library"
+                    replaces = True
                 else:
                     problem = next((d for d in (damage(out / o) for o in stage.outputs) if d), None)
         if problem is not None:
             first_stale = stage.name
-        states.append(StageState(stage.name, problem, seconds))
+        states.append(StageState(stage.name, problem, seconds, replaces))
     return states
 
 

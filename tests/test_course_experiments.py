@@ -125,8 +125,15 @@ def test_load_results_refuses_an_incomplete_folder(folder, no_run):
     assert "course.load_results(run=True)" in text and f"reproduce --quick --out {folder}" in text
     assert "\n" not in text and err.value._render_traceback_() == [f"ResultsNotReady: {text}"]
     (folder / ".stage-record.json").write_text('{"key": "other", "seconds": 1, "quick": true}')
-    with pytest.raises(runs.ResultsNotReady, match="record \\(it was made with other settings"):
-        course.load_results(settings=TINY)
+    for run in (False, True):  # a stage made otherwise is never replaced by the course
+        with pytest.raises(runs.ResultsNotReady) as err:
+            course.load_results(run=run, settings=TINY)
+        text = str(err.value)
+        assert "record (it was made with other settings or by another version of the library" in text
+        assert (
+            "which the course does not replace" in text
+            and f"reproduce --quick --force --out {folder}" in text
+        )
 
 
 def test_load_results_with_run_runs_the_missing_stages_with_progress(folder, capsys):
@@ -191,9 +198,7 @@ def test_a_new_results_folder_starts_from_the_committed_one(tiny_run, tmp_path, 
     before = _snapshot(committed)
     other = tmp_path / "home" / "other"
     monkeypatch.setenv(course.RESULTS_ENV, str(other))
-    with pytest.raises(
-        runs.ResultsNotReady, match="1 of 4 stages must run.*meaning \\(it has not run here"
-    ):
+    with pytest.raises(runs.ResultsNotReady, match="1 of 4 stages must run.*meaning \\(it has not run here"):
         course.load_results(settings=TINY)
     assert (other / "battery.json").is_file() and not (other / "results.json").exists()
     assert len(course.load_results(run=True, settings=TINY).controllers) == 2

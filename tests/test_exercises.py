@@ -585,9 +585,13 @@ def test_a_wrong_answer_gets_the_first_stage_only(exercise_id, notebook_context,
         (
             "1.4",
             lambda pan, tilt, point: (pan, tilt),
-            ("case 2 of 4 (pan 0.1, tilt -0.2, point (20, 47.5))",),
+            ("case 2 of 4 (pan 0.1, tilt -0.2, point (20, 47.5)): the pan: got 0.1, wanted 0.6089",),
         ),
-        ("2.2", lambda p, x, h: (np.zeros(8), np.zeros(10)), ("case 1 of 3", "result 1 of the 2", "wanted")),
+        (
+            "2.2",
+            lambda p, x, h: (np.zeros(8), np.zeros(10)),
+            ("case 1 of 3", "): y at [0]: got 0, wanted 0.5726", "wanted"),
+        ),
         ("2.3", lambda s, y: 0.9 * s + 0.1 * y, ("case 1 of", "sequence 0, unit shoulder", "got")),
         ("2.5", lambda du, w, dn, h: (du @ w) * h * (1 - h), ("not below 1e-6", "dL/du_h at [0, ", "wanted")),
         (

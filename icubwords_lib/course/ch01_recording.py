@@ -268,7 +268,7 @@ def check_servo_step(fn: object) -> bool:
         blank="define a function servo_step(pan, tilt, point_px) returning (pan, tilt)",
         library=(vision.servo_step, vision.angular_error),
         case_names=[f"pan {p:g}, tilt {t:g}, point ({c:g}, {r:g})" for p, t, (c, r) in cases],
-        where=lambda idx: ("the pan", "the tilt")[idx[0]] if len(idx) == 1 else f"at {idx}",
+        results=("the pan", "the tilt"),
         right=f"an object 43.5 px left of the centre: the pan goes from 0.100 to {pan:.3f} rad, "
         f"the tilt stays at {tilt:.3f} rad",
     )

@@ -133,6 +133,7 @@ def check_network_step(fn: object) -> bool:
         blank="define a function my_step(params, x, h_prev) returning (y, h)",
         library=(step, run_open_loop),
         case_names=["random weights of size about 1, x and h_prev in [0, 1]"] * len(cases),
+        results=("y", "h"),
         right="your step gives the same y and h as network.step (to 1e-12)",
     )
 

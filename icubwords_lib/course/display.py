@@ -120,6 +120,7 @@ def check_cases(
     library: Sequence[object] = (),
     case_names: Sequence[str] | None = None,
     where: Callable[[tuple[int, ...]], str] | None = None,
+    results: Sequence[str] | None = None,
     atol: float = 1e-9,
 ) -> bool:
     """The verdict on a student's function: ``fn(*case)`` must equal ``want(*case)`` (or ``want[i]``
@@ -128,7 +129,8 @@ def check_cases(
     Prints ``not yet: {blank}`` when ``fn`` is not a function; the refusal of :func:`own_work`
     when it is (or calls) one of the ``library`` objects; ``not yet: case i of n ({case name}):
     {where it differs, what it got and what was wanted}; for a hint: ...`` when a case fails (or
-    raises); else ``right: {right}``. ``where`` names an element of the result from its index.
+    raises); else ``right: {right}``. ``where`` names an element of the result from its index,
+    ``results`` the parts of a tuple result (e.g. ``("y", "h")``).
     Returns True or False and never raises.
     """
     if not callable(fn):
@@ -142,7 +144,7 @@ def check_cases(
             return not_yet(exercise, f"{name}: {got}")
         expected = want(*case) if callable(want) else want[i]
         if not matches(got, expected, atol):
-            return not_yet(exercise, f"{name}: {first_difference(got, expected, atol, where)}")
+            return not_yet(exercise, f"{name}: {first_difference(got, expected, atol, where, results)}")
     return verdict(True, right, "")
 
 
@@ -166,17 +168,21 @@ def first_difference(
     want: object,
     atol: float = 1e-9,
     where: Callable[[tuple[int, ...]], str] | None = None,
+    results: Sequence[str] | None = None,
 ) -> str:
     """Where a student's result first differs from the expected one, with both values (never raises).
 
-    E.g. ``result 1 of the 2, at [3]: got 0.5213, wanted 0.6101 (off by up to 0.09)``.
+    E.g. ``y, at [3]: got 0.5213, wanted 0.6101 (off by up to 0.09 over all)``; ``results`` names
+    the parts of a tuple result (default ``result 1 of the 2``, ...).
     """
     try:
         if isinstance(want, tuple):
             if not isinstance(got, tuple | list) or len(got) != len(want):
                 return f"expected a tuple of {len(want)} results, got {short(got)}"
             k = next(i for i, (g, w) in enumerate(zip(got, want, strict=True)) if not matches(g, w, atol))
-            return f"result {k + 1} of the {len(want)}, " + first_difference(got[k], want[k], atol, where)
+            part = results[k] if results and k < len(results) else f"result {k + 1} of the {len(want)}"
+            inner = first_difference(got[k], want[k], atol, where)
+            return f"{part} {inner}" if inner.startswith("at [") else f"{part}: {inner}"
         try:
             g, w = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
         except (TypeError, ValueError):

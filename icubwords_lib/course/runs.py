@@ -146,6 +146,12 @@ def refusal_text(folder: Path, states: list[pipeline.StageState], quick: bool, w
     if not todo:  # every stage is finished, only results.json is missing or unreadable
         head = f"the results folder {str(folder)!r} has every stage but no readable results.json."
     quick_flag = " --quick" if quick else ""
+    if any(st.replaces for st in todo):
+        return head + (
+            " It holds a run made otherwise, which the course does not replace: set "
+            f"{RESULTS_ENV} to a new folder (it starts from the committed figures/), or in a terminal: "
+            f"python -m icubwords_lib reproduce{quick_flag} --force --out {folder}"
+        )
     if writable:
         how = (
             f" To run them here with progress: course.load_results(run=True), or in a terminal: "
@@ -215,7 +221,8 @@ def load_results(
       (:func:`seed_from_committed`, one line says what was copied);
     * stages missing or out of date: :class:`ResultsNotReady`, one message with the folder, the
       stages, their time and the command, unless ``run=True``: then they run there with progress
-      (tqdm bars and one line per stage); a folder that cannot be written is refused even then.
+      (tqdm bars and one line per stage); a folder that cannot be written, or that holds a stage made
+      with other settings (it would be replaced), is refused even then.
 
     ``quick``: None reads ``$ICUBWORDS_COURSE_QUICK`` (default: the full settings); True uses
     :meth:`ReproduceSettings.reduced`. ``settings``: the run's settings (default: the folder's own,
@@ -237,7 +244,7 @@ def load_results(
         return _read_run(out)
     writable = folder_writable(out)
     todo = _to_run(states)
-    if not run and todo:
+    if (not run and todo) or any(s.replaces for s in todo):
         raise ResultsNotReady(refusal_text(out, states, quick, writable))
     if not writable:
         raise ResultsNotReady(refusal_text(out, states, quick, writable))
