@@ -12,7 +12,7 @@ from .cli_args import checked_int, path_text
 from .errors import InputError
 from .fileio import read_notebook, save_notebook
 
-#: Seconds a cell may run by default (ten minutes).
+#: Seconds a cell may run by default (ten minutes; :data:`icubwords_lib.grading.DEFAULT_TIMEOUT`).
 DEFAULT_TIMEOUT = 600
 #: Most seconds a cell may run: one day. The notebook runner counts whole seconds.
 MAX_TIMEOUT = 86_400

@@ -1,11 +1,19 @@
-"""Grade a course notebook from its own variables: run it, then apply every check of its chapter.
+"""Grade a course notebook from outside the student's code: run it, then check its answers elsewhere.
 
 ``python -m icubwords_lib grade NOTEBOOK.ipynb`` (:mod:`icubwords_lib.cli_grade`) executes a copy of
-a student's notebook in a fresh kernel (the file itself is not changed), keeps going past cells that
-raise, and then runs one more cell in the same kernel that calls :func:`grade_namespace` on the
-notebook's globals: for every exercise of the chapter (:data:`icubwords_lib.course.exercises.EXERCISES`)
-the student's answer variable and the notebook variables its check reads. So a teacher grades what
-the student's notebook computed, as MIT's manipulation course grades notebook locals.
+a student's notebook in a fresh kernel (the file itself is not changed) and keeps going past cells
+that raise. Its last cell only writes, as data, the chapter's answer variables and the notebook
+variables their checks read (:mod:`icubwords_lib.grading_transfer`: values, and functions by their
+source). Then the kernel and every process it started are ended, and a new Python process that
+imports the library afresh (:mod:`icubwords_lib.grading_clean`) rebuilds the answers and applies
+every check of the chapter (:data:`icubwords_lib.course.exercises.EXERCISES`) with
+:func:`grade_namespace`. So a teacher grades what the student's notebook computed, and a notebook
+that replaces ``course.check``, a check function or the grader in its own kernel changes nothing.
+
+What is not protected without a sandbox (README, "Grading runs student code"): the notebook runs
+with the teacher's rights (it can change files, the library's included: a changed ``.py`` of the
+library is detected and refused), and a function answer runs, when its check calls it, inside the
+clean process.
 
 :func:`solved_notebook` fills every blank answer of a notebook with the worked solution (the tests
 grade a blank and a solved copy; a teacher can make an answer key with it).
@@ -13,13 +21,18 @@ grade a blank and a solved copy; a teacher can make an answer key with it).
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import copy
+import hashlib
 import io
-import json
 import os
 import re
+import signal
 import subprocess
+import sys
+import tempfile
+import threading
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -29,11 +42,16 @@ import nbformat
 from .course.committed import WIDGET_TAG
 from .course.exercises import EXERCISES, chapter_exercises
 from .errors import InputError
-from .fileio import read_notebook
+from .fileio import read_json, read_notebook
+from .grading_transfer import ANSWERS_FILE
 from .tables import text_table
 
-#: The prefix of the one output line through which the grading cell reports (JSON follows it).
-MARKER = "ICUBWORDS-GRADES "
+#: Seconds a cell may run by default (ten minutes); also the default of ``grade --timeout``.
+DEFAULT_TIMEOUT = 600
+
+#: Seconds the clean process may take to start and import the library before its checks' own
+#: timeout begins (it is stopped from outside after ``timeout`` plus these).
+CHECKS_START_SECONDS = 120
 
 #: What a grade can say.
 STATUSES: tuple[str, ...] = ("right", "not yet", "not answered", "cannot check")
@@ -84,13 +102,14 @@ def grade_namespace(namespace: Mapping[str, object], chapter: int) -> list[Grade
     return grades
 
 
-def grading_source(chapter: int) -> str:
-    """The code of the cell the grader appends to a notebook: prints :data:`MARKER` and the grades."""
+def grading_source(chapter: int, folder: str | os.PathLike[str]) -> str:
+    """The code of the cell the grader appends to a notebook: it writes the chapter's answers and the
+    variables their checks read into ``folder`` as data (:func:`grading_transfer.export_answers`);
+    no check runs in the notebook's kernel."""
+    names = sorted({n for ex in chapter_exercises(chapter) for n in (ex.answer, *ex.context)})
     return (
-        "import json as _json\n"
-        "from dataclasses import asdict as _asdict\n"
-        "from icubwords_lib.grading import MARKER as _MARKER, grade_namespace as _grade\n"
-        f"print(_MARKER + _json.dumps([_asdict(g) for g in _grade(globals(), {int(chapter)})]))\n"
+        "from icubwords_lib.grading_transfer import export_answers as _export_answers\n"
+        f"_export_answers(globals(), {names!r}, {str(folder)!r})\n"
     )
 
 
@@ -158,9 +177,11 @@ class GradeReport:
         return asdict(self)
 
 
-def for_grading(nb: nbformat.NotebookNode, chapter: int) -> nbformat.NotebookNode:
+def for_grading(
+    nb: nbformat.NotebookNode, chapter: int, folder: str | os.PathLike[str]
+) -> nbformat.NotebookNode:
     """A copy of ``nb`` ready to run for grading: widget cells (tag ``WIDGET_TAG``) emptied and the
-    grading cell (:func:`grading_source`) appended.
+    cell that writes the answers into ``folder`` (:func:`grading_source`) appended.
 
     No check reads a widget, and executing ``ipywidgets.interactive`` outside a front end can
     deadlock nbclient (jupyter/nbclient#312).
@@ -169,61 +190,217 @@ def for_grading(nb: nbformat.NotebookNode, chapter: int) -> nbformat.NotebookNod
     for cell in ready.cells:
         if cell.cell_type == "code" and WIDGET_TAG in (cell.metadata.get("tags") or []):
             cell.source = "# a widget cell: not run by the grader"
-    ready.cells.append(nbformat.v4.new_code_cell(grading_source(chapter)))
+    ready.cells.append(nbformat.v4.new_code_cell(grading_source(chapter, folder)))
     return ready
 
 
-def grade_notebook(path: str | os.PathLike[str], timeout: float = 600.0) -> GradeReport:
-    """Run a copy of the notebook at ``path`` in a fresh kernel (in the notebook's folder) and grade it.
+def end_process_tree(pid: int | None) -> None:
+    """Kill (SIGKILL) process ``pid``, every process it started, however deep, and their process
+    groups (never the caller's own group); wait until they are gone.
 
-    Widget cells are not run (:func:`for_grading`).
-
-    ``timeout``: seconds allowed per cell. The file on disk is not changed. Raises InputError for a
-    file that is not a course notebook or a cell that runs longer than ``timeout``.
+    A child started with ``start_new_session=True`` leaves its parent's process group, so the
+    tree is followed as well as the group. A process that has already left the tree (a daemon
+    that forked twice and whose parent has exited) is not found: see the README on sandboxing.
     """
+    if pid is None:
+        return
+    import psutil
+
+    try:
+        root = psutil.Process(pid)
+        procs = [root, *root.children(recursive=True)]
+    except psutil.NoSuchProcess:
+        procs = []
+    groups = {pid}  # the kernel and the clean process each lead their own session
+    for proc in procs:
+        with contextlib.suppress(OSError):
+            groups.add(os.getpgid(proc.pid))
+    for group in groups - {os.getpgrp()}:
+        with contextlib.suppress(OSError):
+            os.killpg(group, signal.SIGKILL)
+    for proc in procs:
+        with contextlib.suppress(psutil.Error):
+            proc.kill()
+    psutil.wait_procs(procs, timeout=5)
+
+
+def _grading_client_class() -> type:
+    """nbclient's client, ending the kernel's whole process tree before it shuts the kernel down
+    (at the end, on a timeout or when the kernel died)."""
     from nbclient import NotebookClient
+
+    class GradingClient(NotebookClient):
+        """A NotebookClient that remembers its kernel's process id and ends the kernel's tree."""
+
+        kernel_pid: int | None = None
+
+        async def async_start_new_kernel(self, **kwargs: object) -> None:
+            await super().async_start_new_kernel(**kwargs)
+            self.kernel_pid = getattr(getattr(self.km, "provisioner", None), "pid", None)
+
+        async def _async_cleanup_kernel(self) -> None:
+            end_process_tree(self.kernel_pid)
+            await super()._async_cleanup_kernel()
+
+    return GradingClient
+
+
+def _run_in_kernel(client: object, path: Path, timeout: int) -> None:
+    """Execute the client's notebook; InputError for a cell past ``timeout`` or a dead kernel.
+
+    nbclient runs in a second thread, so it installs no signal handlers of its own (it would shut
+    the kernel down and raise DeadKernelError): Ctrl-C and SIGTERM reach the main thread, which
+    ends the kernel's process tree and lets the command line exit with 130 or 143.
+    """
     from nbclient.exceptions import CellTimeoutError, DeadKernelError
 
+    failure: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            # the kernel process's own output (ipykernel's notices, pybullet's C-level banner) goes
+            # nowhere; what the cells print comes through the notebook's outputs
+            # asyncio.run: a loop of this thread's own, whose tasks left behind by a timeout are
+            # cancelled at the end (nbclient's own loop would report them when the process exits)
+            asyncio.run(client.async_execute(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        except BaseException as exc:  # handed to the main thread
+            failure.append(exc)
+
+    thread = threading.Thread(target=run, name="icubwords-grade-kernel", daemon=True)
+    thread.start()
+    try:
+        while thread.is_alive():
+            thread.join(0.2)
+    except BaseException:  # Ctrl-C, SIGTERM (cli.Terminated): the kernel and what it started end now
+        end_process_tree(client.kernel_pid)
+        thread.join(10)
+        raise
+    if not failure:
+        return
+    if isinstance(failure[0], CellTimeoutError):
+        raise InputError(
+            f"a cell of {path} ran longer than the timeout of {timeout} s; the kernel was stopped"
+        )
+    if isinstance(failure[0], DeadKernelError):
+        raise InputError(f"the kernel running {path} died ({failure[0]})")
+    raise failure[0]
+
+
+def library_digest() -> dict[str, str]:
+    """The SHA-256 of every file of the library's package, by path (to see if a notebook changed one)."""
+    root = Path(__file__).resolve().parent
+    return {
+        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(root.rglob("*.py"))
+    }
+
+
+def _changed(before: Mapping[str, str], after: Mapping[str, str]) -> list[str]:
+    return sorted(name for name in set(before) | set(after) if before.get(name) != after.get(name))
+
+
+def _check_in_clean_process(answers: Path, chapter: int, path: Path, timeout: int) -> tuple[Grade, ...]:
+    """Apply the chapter's checks to the answers in ``answers`` in a new Python process that imports
+    the library afresh (:mod:`icubwords_lib.grading_clean`); the grades it wrote."""
+    with tempfile.TemporaryDirectory(prefix="icubwords-checks-") as where:
+        out = Path(where, "grades.json")
+        module = "icubwords_lib.grading_clean"
+        cmd = [sys.executable, "-P", "-m", module, str(answers), str(chapter), str(timeout), str(out)]
+        proc = subprocess.Popen(
+            cmd,
+            cwd=where,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+            text=True,
+        )
+        too_long = InputError(
+            f"the checks of {path} ran longer than the timeout of {timeout} s (a function of the "
+            "notebook that does not return?); they were stopped"
+        )
+        try:
+            _, err = proc.communicate(timeout=timeout + CHECKS_START_SECONDS)
+        except subprocess.TimeoutExpired:
+            raise too_long from None
+        finally:
+            end_process_tree(proc.pid)
+            proc.wait()
+        if proc.returncode == -signal.SIGALRM:
+            raise too_long
+        if proc.returncode != 0:
+            last = (err.strip().splitlines() or [f"exit status {proc.returncode}"])[-1]
+            raise InputError(f"checking the answers of {path} failed: {last}")
+        return _read_grades(out, chapter, path)
+
+
+def _read_grades(out: Path, chapter: int, path: Path) -> tuple[Grade, ...]:
+    """The grades the clean process wrote, checked field by field."""
+    data = read_json(out, "grades")
+    ids = [ex.id for ex in chapter_exercises(chapter)]
+    fields = {f for f in Grade.__dataclass_fields__}
+    if not (
+        isinstance(data, list) and [g.get("exercise") if isinstance(g, dict) else None for g in data] == ids
+    ):
+        raise InputError(f"the checks of {path} gave no grade for every exercise of chapter {chapter}")
+    for g in data:
+        if set(g) != fields or g["status"] not in STATUSES:
+            raise InputError(f"the checks of {path} gave a malformed grade for exercise {g.get('exercise')}")
+    return tuple(Grade(**g) for g in data)
+
+
+def grade_notebook(path: str | os.PathLike[str], timeout: int = DEFAULT_TIMEOUT) -> GradeReport:
+    """Run a copy of the notebook at ``path`` in a fresh kernel (in the notebook's folder), then grade
+    its answers in a clean Python process.
+
+    The kernel runs every cell (widget cells excepted, :func:`for_grading`) and a last one that writes
+    the answers as data (:mod:`icubwords_lib.grading_transfer`); then the kernel and every process it
+    started are ended, and a new process that imports the library afresh applies the checks
+    (:mod:`icubwords_lib.grading_clean`). So nothing the notebook does to its own kernel (replacing
+    ``course.check``, a check function, the exercise table, ``print``) changes a grade.
+
+    ``timeout``: whole seconds allowed per cell, and for all the checks together (1 to one day). The
+    file on disk is not changed. Raises InputError for a file that is not a course notebook, a bad
+    ``timeout``, a cell or the checks running longer than ``timeout``, or a library file changed
+    while the notebook ran.
+    """
+    from .cli_grade import check_timeout
+
+    timeout = check_timeout(timeout)
     path = Path(path)
     nb = read_notebook(path)
     chapter = notebook_chapter(nb, path)
-    nb = for_grading(nb, chapter)
-    client = NotebookClient(
-        nb,
-        timeout=timeout,
-        kernel_name="python3",
-        allow_errors=True,
-        resources={"metadata": {"path": str(path.resolve().parent)}},
-    )
-    try:
-        # the kernel process's own output (ipykernel's notices, pybullet's C-level banner) goes
-        # nowhere; what the cells print comes through the notebook's outputs
-        client.execute(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    except CellTimeoutError:
-        raise InputError(f"a cell of {path} ran longer than the timeout of {timeout:g} s") from None
-    except DeadKernelError as exc:
-        raise InputError(f"the kernel running {path} died ({exc})") from None
+    with tempfile.TemporaryDirectory(prefix="icubwords-answers-") as answers:
+        ready = for_grading(nb, chapter, answers)
+        client = _grading_client_class()(
+            ready,
+            timeout=timeout,
+            kernel_name="python3",
+            allow_errors=True,
+            resources={"metadata": {"path": str(path.resolve().parent)}},
+        )
+        before = library_digest()
+        _run_in_kernel(client, path, timeout)
+        changed = _changed(before, library_digest())
+        if changed:
+            raise InputError(
+                f"the library's file {changed[0]} changed while {path} ran: the notebook may have "
+                "rewritten a check; grade it in a sandbox (README, 'Grading runs student code')"
+            )
+        for out in ready.cells[-1].get("outputs", []):
+            if out.get("output_type") == "error":
+                raise InputError(f"grading {path} failed: {out.get('ename')}: {out.get('evalue')}")
+        if not Path(answers, ANSWERS_FILE).is_file():
+            raise InputError(f"{path} wrote no answers for the grader (its last cell did not run)")
+        grades = _check_in_clean_process(Path(answers), chapter, path, timeout)
     errors = tuple(
         CellError(i, f"{out.get('ename', '')}: {out.get('evalue', '')}")
-        for i, cell in enumerate(nb.cells[:-1])
+        for i, cell in enumerate(ready.cells[:-1])
         if cell.cell_type == "code"
         for out in cell.get("outputs", [])
         if out.get("output_type") == "error"
     )
-    grades = _grades_from_outputs(nb.cells[-1].get("outputs", []), path)
     return GradeReport(str(path), chapter, grades, errors)
-
-
-def _grades_from_outputs(outputs: list, path: Path) -> tuple[Grade, ...]:
-    """The grades the grading cell printed; InputError if it printed none (its error otherwise)."""
-    for out in outputs:
-        if out.get("output_type") == "stream":
-            for line in out.get("text", "").splitlines():
-                if line.startswith(MARKER):
-                    return tuple(Grade(**g) for g in json.loads(line[len(MARKER) :]))
-        if out.get("output_type") == "error":
-            raise InputError(f"grading {path} failed: {out.get('ename')}: {out.get('evalue')}")
-    raise InputError(f"grading {path} printed no grades")
 
 
 def solved_notebook(nb: nbformat.NotebookNode, chapter: int) -> nbformat.NotebookNode:

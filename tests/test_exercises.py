@@ -354,15 +354,12 @@ def test_grade_command_on_a_blank_and_a_solved_notebook(tmp_path, capsys):
 
 def test_for_grading_empties_widget_cells_and_appends_the_grader():
     nb = nbformat.read(notebook_path(1), as_version=4)
-    ready = grading.for_grading(nb, 1)
+    ready = grading.for_grading(nb, 1, "/tmp/answers")
     widget_cells = [c for c in nb.cells if committed.WIDGET_TAG in (c.metadata.get("tags") or [])]
     assert len(widget_cells) == 1 and "make_explorer" in widget_cells[0].source
     assert "make_explorer" not in "\n".join(c.source for c in ready.cells)
-    assert (
-        len(ready.cells) == len(nb.cells) + 1
-        and grading.MARKER.strip() in ready.cells[-1].source
-        or ("_MARKER" in ready.cells[-1].source)
-    )
+    assert len(ready.cells) == len(nb.cells) + 1
+    assert "export_answers" in ready.cells[-1].source and "/tmp/answers" in ready.cells[-1].source
     assert "make_explorer" in "\n".join(c.source for c in nb.cells)  # the original is unchanged
 
 
