@@ -237,14 +237,7 @@ def swapped_trial(
             raise InputError(f"trace must be {cycles} values in [0, 1], not shape {trace.shape}")
         acting = _ReadOverride(policy, unit, trace)
     trial = run_trial(name, offset=offset, cycles=cycles, policy=acting, settings=world)
-    return OpenLoopTrial(
-        trial=trial,
-        word=None,
-        roundness_input=True,
-        inputs=np.array(policy.inputs),
-        outputs=np.array(policy.outputs),
-        hidden=np.array(policy.hidden),
-    )
+    return OpenLoopTrial.of_policy(trial, None, True, policy)
 
 
 def _record(

@@ -128,6 +128,20 @@ class OpenLoopTrial:
     outputs: np.ndarray
     hidden: np.ndarray
 
+    @classmethod
+    def of_policy(
+        cls, trial: Trial, word: int | None, roundness_input: bool, policy: NetworkPolicy
+    ) -> OpenLoopTrial:
+        """The trial with what ``policy`` read, produced and held at every cycle (copied)."""
+        return cls(
+            trial=trial,
+            word=word,
+            roundness_input=roundness_input,
+            inputs=np.array(policy.inputs),
+            outputs=np.array(policy.outputs),
+            hidden=np.array(policy.hidden),
+        )
+
     @property
     def word_outputs(self) -> np.ndarray:
         """The three word outputs over the cycles, shape (T, 3)."""
@@ -236,14 +250,7 @@ def open_loop_trial(
         frames=frames,
         frame_size=frame_size,
     )
-    return OpenLoopTrial(
-        trial=trial,
-        word=word,
-        roundness_input=roundness_input,
-        inputs=np.array(policy.inputs),
-        outputs=np.array(policy.outputs),
-        hidden=np.array(policy.hidden),
-    )
+    return OpenLoopTrial.of_policy(trial, word, roundness_input, policy)
 
 
 def trial_conditions(

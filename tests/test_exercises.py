@@ -186,21 +186,9 @@ def test_check_drive_tells_right_from_wrong(capsys):
 # ---------------------------------------------------------------- the table of exercises
 
 
-def test_every_exercise_solution_passes_its_check(training, capsys):
+def test_every_exercise_solution_passes_its_check(notebook_context, capsys):
     """Each solution passes its own check, given context like a notebook's (results are faked)."""
-    from factories import make_results
-
-    from icubwords_lib import analysis
-
-    params = network.init_params(np.random.default_rng(0), scale=1.0)
-    context = {
-        "trials": training,
-        "training_set": synthetic_training_set(),
-        "results": make_results(probe_labels=(1, 2, 3)),
-        "params": params,
-        "world": DEFAULT_SETTINGS,
-        "with_roundness": analysis.word_runs(params, roundness_input=True),
-    }
+    context = notebook_context
     for ex in exercises.EXERCISES:
         ns = dict(context)
         exec(f"from icubwords_lib import solutions\n{ex.use}", ns)  # noqa: S102 - the documented use line
