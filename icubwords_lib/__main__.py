@@ -2,7 +2,12 @@
 
 import sys
 
-from .cli import main
-
 if __name__ == "__main__":
-    sys.exit(main())
+    try:  # Ctrl-C while the library is still being imported: one line, as during a command
+        from .cli import main
+
+        status = main()
+    except KeyboardInterrupt:
+        print("python -m icubwords_lib: interrupted", file=sys.stderr)
+        status = 130
+    sys.exit(status)

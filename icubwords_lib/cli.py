@@ -122,8 +122,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if problem is not None:
         print(f"{PROG}: error: {problem}", file=sys.stderr)
         return 2
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    try:  # the command modules are imported here (numpy, pybullet): Ctrl-C meanwhile is one line too
+        parser = build_parser()
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
     where = f"{PROG} {args.command}"
     kept = "finished files are kept, nothing half-written"
     try:

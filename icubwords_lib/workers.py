@@ -145,6 +145,10 @@ def process_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
     pool.shutdown()
 
 
+#: Seconds to wait for a Dask scheduler to have a worker before giving up with one line.
+WAIT_FOR_DASK_WORKERS = 30.0
+
+
 @contextlib.contextmanager
 def executor(workers: int = 1, scheduler: str | None = None) -> Iterator[Executor | None]:
     """Where the tasks run: None (this process) for one worker, else a process pool, or the Dask
@@ -156,12 +160,29 @@ def executor(workers: int = 1, scheduler: str | None = None) -> Iterator[Executo
             raise InputError(
                 "--scheduler needs the dask.distributed package (pip install distributed)"
             ) from None
+        from concurrent.futures import CancelledError
+
+        from distributed.comm.core import CommClosedError
+
         try:
             client = Client(scheduler, timeout="20s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(f"cannot reach the Dask scheduler at {scheduler!r} ({exc})") from None
         try:
-            yield client.get_executor()
+            try:
+                client.wait_for_workers(1, timeout=WAIT_FOR_DASK_WORKERS)
+            except TimeoutError:
+                raise InputError(
+                    f"the Dask scheduler at {scheduler!r} has no workers (waited "
+                    f"{WAIT_FOR_DASK_WORKERS:g} s); start some with: dask worker {scheduler}"
+                ) from None
+            try:
+                yield client.get_executor()
+            except (CancelledError, CommClosedError) as exc:
+                raise InputError(
+                    f"the Dask scheduler at {scheduler!r} stopped answering ({type(exc).__name__}); finished "
+                    "files are kept: run the same command again to carry on"
+                ) from None
         finally:
             client.close()
         return

@@ -441,3 +441,36 @@ def test_right_arguments_still_work():
     assert run.inputs.shape == (2, 8) and run.inputs[0, 7] == 1.0
     assert world.World("sphere", scale=np.float32(1.2)).spec.name == "sphere"
     assert analysis.best_in_generalisation({"position": [0.5, 1], "size": [1, 1], "noling": [0, 0]}) == 1
+
+
+@pytest.mark.parametrize("delay", [0.3, 0.9])
+def test_ctrl_c_while_the_library_is_still_importing_is_one_line(delay, tmp_path):
+    """SIGINT before the command has started (numpy and pybullet still importing): 130 and one line."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "icubwords_lib",
+            "test",
+            "--controllers",
+            "missing.npz",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    lines = err.strip().splitlines()
+    # either interrupted while importing, or (on a fast machine) already past it with the usual error
+    assert (proc.returncode == 130 and len(lines) == 1 and "interrupted" in lines[0]) or (
+        proc.returncode == 2 and len(lines) == 1
+    ), (proc.returncode, err)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 
 import pytest
 
@@ -72,3 +73,39 @@ def test_ctrl_c_in_the_pool_stops_the_workers_and_the_pools_thread_before_it_goe
             raise KeyboardInterrupt
     assert not manager.is_alive()
     assert all(not w.is_alive() for w in workers)
+
+
+def test_a_dask_scheduler_without_workers_is_one_line(monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    from icubwords_lib import workers
+    from icubwords_lib.errors import InputError
+
+    monkeypatch.setattr(workers, "WAIT_FOR_DASK_WORKERS", 2.0)
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster:
+        with pytest.raises(InputError, match="has no workers .waited 2 s.; start some with: dask worker"):
+            with workers.executor(scheduler=cluster.scheduler_address):
+                pass
+
+
+def _sleep(seconds: float) -> float:
+    time.sleep(seconds)
+    return seconds
+
+
+def test_a_dask_scheduler_that_stops_mid_run_is_one_line():
+    distributed = pytest.importorskip("distributed")
+    from icubwords_lib import workers
+    from icubwords_lib.errors import InputError
+
+    cluster = distributed.LocalCluster(
+        n_workers=1, processes=False, threads_per_worker=1, dashboard_address=None
+    )
+    try:
+        with pytest.raises(InputError, match="stopped answering .*run the same command again"):
+            with workers.executor(scheduler=cluster.scheduler_address) as pool:
+                future = pool.submit(_sleep, 6.0)
+                time.sleep(1.0)
+                cluster.close()
+                future.result(timeout=60)
+    finally:
+        cluster.close()
