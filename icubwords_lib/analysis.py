@@ -26,6 +26,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
+from .checks import check_float
 from .errors import InputError
 from .experiments import (
     BatteryResult,
@@ -256,7 +257,13 @@ def meaning_map(
     word_feedback: bool = True,
 ) -> dict:
     """Labels (1-3) on the (mass, angle) grid; also how far the object moved (m). No word input;
-    ``word_feedback`` as in :func:`word_runs`."""
+    ``word_feedback`` as in :func:`word_runs`. ``angles_deg`` and ``masses_kg``: at least one
+    finite value each, masses > 0 (InputError otherwise)."""
+    for name, values in (("angles_deg", angles_deg), ("masses_kg", masses_kg)):
+        if isinstance(values, (str, bytes)) or not hasattr(values, "__len__") or len(values) == 0:
+            raise InputError(f"{name} {values!r} is not allowed; give at least one number")
+        for v in values:
+            check_float(v, f"a value of {name}", 0 if name == "masses_kg" else None, lo_open=True)
     tasks = [
         (i, j, a, m, params, settings, word_feedback)
         for i, m in enumerate(masses_kg)

@@ -474,3 +474,19 @@ def test_ctrl_c_while_the_library_is_still_importing_is_one_line(delay, tmp_path
     assert (proc.returncode == 130 and len(lines) == 1 and "interrupted" in lines[0]) or (
         proc.returncode == 2 and len(lines) == 1
     ), (proc.returncode, err)
+
+
+@pytest.mark.parametrize(
+    "angles, masses, fragment",
+    [
+        ([], [1.0], "angles_deg"),
+        ([0.0], [], "masses_kg"),
+        ([0.0], [-1.0], "masses_kg"),
+        ("ab", [1.0], "angles_deg"),
+    ],
+)
+def test_an_empty_or_bad_meaning_map_grid_is_one_line(angles, masses, fragment):
+    from icubwords_lib import analysis
+
+    with pytest.raises(InputError, match=fragment):
+        analysis.meaning_map({}, angles, masses)
