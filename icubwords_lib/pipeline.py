@@ -603,6 +603,13 @@ def reproduce(
     check_type(
         settings, "settings", ReproduceSettings, "a ReproduceSettings (ReproduceSettings().reduced(): quick)"
     )
+    if not force and (Path(out) / "results.json").is_file():
+        stored = results_settings(Path(out), if_damaged=settings)
+        if stored.full() != settings.full():
+            raise InputError(
+                f"{str(out)!r} holds a run of {stored.describe()}; this command asks for "
+                f"{settings.describe()}: give --force to replace it, or --out another folder"
+            )
     out = ensure_writable_dir(out)
     if settings.quick and not force and holds_full_run(out):
         raise InputError(

@@ -19,7 +19,7 @@ from .checks import (
     check_type,
 )
 from .experiments import BatterySettings
-from .readings import NOLING_WORDS, PaperReading
+from .readings import NOLING_WORDS, PaperReading, grid
 from .training import TrainingSettings
 from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
 from .world import WorldSettings
@@ -62,6 +62,27 @@ class ReproduceSettings:
             wordless_training=reading.wordless_training,
             input_noise=reading.input_noise,
             **overrides,
+        )
+
+    def describe(self) -> str:
+        """These settings in a few words, e.g. ``reading desk-given-noise0-zero, 10 controllers, 100
+        trials`` (the reading's fixation and protocol, or the fields when they are no reading of the
+        sweep; the eye camera when it is not the reading's)."""
+        w = self.world
+        wanted = (w.fixation, self.noling_word, self.wordless_training, float(self.input_noise))
+        matches = [
+            r for r in grid() if (r.fixation, r.noling_word, r.wordless_training, r.input_noise) == wanted
+        ]
+        if matches and matches[0].world() == w:
+            what = f"reading {matches[0].cell_id}"
+        else:
+            what = (
+                f"fixation {w.fixation}, {w.eye_fov_deg:g}-degree {w.eye_width} x {w.eye_height} eye, "
+                f"word input {self.noling_word}, word-less copies {str(self.wordless_training).lower()}, "
+                f"noise {self.input_noise:g}"
+            )
+        return (
+            f"{what}, {self.replications} controllers, {self.trials} trials{' (quick)' if self.quick else ''}"
         )
 
     @property

@@ -86,6 +86,15 @@ def test_a_command_under_other_settings_is_refused_and_changes_nothing(index, co
     assert digests(folder) == before
 
 
+def test_the_refusal_names_the_folders_run_and_the_commands(copy, capsys):
+    folder, before = copy
+    code, err = run_main(capsys, ["reproduce", "--out", str(folder), "--reading", "desk-given-noise0-zero"])
+    assert code == 2 and len(err) == 1
+    assert "holds a run of reading centroid-given-noise0-feedback, 10 controllers, 100 trials" in err[0]
+    assert "this command asks for reading desk-given-noise0-zero, 10 controllers, 100 trials" in err[0]
+    assert digests(folder) == before
+
+
 def test_reproducing_the_committed_run_only_reads_it(copy, capsys):
     folder, before = copy
     code, _ = run_main(capsys, ["reproduce", "--out", str(folder), "--no-progress"])
