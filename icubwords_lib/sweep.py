@@ -227,6 +227,22 @@ def load_sweep(path: str | Path) -> dict:
     return data
 
 
+def read_sweep_cells(path: str | Path) -> tuple[list[Cell], dict]:
+    """The cells of a ``sweep.json`` (typed) and its ``choice``; InputError naming the file and the
+    missing or wrong part when it is not what ``sweep`` writes."""
+    doc = load_sweep(path)
+    try:
+        cells = [Cell.from_json(c) for c in doc["cells"]]
+        choice = doc.get("choice", {})
+        if not isinstance(choice, dict):
+            raise TypeError("its choice is not an object")
+    except KeyError as exc:
+        raise InputError(f"sweep file {str(path)!r} lacks {exc}; is it written by 'sweep'?") from None
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise InputError(f"sweep file {str(path)!r} is not what 'sweep' writes ({exc})") from None
+    return cells, choice
+
+
 # --------------------------------------------------------------------------- report
 FINDING_TITLES: dict[str, str] = {
     "ling": "Ling",

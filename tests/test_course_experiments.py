@@ -487,6 +487,12 @@ def test_sweep_text(tmp_path):
     assert lines[1].startswith("desk-wordless-noise0-zero *") and lines[1].split()[-1] == "0.000"
     assert lines[2].startswith("desk-given-noise0-zero ") and lines[2].split()[-3] == "0.33"  # probes
     assert lines[-1].startswith("default by the rule of docs/sweep.md: desk-given-noise0-zero;")
+    # a sweep.json that is not what 'sweep' writes: one line naming the file, no traceback
+    doc = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
+    del doc["cells"][0]["scores"]
+    (tmp_path / "sweep" / "sweep.json").write_text(json.dumps(doc))
+    text = course.sweep_text(run)
+    assert text.startswith("sweep file ") and "lacks 'scores'" in text and "\n" not in text
 
 
 def test_map_run_and_view(controllers):

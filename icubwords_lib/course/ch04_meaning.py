@@ -9,11 +9,12 @@ import numpy as np
 
 from .. import plots_world
 from ..analysis import label_name, map_object, word_runs
+from ..errors import InputError
 from ..experiments import CONDITIONS, OpenLoopTrial
 from ..objects import PROBE_OBJECTS, TRAINING_OBJECTS
 from ..recording import Trial
 from ..results import MeaningMap, Results
-from ..sweep import load_sweep
+from ..sweep import read_sweep_cells
 from ..world import DEFAULT_SETTINGS, WorldSettings
 from .ch00_question import training_trials
 from .ch03_open_loop import open_loop_run, plot_open_loop
@@ -171,17 +172,21 @@ def sweep_text(run: CourseRun) -> str:
     path = run.folder / "sweep" / "sweep.json"
     if not path.is_file():
         return f"no sweep in {path.parent}; make it with: python -m icubwords_lib sweep --out {path.parent}"
-    data = load_sweep(path)
+    try:
+        cells, choice = read_sweep_cells(path)
+    except InputError as exc:
+        return str(exc)
     titles = ("Ling", "NoLg", "touch", "named", "switch", "probes", "dip")
     head = f"{'reading':<34} " + " ".join(f"{t:>6}" for t in titles) + "  distance [95 % interval]"
     lines = [head]
-    for c in sorted(data["cells"], key=lambda c: c["scores"]["distance"]):
-        s = c["scores"]
-        mark = " *" if c["beyond_paper"] else ""
-        d = c.get("intervals", {}).get("distance")
-        dist = f"{s['distance']:.3f}" + (f" [{d['low']:.3f}, {d['high']:.3f}]" if d else "")
-        lines.append(f"{c['id'] + mark:<34} " + " ".join(f"{s[k]:6.2f}" for k in SWEEP_KEYS) + f"  {dist}")
-    choice = data["choice"]
+    for c in sorted(cells, key=lambda c: c.distance.value):
+        v = {**c.scores.values(), "probe_agreement": c.scores.probe_agreement}
+        mark = " *" if c.reading.beyond_paper else ""
+        d = c.intervals.get("distance")
+        dist = f"{c.distance.value:.3f}" + (f" [{d.low:.3f}, {d.high:.3f}]" if d else "")
+        lines.append(
+            f"{c.reading.cell_id + mark:<34} " + " ".join(f"{v[k]:6.2f}" for k in SWEEP_KEYS) + f"  {dist}"
+        )
     tied = choice.get("tied", [])
     lines += [
         "(* goes past the paper; the paper's values: 1, 1, 1, 0.33, 0.67, 1, 1, distance 0)",
