@@ -207,3 +207,18 @@ def test_check_disc_mask(capsys):
     thin[:48, 20:35] = True  # 720 px but a long strip: roundness too low
     assert course.check_disc_mask(thin) is False
     assert capsys.readouterr().out.count("not yet") == 5
+
+
+def test_train_live_shows_the_stop_rule_it_uses(displays):
+    from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
+
+    settings = TrainingSettings()
+    live = course.train_live(synthetic_training_set(), settings, max_epochs=300, redraw_every=100)
+    alone = train_replications(synthetic_training_set(), 1, 0, settings, max_epochs=300)
+    assert np.array_equal(live.params["w_hh"], alone.params["w_hh"])  # drawing does not change the training
+    fig = displays[0]
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert "stop rule: 0.1" in labels and "largest |y* - y| (the stop rule's measure)" in labels
+    assert "paper's E threshold 0.001 (not used)" in labels
+    shown = fig.axes[0].lines[-2].get_ydata()  # the largest error, drawn from the recorded curve
+    assert np.allclose(shown, live.curve_max_abs[:, 0])

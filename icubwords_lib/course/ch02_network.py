@@ -249,12 +249,21 @@ def train_live(
     """Train one replication and draw its error curve while it trains (redrawn every ``redraw_every``
     epochs in the notebook's output); return the :class:`TrainingResult`.
 
-    The curve is E (Eq. 3) of the replication against the epoch, log scale, with the threshold; the
-    training is the same as ``train_replications(training_set, 1, seed, settings, max_epochs=...)``.
+    While it trains the curve is E (Eq. 3) against the epoch, log scale. At the end the picture shows
+    what the stop rule really looks at: the largest |y* - y| of any output, with the rule's tolerance
+    (``fit_tolerance``, 0.1: training stops when every output is within it), next to E and the
+    paper's threshold 0.001, which the default recipe does not use. The training is the same as
+    ``train_replications(training_set, 1, seed, settings, max_epochs=...)``.
     """
     fig, ax = plt.subplots(figsize=(6, 3.2))
     (line,) = ax.semilogy([], [], color="k", label="E (Eq. 3)")
-    ax.axhline(settings.threshold, color="tab:red", lw=1, label=f"E threshold {settings.threshold:g}")
+    ax.axhline(
+        settings.threshold,
+        color="tab:red",
+        lw=1,
+        label=f"paper's E threshold {settings.threshold:g}"
+        + (" (not used)" if settings.stop == "fit" else ""),
+    )
     ax.set_xlim(0, max_epochs)
     ax.set_xlabel("epoch")
     ax.set_ylabel("E")
@@ -282,6 +291,28 @@ def train_live(
         progress=redraw,
         progress_every=100,
     )
+    ep = np.asarray(result.curve_epochs)
+    line.set_data(ep, result.curve_E[:, 0])
+    ax.plot(
+        ep, result.curve_max_abs[:, 0], color="tab:blue", label="largest |y* - y| (the stop rule's measure)"
+    )
+    if settings.stop == "fit":
+        ax.axhline(
+            settings.fit_tolerance,
+            color="tab:blue",
+            ls="--",
+            lw=1,
+            label=f"stop rule: {settings.fit_tolerance:g}",
+        )
+    ax.set_ylim(
+        min(float(np.nanmin(result.curve_E[:, 0])), settings.threshold) / 2,
+        2 * max(1.0, errors[0] if errors else 1.0),
+    )
+    ax.set_ylabel("E, largest error")
+    ax.set_title(f"after {int(ep[-1]):,} epochs (log scale)", fontsize=9)
+    ax.legend(fontsize=7)
+    if handle is not None:
+        handle.update(fig)
     plt.close(fig)
     return result
 
