@@ -42,6 +42,7 @@ bottom (``docs/sweep.md``).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,16 +124,90 @@ def roundness(mask: np.ndarray) -> float:
     ``A`` is the number of object pixels and ``P`` the marching-squares contour
     length (pixels) of the mask padded by one empty pixel. Result in [0, ~1.1];
     clipped to [0, 1].
+
+    The contour is traced on the object's bounding box (:func:`silhouette_box`) padded by one
+    empty pixel, not on the whole image: the empty rest gives no contour segment, the segments
+    come in the same order, and on a 0/1 image every contour point lies on a half pixel, so
+    its coordinates (and the lengths summed) are the same numbers shifted by whole pixels: the
+    result is bit-identical to tracing the whole image, at a fraction of the cost.
     """
     mask = check_mask(mask)
     area = int(mask.sum())
     if area < 3:
         return 0.0
-    contours = find_contours(np.pad(mask, 1).astype(np.float32), 0.5)
+    r0, r1, c0, c1 = silhouette_box(mask)
+    contours = find_contours(np.pad(mask[r0:r1, c0:c1], 1).astype(np.float32), 0.5)
     perimeter = sum(float(np.linalg.norm(np.diff(c, axis=0), axis=1).sum()) for c in contours)
     if perimeter <= 0:
         return 0.0
     return float(min(1.0, 4.0 * np.pi * area / perimeter**2))
+
+
+def silhouette_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
+    """(first row, end row, first column, end column) of the object pixels of boolean ``mask`` (H, W).
+
+    The smallest ``mask[r0:r1, c0:c1]`` holding every True pixel; None when there is none.
+    """
+    rows = np.flatnonzero(check_mask(mask).any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+
+
+@dataclass(frozen=True)
+class SilhouetteMeasures:
+    """What the eye measures on one silhouette: as :func:`centroid`, :func:`roundness`,
+    :func:`base_point` and :func:`whole_in_view` give them for the same mask."""
+
+    centroid_px: tuple[float, float] | None
+    roundness: float
+    base_px: tuple[float, float] | None
+    whole: bool
+
+
+#: How many distinct silhouettes :func:`measure` remembers (about 1 to 12 kB each at 128 x 96).
+MEASURE_CACHE_SIZE = 256
+
+
+def measure(mask: np.ndarray) -> SilhouetteMeasures:
+    """Centroid, roundness, base point and wholeness of boolean ``mask`` (H, W), computed together.
+
+    Bit-identical to the four functions called on the whole mask, for less: the object's
+    pixels are located once, and only inside their bounding box (:func:`silhouette_box`). A
+    silhouette seen before (the same pixels at the same place in an image of the same size,
+    as in the cycles where neither the object nor the neck moves) is not measured again: the
+    last :data:`MEASURE_CACHE_SIZE` are remembered.
+    """
+    mask = check_mask(mask)
+    box = silhouette_box(mask)
+    if box is None:
+        return SilhouetteMeasures(None, 0.0, None, False)
+    r0, r1, c0, c1 = box
+    crop = np.ascontiguousarray(mask[r0:r1, c0:c1])
+    return _measure_crop(mask.shape, box, crop.tobytes())
+
+
+@functools.lru_cache(maxsize=MEASURE_CACHE_SIZE)
+def _measure_crop(
+    shape: tuple[int, int], box: tuple[int, int, int, int], pixels: bytes
+) -> SilhouetteMeasures:
+    """:func:`measure` of the mask of ``shape`` whose ``box`` (:func:`silhouette_box`) holds ``pixels``
+    (the bounding box's booleans, C order): the same index arrays as :func:`centroid` and
+    :func:`base_point` find on the whole mask, so the same means."""
+    r0, r1, c0, c1 = box
+    crop = np.frombuffer(pixels, dtype=bool).reshape(r1 - r0, c1 - c0)
+    rows, cols = np.nonzero(crop)
+    rows += r0
+    cols += c0
+    column = float(cols.mean())
+    height, width = shape
+    return SilhouetteMeasures(
+        centroid_px=(column, float(rows.mean())),
+        roundness=roundness(crop),
+        base_px=(column, float(rows.max())),
+        whole=r0 > 0 and c0 > 0 and r1 < height and c1 < width,
+    )
 
 
 def whole_in_view(mask: np.ndarray) -> bool:
