@@ -10,6 +10,7 @@ is drawn by TinyRenderer or computed (:mod:`icubwords_lib.eye_silhouette`), as
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -21,14 +22,26 @@ p = import_pybullet()
 
 
 def _measured(rgb: np.ndarray, mask: np.ndarray) -> vision.EyeFrame:
-    """An eye frame of picture ``rgb`` (H, W, 3) uint8 and object ``mask`` (H, W) bool, with its measures."""
+    """An eye frame of picture ``rgb`` (H, W, 3) uint8 and object ``mask`` (H, W) bool, with its measures
+    (:func:`icubwords_lib.vision.measure`: the same numbers as its centroid, roundness and base point)."""
+    m = vision.measure(mask)
     return vision.EyeFrame(
-        rgb=rgb,
-        mask=mask,
-        centroid_px=vision.centroid(mask),
-        roundness=vision.roundness(mask),
-        base_px=vision.base_point(mask),
+        rgb=rgb, mask=mask, centroid_px=m.centroid_px, roundness=m.roundness, base_px=m.base_px
     )
+
+
+@functools.lru_cache(maxsize=64)
+def _colour(rgba: tuple[float, float, float, float]) -> np.ndarray:
+    """The RGB (3,) uint8 in which the analytic eye's picture shows an object of colour ``rgba`` (0 to 1)."""
+    out = np.round(np.asarray(rgba[:3]) * 255).astype(np.uint8)
+    out.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _projection(fov_deg: float, width: int, height: int) -> tuple[float, ...]:
+    """pybullet's projection matrix (16 numbers, column-major) of the eye: the same every frame."""
+    return tuple(p.computeProjectionMatrixFOV(fov_deg, width / height, vision.NEAR, vision.FAR))
 
 
 class WorldEye:
@@ -59,9 +72,7 @@ class WorldEye:
         """pybullet's view and projection matrices (16 numbers each) of the eye for a width x height image."""
         eye, fwd, up = self.eye_pose()
         view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist())
-        fov = self.settings.eye_fov_deg
-        proj = p.computeProjectionMatrixFOV(fov, width / height, vision.NEAR, vision.FAR)
-        return view, proj
+        return view, _projection(self.settings.eye_fov_deg, width, height)
 
     def rendered_eye_frame(self, width: int | None = None, height: int | None = None) -> vision.EyeFrame:
         """The eye frame drawn by TinyRenderer: the segmentation mask gives the object's pixels."""
@@ -95,7 +106,7 @@ class WorldEye:
         if mask is None:
             return self.rendered_eye_frame(width, height)
         rgb = np.full((height, width, 3), 255, dtype=np.uint8)
-        rgb[mask] = np.round(np.asarray(self.spec.rgba[:3]) * 255).astype(np.uint8)
+        rgb[mask] = _colour(tuple(self.spec.rgba))
         return _measured(rgb, mask)
 
     def _aim(self, mode: str) -> tuple[float, float]:
