@@ -110,7 +110,10 @@ def image_points(
     ``clip`` from :func:`clip_from_world`. None when a point is nearer the eye than ``near`` (m),
     or behind it: its projection would need clipping, which this eye does not do.
     """
-    h = np.c_[points, np.ones(len(points))] @ clip.T
+    homogeneous = np.empty((len(points), 4))
+    homogeneous[:, :3] = points
+    homogeneous[:, 3] = 1.0
+    h = homogeneous @ clip.T
     if np.any(h[:, 3] < near):
         return None
     ndc = h[:, :2] / h[:, 3:4]
