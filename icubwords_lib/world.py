@@ -320,8 +320,10 @@ class World(WorldEye):
         tau_max = s.shoulder_max_torque
         kp, ki, kd = s.shoulder_kp, s.shoulder_ki, s.shoulder_kd
         joint, obj, hand, torque_mode = self.j_shoulder, self.obj, self.hand_link, p.TORQUE_CONTROL
-        # One physics step queries only what it needs, with positional arguments (pybullet parses
-        # keywords more slowly): the shoulder's angle and speed, and the hand-object contacts.
+        # One physics step queries only what it needs, with positional arguments only (pybullet
+        # parses keywords more slowly): the shoulder's angle and speed, and the hand-object contacts.
+        # The motor command spells out pybullet's defaults for the gains and the speed limit (0.1,
+        # 1.0, -1: none), which torque control does not read, to pass the client by position.
         get_state, set_motor, step, contacts_of = (
             p.getJointState,
             p.setJointMotorControl2,
@@ -332,7 +334,12 @@ class World(WorldEye):
         contacts = 0
         for _ in range(self._steps_per_cycle):
             # Trajectory generator: the set-point approaches the target at most shoulder_speed rad/s.
-            setpoint += min(max(target - setpoint, -max_move), max_move)
+            move = target - setpoint
+            if move > max_move:
+                move = max_move
+            elif move < -max_move:
+                move = -max_move
+            setpoint += move
             q, dq = get_state(r, joint, c)[:2]
             error = setpoint - q
             # PID: torque = Kp e + Ki integral(e) - Kd dq/dt, clamped to the motor's torque limit.
@@ -341,7 +348,7 @@ class World(WorldEye):
                 integral += error * dt
             else:
                 torque = tau_max if torque > 0 else -tau_max
-            set_motor(r, joint, torque_mode, 0.0, 0.0, torque, physicsClientId=c)
+            set_motor(r, joint, torque_mode, 0.0, 0.0, torque, 0.1, 1.0, -1.0, c)
             step(c)
             if contacts_of(r, obj, hand, -1, c):
                 contacts += 1
