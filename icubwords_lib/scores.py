@@ -330,8 +330,9 @@ def _scores_from_counts(total: np.ndarray) -> Scores:
     return Scores(probes=probes[0], probes_no_roundness=probes[1], **rates)
 
 
-def _paper_label_share(counts: dict[str, tuple[int, int, int]], probe: str) -> float:
-    c = counts[probe]
+def paper_label_share(counts: dict[str, tuple[int, int, int]], probe: str) -> float:
+    """The share of ``probe``'s runs (label counts ``counts[probe]``) given the paper's label (0: no runs)."""
+    c = counts.get(probe, (0, 0, 0))
     return c[PAPER_PROBE_LABELS[probe] - 1] / sum(c) if sum(c) else 0.0
 
 
@@ -364,8 +365,8 @@ def score_intervals(runs: Sequence[RunRecord]) -> dict[str, Interval]:
         return [
             *(values[k] for k in PAPER_SCORES),
             overall_distance(s),
-            *(_paper_label_share(s.probes, p) for p in PAPER_PROBE_LABELS),
-            *(_paper_label_share(s.probes_no_roundness, p) for p in PAPER_PROBE_LABELS),
+            *(paper_label_share(s.probes, p) for p in PAPER_PROBE_LABELS),
+            *(paper_label_share(s.probes_no_roundness, p) for p in PAPER_PROBE_LABELS),
         ]
 
     return over_controllers(table, statistic, interval_names())

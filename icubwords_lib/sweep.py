@@ -49,7 +49,7 @@ from .intervals import Interval
 from .objects import PAPER_PROBE_LABELS
 from .readings import PaperReading
 from .recording import N_CYCLES
-from .scores import Scores, distances, overall_distance
+from .scores import Scores, distances, overall_distance, paper_label_share
 from .training import RECIPES
 from .world import SENSOR_NAMES, WHOLE_VIEW_EYE
 
@@ -261,6 +261,11 @@ def _with_interval(cell: Cell, name: str, value: float) -> str:
     return f"{value:.2f}" if iv is None else iv.text(2)
 
 
+def _table_head(columns: list[str]) -> list[str]:
+    """The two header lines of a Markdown table with these columns."""
+    return ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+
+
 def sweep_table(result: SweepResult) -> str:
     """``sweep.md``: the readings closest first, each score with its 95 % interval over controllers;
     the probes with and without roundness; the choice by the rule."""
@@ -292,8 +297,7 @@ def sweep_table(result: SweepResult) -> str:
         "",
         "Probe columns: the share of the probe's runs (no word) that end with the paper's label.",
         "",
-        "| " + " | ".join(head) + " |",
-        "|" + "---|" * len(head),
+        *_table_head(head),
     ]
     for c in ordered:
         row = [
@@ -301,9 +305,14 @@ def sweep_table(result: SweepResult) -> str:
             "yes" if c.reading.beyond_paper else "no",
             f"{sum(c.converged)}/{len(c.converged)}",
             c.distance.text(3),
-            *(_with_interval(c, f"probe.{p}", _label_share(c.scores.probes, p)) for p in PAPER_PROBE_LABELS),
             *(
-                _with_interval(c, f"probe_no_roundness.{p}", _label_share(c.scores.probes_no_roundness, p))
+                _with_interval(c, f"probe.{p}", paper_label_share(c.scores.probes, p))
+                for p in PAPER_PROBE_LABELS
+            ),
+            *(
+                _with_interval(
+                    c, f"probe_no_roundness.{p}", paper_label_share(c.scores.probes_no_roundness, p)
+                )
                 for p in PAPER_PROBE_LABELS
             ),
         ]
@@ -313,8 +322,7 @@ def sweep_table(result: SweepResult) -> str:
         "",
         "## The eight scored findings",
         "",
-        "| " + " | ".join(head2) + " |",
-        "|" + "---|" * len(head2),
+        *_table_head(head2),
     ]
     for c in ordered:
         v = c.scores.values()
@@ -333,11 +341,6 @@ def sweep_table(result: SweepResult) -> str:
         "",
     ]
     return "\n".join(lines)
-
-
-def _label_share(counts: dict[str, tuple[int, int, int]], probe: str) -> float:
-    c = counts.get(probe, (0, 0, 0))
-    return c[PAPER_PROBE_LABELS[probe] - 1] / sum(c) if sum(c) else 0.0
 
 
 def cell_cost(result: SweepResult) -> dict[str, float]:
