@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -18,6 +20,32 @@ from icubwords_lib.recording import run_trial  # noqa: E402
 def trials():
     """A scripted 30-cycle trial of every preset object (sphere ... fixed-box), by name."""
     return {name: run_trial(name) for name in OBJECT_NAMES}
+
+
+def _default_ctrl_c() -> None:
+    """In the child, before it runs: SIGINT and SIGTERM neither ignored nor blocked."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+
+
+def popen_with_ctrl_c(cmd: list[str], **kwargs) -> subprocess.Popen:
+    """``subprocess.Popen(cmd, **kwargs)`` with Ctrl-C's default action, as when started from a terminal.
+
+    A shell without job control (CI, ``nohup ... &``) starts its background jobs, and so a pytest
+    run in one, with SIGINT ignored, an ignored signal stays ignored in child processes, and a
+    blocked one stays blocked: without this, a test that sends SIGINT could wait forever.
+    """
+    return subprocess.Popen(cmd, preexec_fn=_default_ctrl_c, **kwargs)
+
+
+def signal_state(pid: int) -> str:
+    """The signal masks of process ``pid`` as Linux shows them (blocked, ignored, caught), for a message."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            return " ".join(line.strip() for line in f if line.startswith(("SigBlk", "SigIgn", "SigCgt")))
+    except OSError:
+        return "(no /proc status)"
 
 
 def run_main(capsys, args: list[str]) -> tuple[int, list[str]]:

@@ -19,6 +19,7 @@ import numpy as np
 import psutil
 import pytest
 
+from conftest import popen_with_ctrl_c
 from icubwords_lib import fileio, robot
 from icubwords_lib.cli import main
 from icubwords_lib.errors import InputError
@@ -350,18 +351,14 @@ def _start_battery(files, out: Path) -> subprocess.Popen:
     signal stays ignored in child processes; a caught one is reset to the default.
     """
     args = ["test", "--controllers", str(files["c"]), "--out", str(out), "--trials", "30", "--workers", "2"]
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "icubwords_lib", *args, "--no-progress"],
-            cwd=ROOT,
-            env=dict(os.environ, MPLBACKEND="Agg"),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    proc = popen_with_ctrl_c(
+        [sys.executable, "-m", "icubwords_lib", *args, "--no-progress"],
+        cwd=ROOT,
+        env=dict(os.environ, MPLBACKEND="Agg"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 60
     while len(_children(proc.pid)) < 2:
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()

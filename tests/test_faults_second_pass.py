@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 from test_faults import GOOD_BATTERY, one_line_exit_2
 
+from conftest import popen_with_ctrl_c
 from icubwords_lib import fileio, pipeline
 from icubwords_lib.errors import InputError
 from icubwords_lib.readings import reading_ids
@@ -443,15 +444,14 @@ def test_right_arguments_still_work():
     assert analysis.best_in_generalisation({"position": [0.5, 1], "size": [1, 1], "noling": [0, 0]}) == 1
 
 
-@pytest.mark.parametrize("delay", [0.3, 0.9])
-def test_ctrl_c_while_the_library_is_still_importing_is_one_line(delay, tmp_path):
+def test_ctrl_c_while_the_library_is_still_importing_is_one_line(tmp_path):
     """SIGINT before the command has started (numpy and pybullet still importing): 130 and one line."""
     import signal
     import subprocess
     import sys
     import time
 
-    proc = subprocess.Popen(
+    proc = popen_with_ctrl_c(
         [
             sys.executable,
             "-m",
@@ -466,14 +466,11 @@ def test_ctrl_c_while_the_library_is_still_importing_is_one_line(delay, tmp_path
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(delay)
+    time.sleep(0.3)  # python -m icubwords_lib takes about 1 s to import numpy, pybullet and the commands
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     lines = err.strip().splitlines()
-    # either interrupted while importing, or (on a fast machine) already past it with the usual error
-    assert (proc.returncode == 130 and len(lines) == 1 and "interrupted" in lines[0]) or (
-        proc.returncode == 2 and len(lines) == 1
-    ), (proc.returncode, err)
+    assert proc.returncode == 130 and len(lines) == 1 and "interrupted" in lines[0], (proc.returncode, err)
 
 
 @pytest.mark.parametrize(

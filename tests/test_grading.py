@@ -16,6 +16,7 @@ import numpy as np
 import psutil
 import pytest
 
+from conftest import popen_with_ctrl_c, signal_state
 from icubwords_lib import grading, grading_transfer
 from icubwords_lib.errors import InputError
 from icubwords_lib.world import DEFAULT_SETTINGS
@@ -250,7 +251,7 @@ def test_a_check_that_does_not_return_is_stopped(tmp_path, capsys):
 def test_a_signal_during_grade_gives_one_line_and_leaves_nothing(tmp_path, signum, status, word):
     nb = _spawning_notebook(tmp_path)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen(
+    proc = popen_with_ctrl_c(
         [sys.executable, "-m", "icubwords_lib", "grade", str(nb)],
         env=env,
         stdout=subprocess.PIPE,
@@ -262,7 +263,12 @@ def test_a_signal_during_grade_gives_one_line_and_leaves_nothing(tmp_path, signu
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
         time.sleep(0.2)
     proc.send_signal(signum)
-    out, err = proc.communicate(timeout=60)
+    try:
+        out, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        state = signal_state(proc.pid)
+        proc.kill()
+        pytest.fail(f"grade did not end within 60 s of signal {signum}: {state}")
     assert proc.returncode == status, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and word in lines[0] and "grade" in lines[0], err
