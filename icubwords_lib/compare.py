@@ -61,8 +61,21 @@ def reference_for(settings: ReproduceSettings) -> Path | None:
 
 
 #: Keys of results.json that are not compared number by number: the stage times differ between
-#: identical runs; the intervals are derived from the other numbers (compared score by score instead).
-NOT_COMPARED = ("timings", "intervals")
+#: identical runs.
+NOT_COMPARED = ("timings",)
+#: Keys, at any depth, of numbers derived from the others (the intervals: compared score by score).
+DERIVED = ("intervals", "paper_label_interval")
+
+
+def without_derived(value: object) -> object:
+    """A JSON value without the keys of :data:`DERIVED`, at any depth."""
+    if isinstance(value, dict):
+        return {k: without_derived(v) for k, v in value.items() if k not in DERIVED}
+    if isinstance(value, list):
+        return [without_derived(v) for v in value]
+    return value
+
+
 #: At most this many differing numbers are listed, those under these keys first.
 MAX_LISTED = 8
 FIRST_LISTED = ("settings", "generalization", "training", "probe_statistics", "probes", "analysis_controller")
@@ -194,7 +207,7 @@ def compare_runs(run: str | Path, reference: str | Path) -> Comparison:
     for key in NOT_COMPARED:
         ours.pop(key, None)
         ref.pop(key, None)
-    differences = json_differences(ours, ref)
+    differences = json_differences(without_derived(ours), without_derived(ref))
     rank = {key: i for i, key in enumerate(FIRST_LISTED)}
     differences.sort(key=lambda d: rank.get(d.split(".")[0].split("[")[0].split(":")[0], len(rank)))
     scores = score_agreements(

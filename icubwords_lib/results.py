@@ -15,8 +15,10 @@ Layout of ``results.json`` (the keys are the field names):
   ``analysis_controller``, ``figure7``, ``probes``, ``probe_statistics``, ``meaning_map``,
   ``hidden_states``;
 * ``timings``: seconds per stage, and ``total``;
-* ``intervals``: every score with its 95 % interval over controllers (:meth:`Results.intervals`,
-  derived: written for the reader, recomputed, never read back).
+* beside the scores, their 95 % intervals over controllers (:meth:`Results.intervals`; derived:
+  written for the reader, recomputed, never read back): ``generalization.intervals`` (the success
+  and touch rates), ``training.intervals`` (fits, epochs) and ``probe_statistics.NAME.
+  paper_label_interval`` (the share of the probe's runs given the paper's label).
 """
 
 from __future__ import annotations
@@ -406,13 +408,25 @@ class Results:
             "note": self.note,
             "version": self.version,
             "settings": self.settings.to_json(),
-            "training": self.training.to_json(),
-            "generalization": self.generalization.to_json(),
+            **self._with_intervals(),
             "static_cues": self.static_cues.to_json(),
-            **self.meaning.to_json(),
             "timings": dict(self.timings),
-            "intervals": {k: v.to_json() for k, v in self.intervals().items()},
         }
+
+    def _with_intervals(self) -> dict:
+        """The training, battery and meaning sections, each score's interval beside it (derived)."""
+        iv = {k: v.to_json() for k, v in self.intervals().items()}
+        training = {**self.training.to_json(), "intervals": {k: iv[k] for k in ("fits", "epochs") if k in iv}}
+        battery = ("ling", "noling", "position", "size", "ling_noling_difference", "touch_noling")
+        generalization = {
+            **self.generalization.to_json(),
+            "intervals": {k: iv[k] for k in battery if k in iv},
+        }
+        meaning = self.meaning.to_json()
+        for name, stat in meaning["probe_statistics"].items():
+            if f"probe.{name}" in iv:
+                stat["paper_label_interval"] = iv[f"probe.{name}"]
+        return {"training": training, "generalization": generalization, **meaning}
 
     def intervals(self) -> dict[str, Interval]:
         """Every score of the run with its 95 % interval, resampling controllers (:mod:`.intervals`).

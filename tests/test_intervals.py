@@ -58,4 +58,9 @@ def test_a_run_has_every_score_with_an_interval(tiny_run):
     assert any(name.startswith("probe.") for name in iv)
     assert iv["ling"].value == pytest.approx(results.generalization.mean("ling"))
     assert all(v.low <= v.value <= v.high and v.controllers == 2 for v in iv.values())
-    assert results.to_json()["intervals"]["noling"] == iv["noling"].to_json()
+    written = results.to_json()
+    assert written["generalization"]["intervals"]["noling"] == iv["noling"].to_json()
+    assert written["training"]["intervals"]["epochs"] == iv["epochs"].to_json()
+    name = next(n for n in iv if n.startswith("probe."))
+    assert written["probe_statistics"][name[6:]]["paper_label_interval"] == iv[name].to_json()
+    assert "intervals" not in written  # beside each score, not in a section of their own
