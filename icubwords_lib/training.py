@@ -289,8 +289,9 @@ def train_replications(
                 )
                 best_h[idx], best_y[idx] = w_h[better], w_y[better]
         if schedule:
-            improved = measure < plateau_best[active] * (1.0 - LR_IMPROVEMENT)
-            plateau_best[active] = np.where(improved, measure, plateau_best[active])
+            # the schedule watches the measure the kept iterate is ranked by
+            improved = kept_by < plateau_best[active] * (1.0 - LR_IMPROVEMENT)
+            plateau_best[active] = np.where(improved, kept_by, plateau_best[active])
             since[active] = np.where(improved, 0, since[active] + 1)
             lower = since[active] >= settings.lr_patience
             if lower.any():

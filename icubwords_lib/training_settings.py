@@ -92,8 +92,9 @@ class TrainingSettings:
     #: checked outputs; issue 17: the error wanders at the end)
     keep: str = "last"
     #: 0: a constant learning rate (the paper); P > 0: the plateau schedule, learning rate times
-    #: ``lr_factor`` when a replication's best stop measure has not improved by 1 % for P epochs,
-    #: down to ``learning_rate`` x :data:`LR_FLOOR`
+    #: ``lr_factor`` when a replication's best iterate has not improved by 1 % for P epochs, by the
+    #: measure ``keep`` ranks iterates by (with "best-sse" the checked SSE, else the stop rule's own
+    #: measure), down to ``learning_rate`` x :data:`LR_FLOOR`
     lr_patience: int = 0
     lr_factor: float = 0.5  #: the plateau schedule's factor (see ``lr_patience``)
     #: which outputs of the word-less copies the "fit" rule checks (:mod:`icubwords_lib.stop_rules`)
@@ -171,7 +172,9 @@ class TrainingSettings:
 def recipe(name: str, **overrides: object) -> TrainingSettings:
     """The named recipe (one of :data:`RECIPES`): ``"default"`` (:class:`TrainingSettings`),
     ``"settled"`` (:meth:`TrainingSettings.settled`), ``"settled-noschedule"`` (the same without the
-    plateau schedule) or ``"printed"`` (:meth:`TrainingSettings.printed`)."""
+    plateau schedule), ``"settled-sse"`` (no schedule, the lowest checked SSE kept),
+    ``"settled-sse-schedule"`` (the lowest checked SSE kept, the schedule watching that SSE) or
+    ``"printed"`` (:meth:`TrainingSettings.printed`)."""
     check_choice(name, "recipe", RECIPES)
     if name == "settled":
         return TrainingSettings.settled(**overrides)
@@ -179,10 +182,19 @@ def recipe(name: str, **overrides: object) -> TrainingSettings:
         return TrainingSettings.settled(**{"lr_patience": 0, **overrides})
     if name == "settled-sse":
         return TrainingSettings.settled(**{"lr_patience": 0, "keep": "best-sse", **overrides})
+    if name == "settled-sse-schedule":
+        return TrainingSettings.settled(**{"keep": "best-sse", **overrides})
     if name == "printed":
         return TrainingSettings.printed(**overrides)
     return TrainingSettings(**overrides)
 
 
 #: The named recipes of :func:`recipe` (the command line's ``--recipe``).
-RECIPES: tuple[str, ...] = ("default", "settled", "settled-noschedule", "settled-sse", "printed")
+RECIPES: tuple[str, ...] = (
+    "default",
+    "settled",
+    "settled-noschedule",
+    "settled-sse",
+    "settled-sse-schedule",
+    "printed",
+)
