@@ -9,4 +9,4 @@ world (``robot``, ``objects``, ``vision``, ``world``) -> recording (``recording`
 what they found and ``report`` sets it next to the paper (README.md, "Architecture").
 """
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"

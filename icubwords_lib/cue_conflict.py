@@ -69,7 +69,7 @@ TWIN = "twin"
 BEHAVIOUR_TWINS: dict[str, str] = {
     "rolling-cylinder": "sphere",
     "sliding-cylinder": "box",
-    "sliding-cylinder-v2": "box",
+    "low-friction-sliding-cylinder": "box",
     "fixed-box": "cylinder",
     "sphere": "rolling-cylinder",
     "box": "sliding-cylinder",

@@ -46,8 +46,10 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import as_completed
 from dataclasses import asdict, dataclass, field, fields
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -58,6 +60,9 @@ from .network import WORD_UNITS, check_params, hidden_size, initial_hidden, step
 from .objects import MAX_SCALE, MIN_SCALE, TRAINING_OBJECTS, ObjectSpec, get_object
 from .recording import N_CYCLES, Trial, run_trial
 from .workers import run_tasks
+
+if TYPE_CHECKING:
+    from .early_runs import EarlyRuns
 from .world import DEFAULT_SETTINGS, MAX_OFFSET, SENSOR_NAMES, Reading, WorldSettings, path_direction
 
 CONDITIONS: tuple[str, ...] = ("ling", "noling", "position", "size")
@@ -296,8 +301,9 @@ class TrialOutcome:
     first_contact: int | None
 
 
-def _run_task(task: tuple) -> TrialOutcome:
-    """Worker entry point: one battery trial (module level so that it pickles)."""
+def run_battery_task(task: tuple) -> TrialOutcome:
+    """Worker entry point: one battery trial, a task of :func:`battery_tasks` (module level so that
+    it pickles)."""
     condition, controller, index, params, test, settings = task
     name, offset, scale = trial_conditions(condition, controller, index, test, settings)
     word = get_object(name).word
@@ -386,6 +392,22 @@ def check_controllers(controllers: object) -> None:
         check_params(params, f"controller {i}")
 
 
+def battery_tasks(
+    controllers: Mapping[int, dict[str, np.ndarray]],
+    test: BatterySettings,
+    conditions: Sequence[str],
+    settings: WorldSettings,
+) -> list[tuple]:
+    """The tasks of :func:`run_battery_task` for the controllers ``{index: params}``: condition by
+    condition, controller by controller, trial by trial."""
+    return [
+        (c, r, i, params, test, settings)
+        for c in conditions
+        for r, params in controllers.items()
+        for i in range(test.trials)
+    ]
+
+
 def run_battery(
     controllers: Sequence[dict[str, np.ndarray]],
     test: BatterySettings | None = None,
@@ -393,8 +415,14 @@ def run_battery(
     workers: int = 1,
     settings: WorldSettings = DEFAULT_SETTINGS,
     progress: Callable[[int], None] | None = None,
+    early: EarlyRuns | None = None,
 ) -> BatteryResult:
-    """Run ``test.trials`` trials of each condition for each controller (see the module docstring)."""
+    """Run ``test.trials`` trials of each condition for each controller (see the module docstring).
+
+    ``early``: the trials already started while the controllers trained
+    (:class:`icubwords_lib.early_runs.EarlyRuns`); those started for exactly these parameters and
+    settings are taken from it, the others run in its pool. The outcomes are the same as without.
+    """
     test = test or BatterySettings()
     check_type(test, "test", BatterySettings, "a BatterySettings")
     test.validate()
@@ -405,16 +433,45 @@ def run_battery(
     for c in conditions:
         if c not in CONDITIONS:
             raise InputError(f"unknown condition {c!r}; allowed: {', '.join(CONDITIONS)}")
-    tasks = [
-        (c, r, i, controllers[r], test, settings)
+    if early is None or not early.matches(test, settings, conditions):
+        tasks = battery_tasks(dict(enumerate(controllers)), test, conditions, settings)
+        outcomes = run_tasks(run_battery_task, tasks, workers, progress)
+    else:
+        outcomes = _finish_early(controllers, test, conditions, settings, early, progress)
+    return BatteryResult(
+        test=test, conditions=tuple(conditions), n_controllers=len(controllers), outcomes=outcomes
+    )
+
+
+def _finish_early(
+    controllers: Sequence[dict[str, np.ndarray]],
+    test: BatterySettings,
+    conditions: Sequence[str],
+    settings: WorldSettings,
+    early: EarlyRuns,
+    progress: Callable[[int], None] | None,
+) -> list[TrialOutcome]:
+    """The battery's outcomes in :func:`battery_tasks` order, taking the trials ``early`` started
+    and running the others in its pool."""
+    futures = {}
+    for r, params in enumerate(controllers):
+        got = early.take(r, params)
+        if got is None:
+            tasks = battery_tasks({r: params}, test, conditions, settings)
+            got = [early.pool.submit(run_battery_task, t) for t in tasks]
+        per = test.trials
+        for j, c in enumerate(conditions):
+            for i in range(per):
+                futures[(c, r, i)] = got[j * per + i]
+    if progress is not None:
+        for _ in as_completed(set(futures.values())):
+            progress(1)
+    return [
+        futures[(c, r, i)].result()
         for c in conditions
         for r in range(len(controllers))
         for i in range(test.trials)
     ]
-    outcomes = run_tasks(_run_task, tasks, workers, progress)
-    return BatteryResult(
-        test=test, conditions=tuple(conditions), n_controllers=len(controllers), outcomes=outcomes
-    )
 
 
 def battery_summary(battery: BatteryResult) -> dict:

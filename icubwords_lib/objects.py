@@ -9,20 +9,18 @@ paper's Figure 8 are the same code with other settings:
   radius (parallel to the arm at the moment of contact), so the hand's sideways
   push rolls it away;
 * ``sliding-cylinder``: the same cylinder turned 90 degrees, its axis along the
-  hand's path, so the hand pushes an end face and it slides (measured: while
-  pushed head-on less than 10 % of its motion is rolling; when the hand's arc
-  turns away at the end of the contact it is nudged sideways and rolls a little);
+  hand's path, with a desk contact that resists rolling and turning (Bullet's rolling and
+  spinning friction 0.02 m, ten times the rolling probe's), so that, as the paper's Figure 8B
+  says, it "tends to slide while in contact with the arm" and "can easily slide but not roll":
+  in the scripted reach the hand touches it for 25 of 30 cycles and it turns at most 0.06 rad,
+  at every offset of +-5 mm (``docs/sliding_probe.md``);
 * ``fixed-box``: the training box, fixed to the desk;
-* ``sliding-cylinder-v2`` (not yet a probe of :data:`PROBE_OBJECTS`): the sliding cylinder
-  with a contact that resists rolling and turning on the desk (rolling and spinning friction
-  0.02 instead of 0.002), so that, as the paper's Figure 8B says, it "tends to slide while in
-  contact with the arm" and "can easily slide but not roll". ``sliding-cylinder`` does not:
+* ``low-friction-sliding-cylinder``: the sliding probe with the rolling probe's contact
+  (rolling and spinning friction 0.002), the sliding probe of the results before version 0.3:
   in the scripted reach the hand touches it for 7 of 30 cycles (the box: 24), it turns
-  0.79 rad and the contact is lost. Measured in the scripted reach (``docs/sliding_probe.md``):
-  v2 is touched for 25 cycles and turns at most 0.06 rad, at every offset of +-5 mm; no
-  placement or axis angle (80 to 100 deg, radial offset -2 to +2 cm) with the rolling probe's
-  contact parameters does, and a rolling friction of 0.0075 or more also stops the rolling
-  probe from rolling away, so the two probes cannot share one rolling friction.
+  0.79 rad and the contact is lost. No placement or axis angle (80 to 100 deg, radial offset
+  -2 to +2 cm) with that contact keeps it sliding, and a rolling friction of 0.0075 or more
+  also stops the rolling probe from rolling away, so the two probes cannot share one.
 
 A fixed object is a static body (mass 0): the guide measured that a fixed
 constraint lets a strong arm push a standing cylinder by centimetres, while a
@@ -158,27 +156,37 @@ ROLLING_CYLINDER = dataclasses.replace(
     rgba=(0.2, 0.75, 0.75, 1.0),
     word=None,
 )
-SLIDING_CYLINDER = dataclasses.replace(
+#: The sliding probe with the rolling probe's desk contact (the probe of the results before
+#: version 0.3; it turns and loses the hand: the module docstring).
+LOW_FRICTION_SLIDING_CYLINDER = dataclasses.replace(
     ROLLING_CYLINDER,
-    name="sliding-cylinder",
+    name="low-friction-sliding-cylinder",
     axis_angle_deg=90.0,
     lateral_friction=0.5,
     rgba=(0.75, 0.6, 0.15, 1.0),
 )
-FIXED_BOX = dataclasses.replace(BOX, name="fixed-box", fixed=True, rgba=(0.5, 0.2, 0.7, 1.0), word=None)
-#: The sliding cylinder whose desk contact resists rolling (Bullet's rolling friction 0.02 m: as
-#: large as its radius, so a push rolls it only if its sideways force exceeds the normal load)
-#: and turning about the vertical (spinning friction 0.02 m); measured in the module docstring.
-SLIDING_CYLINDER_V2 = dataclasses.replace(
-    SLIDING_CYLINDER,
-    name="sliding-cylinder-v2",
+#: The sliding probe: its desk contact resists rolling (Bullet's rolling friction 0.02 m: as large
+#: as its radius, so a push rolls it only if its sideways force exceeds the normal load) and
+#: turning about the vertical (spinning friction 0.02 m); measured in the module docstring.
+SLIDING_CYLINDER = dataclasses.replace(
+    LOW_FRICTION_SLIDING_CYLINDER,
+    name="sliding-cylinder",
     rolling_friction=0.02,
     spinning_friction=0.02,
 )
+FIXED_BOX = dataclasses.replace(BOX, name="fixed-box", fixed=True, rgba=(0.5, 0.2, 0.7, 1.0), word=None)
 
 PRESETS: dict[str, ObjectSpec] = {
     o.name: o
-    for o in (SPHERE, BOX, CYLINDER, ROLLING_CYLINDER, SLIDING_CYLINDER, FIXED_BOX, SLIDING_CYLINDER_V2)
+    for o in (
+        SPHERE,
+        BOX,
+        CYLINDER,
+        ROLLING_CYLINDER,
+        SLIDING_CYLINDER,
+        FIXED_BOX,
+        LOW_FRICTION_SLIDING_CYLINDER,
+    )
 }
 #: The names accepted by :func:`get_object` and the command line.
 OBJECT_NAMES: tuple[str, ...] = tuple(PRESETS)

@@ -22,6 +22,7 @@ runs a reduced version (fewer trials, capped epochs) and says so in every output
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 import sys
@@ -32,6 +33,7 @@ from pathlib import Path
 
 from . import __version__, analysis, experiments, plots_experiments, plots_training, plots_world
 from .checks import check_type, check_workers
+from .early_runs import EarlyRuns, early_runs
 from .errors import InputError
 from .fileio import ensure_writable_dir, read_json, save_json, save_text
 from .objects import PROBE_OBJECTS, TRAINING_OBJECTS
@@ -178,6 +180,10 @@ class Run:
     settings: ReproduceSettings
     workers: int
     show_progress: bool
+    #: the battery trials started while the controllers train (train and test stages, > 1 worker)
+    early: EarlyRuns | None = None
+    #: what holds the pool of ``early`` open until the test stage has ended (:func:`reproduce`)
+    pools: contextlib.ExitStack | None = None
 
     @property
     def tag(self) -> dict:
@@ -258,7 +264,13 @@ def do_train(run: Run) -> None:
             bar.set_postfix_str(f"done {int(done.sum())}/{done.size}", refresh=False)
             bar.refresh()
 
-        result = train_replications(ts, run.settings.replications, run.settings.seed, settings, progress=prog)
+        # each controller's battery trials start as soon as it stops (EarlyRuns), on the other cores
+        if run.pools is not None:
+            run.early = run.pools.enter_context(early_runs(run.workers, run.test, run.world))
+        on_done = run.early.submit if run.early is not None else None
+        result = train_replications(
+            ts, run.settings.replications, run.settings.seed, settings, progress=prog, on_done=on_done
+        )
     save_controllers(run.out / "controllers.npz", result)
     title = "Figure 5 (QUICK RUN: epochs capped)" if run.settings.quick else None
     plots_training.plot_figure5(result, run.out / "fig5_training.png", title=title)
@@ -280,7 +292,12 @@ def do_test(run: Run) -> None:
     total = len(experiments.CONDITIONS) * len(controllers) * run.test.trials
     with progress_bar(total, "open-loop trials", disable=not run.show_progress) as bar:
         battery = experiments.run_battery(
-            controllers, run.test, workers=run.workers, settings=run.world, progress=bar.update
+            controllers,
+            run.test,
+            workers=run.workers,
+            settings=run.world,
+            progress=bar.update,
+            early=run.early,
         )
     summary = experiments.battery_summary(battery)
     summary["quick"] = run.settings.quick
@@ -478,8 +495,13 @@ def reproduce(
     run = Run(out, settings, check_workers(workers), show_progress)
     log = log or (lambda s: print(s, file=sys.stderr))
     stages = Stages(out, force, log, quick=settings.quick)
-    for stage in STAGES:
-        stages.run(stage.name, stage.key(run), list(stage.outputs), lambda stage=stage: stage.run(run))
+    with contextlib.ExitStack() as run.pools:  # a training that runs opens one pool for it and the battery
+        for stage in STAGES:
+            stages.run(stage.name, stage.key(run), list(stage.outputs), lambda stage=stage: stage.run(run))
+            if stage.name == "test":
+                run.pools.close()
+                run.early = None
+    run.pools = None
     results = build_results(run, stages.timings)
     # an up-to-date report is left as it is (the notebooks call this on the committed figures/)
     save_json(out / "results.json", results.to_json(), keep_same=True)

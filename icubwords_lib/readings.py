@@ -37,12 +37,12 @@ class PaperReading:
     """One reading of the paper's protocol (see the module docstring).
 
     The defaults are :data:`DEFAULT_READING`, the reading the sweep's rule chose
-    (``docs/sweep.md``): centroid fixation, the net's own word fed back in no-word runs, the
-    six sequences only, no noise.
+    (``docs/sweep.md``): desk fixation, word input 0 at every cycle of a no-word run, the six
+    sequences only, no noise.
     """
 
-    fixation: str = "centroid"
-    noling_word: str = "feedback"
+    fixation: str = "desk"
+    noling_word: str = "zero"
     wordless_training: bool = False
     input_noise: float = 0.0
 

@@ -19,7 +19,7 @@ from .checks import (
     check_type,
 )
 from .experiments import BatterySettings
-from .readings import NOLING_WORDS, PaperReading, grid
+from .readings import DEFAULT_READING, NOLING_WORDS, PaperReading, grid
 from .training import TrainingSettings
 from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
 from .world import WorldSettings
@@ -43,11 +43,11 @@ class ReproduceSettings:
     probe_trials: int = 10
     max_epochs: int | None = None  # None: the training recipe's own cap
     quick: bool = False
-    #: The simulated world of every stage (the default: the library's default world).
-    world: WorldSettings = DEFAULT_WORLD
+    #: The simulated world of every stage (the default: the default reading's, the library's default world).
+    world: WorldSettings = DEFAULT_READING.world()
     #: The word input of every run without a word (NoLing, the variations, Figures 7 and 8, the
     #: probes): "feedback" or "zero" (:data:`icubwords_lib.readings.NOLING_WORDS`).
-    noling_word: str = "feedback"
+    noling_word: str = DEFAULT_READING.noling_word
     #: Train also on word-less copies of the sequences (goes past the paper; docs/sweep.md).
     wordless_training: bool = False
     #: sd of the noise on the sensory inputs in training (0: the paper).
@@ -138,5 +138,5 @@ class ReproduceSettings:
     def from_json(cls, data: Mapping[str, Any]) -> ReproduceSettings:
         """Inverse of :meth:`to_json`; a missing world is the default world."""
         fields = {k: v for k, v in data.items() if k != "world"}
-        world = settings_from_json(WorldSettings, data["world"]) if data.get("world") else DEFAULT_WORLD
+        world = WorldSettings.from_json(data["world"]) if data.get("world") else DEFAULT_WORLD
         return dataclasses.replace(settings_from_json(cls, fields), world=world)

@@ -161,6 +161,10 @@ class TrainingResult:
 #: progress(epoch, E of every replication (R,), done mask (R,)) - called every few hundred epochs.
 ProgressCallback = Callable[[int, np.ndarray, np.ndarray], None]
 
+#: ``on_done(r, params)``: replication ``r`` has stopped; ``params`` are its final parameters
+#: (a dict of arrays, :data:`~icubwords_lib.network.PARAM_SHAPES`), exactly those of the result.
+DoneCallback = Callable[[int, dict[str, np.ndarray]], None]
+
 
 def initial_params(
     n_replications: int, seed: int, init_scale: float = 0.01, n_hidden: int = N_HIDDEN
@@ -182,6 +186,7 @@ def train_replications(
     *,
     progress: ProgressCallback | None = None,
     progress_every: int = 500,
+    on_done: DoneCallback | None = None,
     **overrides: object,
 ) -> TrainingResult:
     """Train R controllers together, each until it meets the stop rule (or max_epochs).
@@ -194,6 +199,9 @@ def train_replications(
             (e.g. ``max_epochs=5000``).
         progress: optional callback, see :data:`ProgressCallback`.
         progress_every: call ``progress`` every this many epochs.
+        on_done: optional callback ``on_done(r, params)``, called once per replication as soon as
+            it stops, with its final parameters (those of the returned result, so that its
+            open-loop runs can start while the others train; :class:`icubwords_lib.early_runs.EarlyRuns`).
 
     Returns:
         A :class:`TrainingResult`.
@@ -327,6 +335,10 @@ def train_replications(
                     best["sse"][use],
                     best["max_abs"][use],
                 )
+            if on_done is not None:  # the replications' final weights, now fixed
+                done_params = split_params(w_h_all[idx], w_y_all[idx])
+                for j, r in enumerate(idx):
+                    on_done(int(r), {name: np.array(a[j]) for name, a in done_params.items()})
             if not record:  # make the curves end exactly at the stop epoch
                 curves["E"][k, idx], curves["sse"][k, idx], curves["max_abs"][k, idx] = (
                     m.E[done],

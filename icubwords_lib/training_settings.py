@@ -39,8 +39,9 @@ KEEP: tuple[str, ...] = ("last", "best", "best-sse")
 #: With the plateau schedule (lr_patience > 0) the learning rate never falls below this share of
 #: ``learning_rate``; an improvement is a new best smaller by at least this share.
 LR_FLOOR, LR_IMPROVEMENT = 1.0 / 16.0, 0.01
-#: Fields added after version 0.2 whose default leaves the recipe as it was: a stage key holds
-#: them only when they differ from it (:meth:`TrainingSettings.key`), so committed runs stay valid.
+#: Fields added after version 0.2, with the values that leave the recipe as version 0.2 trained: a
+#: stage key holds them only when they differ from these (:meth:`TrainingSettings.key`), so that the
+#: keys of runs made before the fields existed still describe them.
 POST_02_DEFAULTS: dict[str, object] = {
     "keep": "last",
     "lr_patience": 0,
@@ -61,7 +62,11 @@ class TrainingSettings:
     a saturated wrong output is not a flat spot), the learning rate 0.2 -> 0.004, the
     gradient clipped to norm 10, no gradient through the fed-back 0.9 y(t), and the stop
     rule to "every output within 0.1 of its target" (E, SSE, MSE and max |err| are all
-    still reported). Momentum 0.3, the initial weights and batch mode are the paper's.
+    still reported). Momentum 0.3, the initial weights and batch mode are the paper's. Two
+    decisions on points the paper leaves open ("Training that settles" in the docs): a
+    replication that never meets the stop rule ends with its lowest-SSE iterate, not the last
+    (``keep``), and the word-less copies' outputs are not checked where nothing in the inputs
+    yet tells the objects apart (``wordless_stop``).
     """
 
     learning_rate: float = 0.004  #: eta of Eq. 4 (paper: 0.2; see the class docstring)
@@ -88,17 +93,18 @@ class TrainingSettings:
     #: :func:`with_wordless_copies` for the copies and their stop rule (docs/sweep.md)
     wordless_copies: bool = False
     #: the weights a replication that never meets the stop rule ends with (:data:`KEEP`): "last",
-    #: "best" by the stop rule's own measure over the epochs, or "best-sse" (the lowest SSE over the
-    #: checked outputs; issue 17: the error wanders at the end)
-    keep: str = "last"
+    #: "best" by the stop rule's own measure over the epochs, or "best-sse" (the default: the lowest
+    #: SSE over the checked outputs; docs/training_decisions.md, "Training that settles")
+    keep: str = "best-sse"
     #: 0: a constant learning rate (the paper); P > 0: the plateau schedule, learning rate times
     #: ``lr_factor`` when a replication's best iterate has not improved by 1 % for P epochs, by the
     #: measure ``keep`` ranks iterates by (with "best-sse" the checked SSE, else the stop rule's own
     #: measure), down to ``learning_rate`` x :data:`LR_FLOOR`
     lr_patience: int = 0
     lr_factor: float = 0.5  #: the plateau schedule's factor (see ``lr_patience``)
-    #: which outputs of the word-less copies the "fit" rule checks (:mod:`icubwords_lib.stop_rules`)
-    wordless_stop: str = "last-step"
+    #: which outputs of the word-less copies the "fit" rule checks (:mod:`icubwords_lib.stop_rules`):
+    #: by default not those where nothing in the inputs so far tells the objects apart
+    wordless_stop: str = "distinguishable"
 
     @classmethod
     def settled(cls, **overrides: object) -> TrainingSettings:
@@ -129,6 +135,7 @@ class TrainingSettings:
             "loss": "squared",
             "stop": "E",
             "clip_norm": 0.0,
+            "keep": "last",
         }
         return cls(**{**base, **overrides})
 
@@ -171,17 +178,19 @@ class TrainingSettings:
 
 def recipe(name: str, **overrides: object) -> TrainingSettings:
     """The named recipe (one of :data:`RECIPES`): ``"default"`` (:class:`TrainingSettings`),
-    ``"settled"`` (:meth:`TrainingSettings.settled`), ``"settled-noschedule"`` (the same without the
-    plateau schedule), ``"settled-sse"`` (no schedule, the lowest checked SSE kept),
-    ``"settled-sse-schedule"`` (the lowest checked SSE kept, the schedule watching that SSE) or
-    ``"printed"`` (:meth:`TrainingSettings.printed`)."""
+    ``"keep-last"`` (the recipe of version 0.2: the last iterate kept, every word-less copy's word
+    output checked at its last step), the rejected candidates of "Training that settles"
+    (``docs/training_decisions.md``): ``"settled"`` (:meth:`TrainingSettings.settled`),
+    ``"settled-noschedule"`` (the same without the plateau schedule), ``"settled-sse-schedule"``
+    (the default with the schedule watching the checked SSE), or ``"printed"``
+    (:meth:`TrainingSettings.printed`)."""
     check_choice(name, "recipe", RECIPES)
+    if name == "keep-last":
+        return TrainingSettings(**{"keep": "last", "wordless_stop": "last-step", **overrides})
     if name == "settled":
         return TrainingSettings.settled(**overrides)
     if name == "settled-noschedule":
         return TrainingSettings.settled(**{"lr_patience": 0, **overrides})
-    if name == "settled-sse":
-        return TrainingSettings.settled(**{"lr_patience": 0, "keep": "best-sse", **overrides})
     if name == "settled-sse-schedule":
         return TrainingSettings.settled(**{"keep": "best-sse", **overrides})
     if name == "printed":
@@ -192,9 +201,9 @@ def recipe(name: str, **overrides: object) -> TrainingSettings:
 #: The named recipes of :func:`recipe` (the command line's ``--recipe``).
 RECIPES: tuple[str, ...] = (
     "default",
+    "keep-last",
     "settled",
     "settled-noschedule",
-    "settled-sse",
     "settled-sse-schedule",
     "printed",
 )

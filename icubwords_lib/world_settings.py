@@ -10,7 +10,9 @@ re-exports every name.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
+from typing import Any
 
 import numpy as np
 
@@ -62,15 +64,18 @@ class WorldSettings:
     neck_max_speed: float = 3.0
     neck_force: float = 20.0
     hand_friction: float = 0.6
-    #: The point the eye fixates: "centroid", "base" or "desk" (see :mod:`icubwords_lib.vision`).
-    fixation: str = "centroid"
+    #: The point the eye fixates: "centroid", "base" or "desk" (see :mod:`icubwords_lib.vision`);
+    #: the default is the default reading's (:data:`icubwords_lib.readings.DEFAULT_READING`).
+    fixation: str = "desk"
     #: The eye camera: vertical field of view (degrees) and image size (pixels).
     eye_fov_deg: float = vision.FOV_DEG
     eye_width: int = vision.IMAGE_WIDTH
     eye_height: int = vision.IMAGE_HEIGHT
-    #: How the measuring frame is made: "tinyrenderer" (drawn) or "analytic" (computed; see
-    #: :data:`icubwords_lib.vision.EYE_RENDERERS`). Left out of :meth:`to_json` at its default.
-    eye_renderer: str = "tinyrenderer"
+    #: How the measuring frame is made: "analytic" (computed, the default: the same masks as drawn
+    #: on all but 2 of 210 frames of the scripted reaches, at a fraction of the cost) or
+    #: "tinyrenderer" (drawn; see :data:`icubwords_lib.vision.EYE_RENDERERS`). Pictures are drawn
+    #: by TinyRenderer whatever this says.
+    eye_renderer: str = "analytic"
 
     def __post_init__(self) -> None:
         vision.check_fixation(self.fixation)
@@ -81,20 +86,29 @@ class WorldSettings:
     def to_json(self) -> dict:
         """The settings as plain JSON (``asdict``; tuples stay tuples), as stage keys and files store them.
 
-        The fields of :data:`OMITTED_AT_DEFAULT` are left out while at their default, so that a
-        world that does not use them has the same JSON, and the same stage keys, as before they
-        existed (the committed results stay up to date).
+        The fields of :data:`BEFORE_THE_FIELD` are left out while they hold the value every world
+        had before the field existed, so that such a world keeps the JSON, and the stage keys, it
+        had then; :meth:`from_json` reads a missing field as that value.
         """
         data = asdict(self)
-        for name in OMITTED_AT_DEFAULT:
-            if data[name] == _FIELD_DEFAULTS[name]:
+        for name, value in BEFORE_THE_FIELD.items():
+            if data[name] == value:
                 del data[name]
         return data
 
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> WorldSettings:
+        """Inverse of :meth:`to_json`: unknown keys dropped, lists back to tuples, a field of
+        :data:`BEFORE_THE_FIELD` that is missing read as the value it stands for."""
+        known = {f.name for f in fields(cls)}
+        values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items() if k in known}
+        return cls(**{**BEFORE_THE_FIELD, **values})
 
-#: Fields added after results were committed: :meth:`WorldSettings.to_json` omits them at their default.
-OMITTED_AT_DEFAULT: tuple[str, ...] = ("eye_renderer",)
-_FIELD_DEFAULTS = {f.name: f.default for f in fields(WorldSettings)}
+
+#: Fields added after results were stored, with the value every world had before:
+#: :meth:`WorldSettings.to_json` leaves them out at that value, :meth:`WorldSettings.from_json`
+#: reads them back as it.
+BEFORE_THE_FIELD: dict[str, object] = {"eye_renderer": "tinyrenderer"}
 
 
 def check_world_settings(s: WorldSettings) -> None:

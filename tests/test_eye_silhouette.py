@@ -48,22 +48,26 @@ WORLD_JSON_BEFORE_EYE_RENDERER = {
 }
 
 
-def both_eyes_on_the_scripted_reach(name: str) -> list[dict]:
-    """Per cycle of the scripted reach of ``name`` (TinyRenderer's world): both eyes' masks and measures."""
+def both_eyes_on_the_scripted_reach(name: str, fixation: str) -> list[dict]:
+    """Per cycle of the scripted reach of ``name`` (TinyRenderer's world, ``fixation``): both eyes'
+    masks and measures (centroid and fixated point None where the object is out of view)."""
     rows = []
-    with World(name) as w:
+    with World(name, settings=WorldSettings(fixation=fixation, eye_renderer="tinyrenderer")) as w:
         w.reset()
         lo, hi = w.shoulder_limits
         script = scripted_targets()
         for k in range(len(script)):
             drawn, computed = w.rendered_eye_frame(), w.analytic_eye_frame()
+            seen = drawn.centroid_px is not None and computed.centroid_px is not None
             rows.append(
                 {
                     "pixels": int(drawn.mask.sum()),
                     "differ": int((drawn.mask ^ computed.mask).sum()),
                     "roundness": abs(drawn.roundness - computed.roundness),
-                    "centroid": math.dist(drawn.centroid_px, computed.centroid_px),
-                    "fixation": math.dist(w._fixated_point(drawn), w._fixated_point(computed)),
+                    "centroid": math.dist(drawn.centroid_px, computed.centroid_px) if seen else None,
+                    "fixation": math.dist(w._fixated_point(drawn), w._fixated_point(computed))
+                    if seen
+                    else None,
                 }
             )
             if k < len(script) - 1:
@@ -71,26 +75,31 @@ def both_eyes_on_the_scripted_reach(name: str) -> list[dict]:
     return rows
 
 
-def test_the_analytic_eye_sees_what_tinyrenderer_draws_on_every_cycle_of_the_scripted_reach():
+@pytest.mark.parametrize("fixation", ["desk", "centroid"])
+def test_the_analytic_eye_sees_what_tinyrenderer_draws_on_every_cycle_of_the_scripted_reach(fixation):
     """Masks within 1 % of the object's pixels, roundness within 0.005, centroid and fixated point
-    within 0.5 pixel, on each of the 30 frames of every preset's reach.
+    within 0.5 pixel, on each of the 30 frames of every preset's reach, with the default (desk) and
+    the centroid fixation.
 
-    Measured on the six objects before sliding-cylinder-v2 (180 frames): 178 frames identical;
-    two frames of the rolling cylinder differ by one pixel (v2 added 30 identical frames). At
-    t = 0.5 s (350 pixels) a pixel centre lies 0.0006 pixel inside the polygon's edge (a rounding
-    tie with TinyRenderer's float arithmetic); at t = 7.5 s the cylinder has rolled off the desk
-    and lies on the floor 1.4 m from the eye (21 pixels): one pixel 0.04 pixel inside the edge
-    (0.75 mm at that distance, below the margin bumps of pybullet's tessellated cylinder) is not
-    drawn, which moves the roundness of that tiny silhouette by 0.03. For silhouettes under 100
-    pixels (only that off-desk cylinder) the test therefore asks at most one differing pixel.
+    Measured (7 presets, 210 frames per fixation): with desk fixation every frame identical (the
+    rolling cylinder leaves the view at cycle 14 after rolling off the desk: both eyes then see
+    nothing); with centroid fixation 208 identical and two frames of the rolling cylinder differ
+    by one pixel. At t = 0.5 s (350 pixels) a pixel centre lies 0.0006 pixel inside the polygon's
+    edge (a rounding tie with TinyRenderer's float arithmetic); at t = 7.5 s the cylinder has rolled
+    off the desk and lies on the floor 1.4 m from the eye (21 pixels): one pixel 0.04 pixel inside
+    the edge (0.75 mm at that distance, below the margin bumps of pybullet's tessellated cylinder)
+    is not drawn, which moves the roundness of that tiny silhouette by 0.03. For silhouettes under
+    100 pixels (only that off-desk cylinder) the test therefore asks at most one differing pixel.
     """
     frames = identical = 0
     for name in OBJECT_NAMES:
-        for k, row in enumerate(both_eyes_on_the_scripted_reach(name)):
+        for k, row in enumerate(both_eyes_on_the_scripted_reach(name, fixation)):
             where = f"{name} cycle {k}: {row}"
             frames += 1
             identical += row["differ"] == 0
-            assert row["pixels"] > 0, where
+            if row["centroid"] is None:  # out of view: then for both eyes
+                assert row["pixels"] == 0 and row["differ"] == 0, where
+                continue
             assert row["centroid"] <= 0.5 and row["fixation"] <= 0.5, where
             if row["pixels"] >= 100:
                 assert row["differ"] <= 0.01 * row["pixels"] and row["roundness"] <= 0.005, where
@@ -151,7 +160,7 @@ def test_image_points_of_a_camera_and_refusal_behind_its_near_plane():
 
 # ---------------------------------------------------------------- the setting
 def test_eye_renderer_setting_is_checked():
-    assert WorldSettings().eye_renderer == "tinyrenderer"
+    assert WorldSettings().eye_renderer == "analytic"
     assert vision.EYE_RENDERERS == ("tinyrenderer", "analytic")
     with pytest.raises(
         InputError, match=r"eye renderer 'opengl' is not allowed; allowed: tinyrenderer, analytic"
@@ -159,19 +168,20 @@ def test_eye_renderer_setting_is_checked():
         WorldSettings(eye_renderer="opengl")
 
 
-def test_the_default_world_keeps_the_json_and_stage_keys_it_had_before_the_eye_renderer():
-    """A new field at its default changes no key: the committed figures/ stay up to date."""
-    data = json.loads(json.dumps(DEFAULT_SETTINGS.to_json()))
-    assert data == WORLD_JSON_BEFORE_EYE_RENDERER
-    analytic = dataclasses.replace(DEFAULT_SETTINGS, eye_renderer="analytic")
-    assert analytic.to_json() == {**DEFAULT_SETTINGS.to_json(), "eye_renderer": "analytic"}
+def test_a_world_from_before_the_eye_renderer_keeps_its_json_and_stage_keys():
+    """A world with TinyRenderer's eye (every world before the field existed) has the JSON it had
+    then, and a stored world without the field reads back as such; the analytic eye is in the key."""
+    before = WorldSettings(fixation="centroid", eye_renderer="tinyrenderer")
+    assert json.loads(json.dumps(before.to_json())) == WORLD_JSON_BEFORE_EYE_RENDERER
+    assert WorldSettings.from_json(WORLD_JSON_BEFORE_EYE_RENDERER) == before
+    assert DEFAULT_SETTINGS.to_json()["eye_renderer"] == "analytic"
+    assert WorldSettings.from_json(DEFAULT_SETTINGS.to_json()) == DEFAULT_SETTINGS
+    drawn = dataclasses.replace(DEFAULT_SETTINGS, eye_renderer="tinyrenderer")
     run = pipeline.Run(Path("x"), ReproduceSettings(), 1, False)
-    analytic_run = pipeline.Run(Path("x"), ReproduceSettings(world=analytic), 1, False)
-    assert pipeline.record_key(run)["world"] == WORLD_JSON_BEFORE_EYE_RENDERER | {"desk_size": (1.2, 1.6)}
-    assert pipeline._key(pipeline.record_key(run)) != pipeline._key(pipeline.record_key(analytic_run))
-    back = ReproduceSettings.from_json(json.loads(json.dumps(ReproduceSettings(world=analytic).to_json())))
-    assert back.world == analytic
-    assert "eye_renderer" not in ReproduceSettings().to_json()["world"]
+    drawn_run = pipeline.Run(Path("x"), ReproduceSettings(world=drawn), 1, False)
+    assert pipeline._key(pipeline.record_key(run)) != pipeline._key(pipeline.record_key(drawn_run))
+    back = ReproduceSettings.from_json(json.loads(json.dumps(ReproduceSettings(world=drawn).to_json())))
+    assert back.world == drawn and "eye_renderer" not in ReproduceSettings(world=drawn).to_json()["world"]
 
 
 @pytest.mark.parametrize("folder", [FIGURES, FIGURES / "desk-wordless-noise0.1-feedback"])

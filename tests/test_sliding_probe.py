@@ -1,4 +1,4 @@
-"""The sliding probe that slides (issue 18, item 3): ``sliding-cylinder-v2`` in the scripted reach.
+"""The sliding probe that slides: ``sliding-cylinder`` in the scripted reach.
 
 The paper's Figure 8B: the cylinder turned 90 degrees "can easily slide but not roll" and "tends to
 slide while in contact with the arm". Target: touched for at least 20 of 30 cycles, turned less
@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 from icubwords_lib.objects import (
+    LOW_FRICTION_SLIDING_CYLINDER,
     PAPER_PROBE_LABELS,
     PROBE_OBJECTS,
     ROLLING_CYLINDER,
     SLIDING_CYLINDER,
-    SLIDING_CYLINDER_V2,
     get_object,
 )
 from icubwords_lib.recording import run_trial
@@ -29,14 +29,14 @@ MIN_CONTACT_CYCLES, MAX_TURN_RAD = 20, 0.35
 @pytest.mark.parametrize(
     "offset", [(0.0, 0.0), (0.005, 0.005), (-0.005, 0.005), (0.005, -0.005), (-0.005, -0.005)]
 )
-def test_v2_stays_in_contact_and_does_not_turn(offset):
-    t = run_trial("sliding-cylinder-v2", offset=offset)
+def test_the_sliding_probe_stays_in_contact_and_does_not_turn(offset):
+    t = run_trial("sliding-cylinder", offset=offset)
     assert t.contact_cycles >= MIN_CONTACT_CYCLES, t.contact_cycles
     assert t.turn.max() < MAX_TURN_RAD, t.turn.max()  # about any axis, rolling included
 
 
-def test_v2_slides_while_pushed_like_the_box(trials):
-    t = trials["sliding-cylinder-v2"]
+def test_the_sliding_probe_slides_while_pushed_like_the_box(trials):
+    t = trials["sliding-cylinder"]
     k = t.first_contact
     assert k is not None and t.sensors[k:, 3].min() == 1.0  # continuous contact to the end, as the box
     d = t.displacement
@@ -46,9 +46,9 @@ def test_v2_slides_while_pushed_like_the_box(trials):
     assert np.all(np.abs(np.diff(d[-8:])) < 1e-3)  # and stops when the hand stops
 
 
-def test_the_old_sliding_probe_loses_contact(trials):
-    # What item 3 fixes: measured 7 cycles of contact and 0.79 rad of turn at the end.
-    t = trials["sliding-cylinder"]
+def test_with_the_rolling_probes_contact_the_sliding_probe_loses_the_hand(trials):
+    # Why the sliding probe's contact resists rolling: measured 7 cycles of contact, 0.79 rad of turn.
+    t = trials["low-friction-sliding-cylinder"]
     assert t.contact_cycles < MIN_CONTACT_CYCLES
     assert t.turn[-1] > MAX_TURN_RAD
 
@@ -59,21 +59,20 @@ def test_rolling_probe_still_rolls_away(trials):
     assert t.displacement[-1] > 0.3  # then it rolls away
 
 
-def test_v2_is_the_sliding_cylinder_with_a_contact_that_resists_rolling():
+def test_the_sliding_probe_differs_from_the_low_friction_one_in_its_desk_contact_only():
     changed = {
         f.name
         for f in dataclasses.fields(SLIDING_CYLINDER)
-        if getattr(SLIDING_CYLINDER, f.name) != getattr(SLIDING_CYLINDER_V2, f.name)
+        if getattr(SLIDING_CYLINDER, f.name) != getattr(LOW_FRICTION_SLIDING_CYLINDER, f.name)
     }
     assert changed == {"name", "rolling_friction", "spinning_friction"}
-    assert get_object("sliding-cylinder-v2") is SLIDING_CYLINDER_V2
+    assert get_object("sliding-cylinder") is SLIDING_CYLINDER
 
 
-def test_existing_presets_and_probes_are_unchanged():
-    # The committed results were made with these; switching the probe waits for their recomputation.
+def test_the_probes_and_their_contact_parameters():
     assert PROBE_OBJECTS == ("rolling-cylinder", "sliding-cylinder", "fixed-box")
     assert set(PAPER_PROBE_LABELS) == set(PROBE_OBJECTS)
-    s, r = SLIDING_CYLINDER, ROLLING_CYLINDER
+    s, r = LOW_FRICTION_SLIDING_CYLINDER, ROLLING_CYLINDER
     assert (s.axis_angle_deg, s.lateral_friction, s.rolling_friction, s.spinning_friction) == (
         90.0,
         0.5,
@@ -87,3 +86,4 @@ def test_existing_presets_and_probes_are_unchanged():
         2e-3,
     )
     assert (s.mass, r.mass, s.size, r.size) == (0.2, 0.2, (0.04, 0.25), (0.04, 0.25))
+    assert (SLIDING_CYLINDER.rolling_friction, SLIDING_CYLINDER.spinning_friction) == (0.02, 0.02)
