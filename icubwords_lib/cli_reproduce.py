@@ -13,7 +13,7 @@ import dataclasses
 import time
 from pathlib import Path
 
-from .checks import check_workers
+from .checks import check_replications, check_workers
 from .cli_args import checked_int, path_text
 from .compare import compare_runs, reference_for
 from .errors import InputError
@@ -33,10 +33,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     stages are reused."""
     out = output_folder(args)
     if args.report_only:
-        if args.quick or args.force or args.reading is not None or args.fixation is not None:
+        if args.quick or args.force or args.reading or args.fixation or args.replications:
             raise InputError(
                 "--report-only recomputes nothing; it cannot be combined with --quick, "
-                "--force, --reading or --fixation"
+                "--force, --reading, --fixation or --replications"
             )
         rewrite_report(out)
         print(
@@ -51,6 +51,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         settings = dataclasses.replace(base, world=dataclasses.replace(base.world, fixation=args.fixation))
     else:
         settings = results_settings(out)  # the settings the folder was made with, else the default run
+    if args.replications is not None:
+        settings = dataclasses.replace(settings, replications=args.replications)
     if args.quick:
         settings = settings.reduced()
     t0 = time.perf_counter()
@@ -124,6 +126,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="run in one reading of the protocol, e.g. desk-given-noise0-zero: its fixation, eye camera, "
         "word input of no-word runs, word-less copies and noise (docs/sweep.md; ids: python -m "
         "icubwords_lib sweep --help); not with --fixation, since a reading has its own",
+    )
+    r.add_argument(
+        "--replications",
+        type=checked_int(check_replications),
+        default=None,
+        help="controllers to train (default: as in the folder's results.json, else 10, the paper's; "
+        "the committed runs of figures/ use 30)",
     )
     r.add_argument(
         "--report-only",
