@@ -158,8 +158,7 @@ def check_replications(n: object) -> int:
 MAX_INPUT_NOISE = 1.0
 
 
-def check_input_noise(sd: object) -> float:
-    """Return ``sd`` if it is a number in [0, :data:`MAX_INPUT_NOISE`], else raise InputError."""
-    return check_float(
-        sd, "input noise sd", 0.0, MAX_INPUT_NOISE, why="the inputs are in [0, 1]; sd 1 hides their range"
-    )
+def check_input_noise(sd: object, what: str = "input noise sd") -> float:
+    """Return ``sd`` if it is a number in [0, :data:`MAX_INPUT_NOISE`], else raise InputError naming
+    ``what``."""
+    return check_float(sd, what, 0.0, MAX_INPUT_NOISE, why="the inputs are in [0, 1]; sd 1 hides their range")

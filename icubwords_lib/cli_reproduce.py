@@ -18,7 +18,7 @@ from .cli_args import checked_int, path_text
 from .compare import compare_runs, reference_for
 from .errors import InputError
 from .pipeline import ReproduceSettings, reproduce, results_settings, rewrite_report
-from .readings import PaperReading, reading_ids
+from .readings import PaperReading, grid
 from .vision import FIXATION_MODES
 from .world import DEFAULT_SETTINGS
 
@@ -120,7 +120,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     world.add_argument(
         "--reading",
-        choices=reading_ids(),
+        choices=[r.cell_id for r in grid()],
         default=None,
         metavar="ID",
         help="run in one reading of the protocol, e.g. desk-given-noise0-zero: its fixation, eye camera, "

@@ -14,15 +14,16 @@ from .training import RECIPES
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run every reading of the protocol (fixation x NoLing word input x word-less training x
-    training noise: 24 cells) with 10 controllers each, score each cell against the paper's findings,
+    training noise: 24 cells; or the --cells named, the variants of docs/eyes_open.md among them)
+    with 10 controllers each, score each cell against the paper's findings,
     and write sweep.json, sweep.md and sweep_map.png. Finished stages are reused (restartable)."""
-    from .readings import grid
+    from .readings import eyes_open_readings, grid
     from .sweep import SweepSettings, cell_cost
     from .sweep_run import run_sweep
 
     readings = grid()
-    if args.cells is not None:
-        known = {r.cell_id: r for r in readings}
+    if args.cells is not None:  # the grid's cells or the variants' (docs/eyes_open.md)
+        known = {r.cell_id: r for r in [*readings, *eyes_open_readings()]}
         readings = [known[c] for c in chosen_cells(args.cells, list(known))]
     settings = SweepSettings(
         trials=args.trials, replications=args.replications, max_epochs=args.max_epochs, recipe=args.recipe

@@ -67,6 +67,8 @@ UNIT_NAMES: tuple[str, ...] = (
 #: The five sensory units (indices 0-4) and the three linguistic units (5-7).
 SENSORY_UNITS: slice = slice(0, 5)
 WORD_UNITS: slice = slice(5, 8)
+#: The roundness unit (the eye's measure of the object's shape).
+ROUNDNESS_UNIT: int = UNIT_NAMES.index("roundness")
 
 #: Fixed initial hidden activation h(-1) of every hidden unit (not learned).
 H_INIT: float = 0.5

@@ -10,16 +10,19 @@ A :class:`PaperReading` fixes one way of reading the protocol of Marocco et al. 
   ``"zero"`` (0 at every cycle: the paper's words);
 * ``wordless_training``: also train on word-less copies of the six sequences (goes past
   the paper; :func:`icubwords_lib.training.with_wordless_copies`);
-* ``input_noise``: sd of the Gaussian noise on the sensory inputs in training (0: the paper).
+* ``input_noise``: sd of the Gaussian noise on the sensory inputs in training (0: the paper);
+* ``variant``: one change of the training that gives the behaviour a fair chance against the
+  look (:data:`VARIANTS`; ``docs/eyes_open.md``), or none (``""``).
 
-:func:`grid` is the sweep's 24 readings; a reading is named by its :attr:`PaperReading.cell_id`
-(e.g. ``desk-given-noise0-zero``) and can be made back from it (:meth:`PaperReading.from_id`).
+:func:`grid` is the sweep's 24 readings and :func:`eyes_open_readings` the readings of the
+variants; a reading is named by its :attr:`PaperReading.cell_id` (e.g. ``desk-given-noise0-zero``)
+and can be made back from it (:meth:`PaperReading.from_id`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 from .errors import InputError
 from .experiments import BatterySettings
@@ -30,6 +33,16 @@ FIXATIONS: tuple[str, ...] = ("centroid", "base", "desk")
 NOLING_WORDS: tuple[str, ...] = ("feedback", "zero")
 WORDLESS: tuple[bool, ...] = (False, True)
 NOISES: tuple[float, ...] = (0.0, 0.1)
+#: The training variants of ``docs/eyes_open.md`` (each goes past the paper), by name: what it
+#: changes in the training recipe (:class:`~icubwords_lib.training_settings.TrainingSettings`).
+VARIANTS: dict[str, dict[str, object]] = {
+    # the word-less copies see no shape: roundness 0 as input and target
+    "nolook": {"wordless_roundness": False},
+    # vision less reliable than touch and the arm's own sense: noise sd 0.2 on roundness
+    "roundnoise0.2": {"roundness_noise": 0.2},
+    # BPTT through the fed-back 0.9 y(t), as the printed recipe's full gradient
+    "exactgrad": {"feedback_gradient": True},
+}
 
 
 @dataclass(frozen=True)
@@ -45,6 +58,7 @@ class PaperReading:
     noling_word: str = "zero"
     wordless_training: bool = False
     input_noise: float = 0.0
+    variant: str = ""
 
     def __post_init__(self) -> None:
         if self.fixation not in FIXATIONS:
@@ -60,12 +74,17 @@ class PaperReading:
         noise = self.input_noise
         if isinstance(noise, bool) or not isinstance(noise, int | float) or not (0 <= noise <= 1):
             raise InputError(f"input_noise {noise!r} is not allowed; give a number in [0, 1]")
+        if self.variant and self.variant not in VARIANTS:
+            raise InputError(f"variant {self.variant!r} is not allowed; allowed: none, {', '.join(VARIANTS)}")
+        if self.variant == "nolook" and not self.wordless_training:
+            raise InputError("variant 'nolook' changes the word-less copies; it needs wordless_training")
 
     @property
     def training_id(self) -> str:
         """Name of the controllers this reading trains (shared by both ``noling_word`` values)."""
         words = "wordless" if self.wordless_training else "given"
-        return f"{self.fixation}-{words}-noise{self.input_noise:g}"
+        variant = f"-{self.variant}" if self.variant else ""
+        return f"{self.fixation}-{words}-noise{self.input_noise:g}{variant}"
 
     @property
     def cell_id(self) -> str:
@@ -74,8 +93,9 @@ class PaperReading:
 
     @property
     def beyond_paper(self) -> bool:
-        """True when the reading adds something the paper does not describe (word-less copies, noise)."""
-        return self.wordless_training or self.input_noise > 0
+        """True when the reading adds something the paper does not describe (word-less copies, noise,
+        a variant)."""
+        return self.wordless_training or self.input_noise > 0 or bool(self.variant)
 
     def world(self) -> WorldSettings:
         """The world of this reading: its fixation, with the whole-view eye camera."""
@@ -85,6 +105,7 @@ class PaperReading:
         """The training recipe (``recipe_name``: one of :data:`icubwords_lib.training.RECIPES`, the
         default one unless said), with this reading's copies and noise."""
         extra = {} if max_epochs is None else {"max_epochs": max_epochs}
+        extra.update(VARIANTS.get(self.variant, {}))
         return recipe(
             recipe_name, wordless_copies=self.wordless_training, input_noise=float(self.input_noise), **extra
         )
@@ -94,13 +115,17 @@ class PaperReading:
         return BatterySettings(trials=trials, seed=seed, noling_word_feedback=self.noling_word == "feedback")
 
     def to_json(self) -> dict:
-        """Plain JSON (the keys of ``sweep.json``'s ``reading``)."""
-        return asdict(self)
+        """Plain JSON (the keys of ``sweep.json``'s ``reading``); ``variant`` only when there is one
+        (a reading without keeps the JSON and the stage keys it had before variants existed)."""
+        data = asdict(self)
+        if not self.variant:
+            del data["variant"]
+        return data
 
     @classmethod
     def from_id(cls, cell_id: str) -> PaperReading:
         """The reading named ``cell_id`` (one of :func:`reading_ids`); InputError otherwise."""
-        for r in grid():
+        for r in [*grid(), *eyes_open_readings()]:
             if r.cell_id == cell_id:
                 return r
         raise InputError(f"unknown reading {cell_id!r}; allowed: {', '.join(reading_ids())}")
@@ -108,10 +133,9 @@ class PaperReading:
     @classmethod
     def from_json(cls, data: dict) -> PaperReading:
         """Inverse of :meth:`to_json`; InputError (one line) for anything else."""
-        if not isinstance(data, dict) or set(data) != {f for f in cls.__dataclass_fields__}:
-            raise InputError(
-                f"reading {data!r} must be an object with keys {sorted(cls.__dataclass_fields__)}"
-            )
+        needed = {f for f in cls.__dataclass_fields__} - {"variant"}
+        if not isinstance(data, dict) or not needed <= set(data) <= needed | {"variant"}:
+            raise InputError(f"reading {data!r} must be an object with keys {sorted(needed)} (and variant)")
         return cls(**data)
 
 
@@ -137,6 +161,15 @@ def grid(
     ]
 
 
+#: The reading the variants change: the closest to the paper's findings in the sweep.
+EYES_OPEN_BASE = PaperReading("desk", "feedback", True, 0.1)
+
+
+def eyes_open_readings() -> list[PaperReading]:
+    """The base reading and each of :data:`VARIANTS` applied to it (``docs/eyes_open.md``)."""
+    return [EYES_OPEN_BASE] + [replace(EYES_OPEN_BASE, variant=v) for v in VARIANTS]
+
+
 def reading_ids() -> list[str]:
-    """The ids of every reading of the grid."""
-    return [r.cell_id for r in grid()]
+    """The ids of every reading: the grid's, then the variants'."""
+    return [r.cell_id for r in grid()] + [r.cell_id for r in eyes_open_readings()[1:]]

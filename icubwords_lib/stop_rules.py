@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import InputError
-from .network import N_INPUT, WORD_UNITS
+from .network import N_INPUT, ROUNDNESS_UNIT, WORD_UNITS
 
 #: Ways of checking the word-less copies' outputs (see the module docstring).
 WORDLESS_STOPS: tuple[str, ...] = ("last-step", "distinguishable")
@@ -34,16 +34,20 @@ WORDLESS_STOPS: tuple[str, ...] = ("last-step", "distinguishable")
 SAME_INPUTS = 0.02
 
 
-def with_wordless_copies(training_set: np.ndarray) -> np.ndarray:
+def with_wordless_copies(training_set: np.ndarray, roundness: bool = True) -> np.ndarray:
     """The training set (S, T, 8) followed by its word-less copies: shape (2 S, T, 8).
 
     Copy s is sequence s with the word units at t = 0 set to 0, so that the word is never
     given (with ``mix_start_word`` the start word is 0.1 m*(0) = 0); its targets y*(t) =
     s*(t + 1) keep the object's word. Goes past the paper (which always gives the word).
+    ``roundness=False``: the copies' roundness is 0 at every step, as input and as target (the
+    eye gives no shape: a copy must be named from what happens to the object).
     """
     s_star = np.asarray(training_set, dtype=float)
     copies = s_star.copy()
     copies[:, 0, WORD_UNITS] = 0.0
+    if not roundness:
+        copies[:, :, ROUNDNESS_UNIT] = 0.0
     return np.concatenate([s_star, copies], axis=0)
 
 

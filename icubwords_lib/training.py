@@ -54,6 +54,8 @@ from .errors import InputError
 from .network import (
     N_HIDDEN,
     N_INPUT,
+    ROUNDNESS_UNIT,
+    SENSORY_UNITS,
     init_params,
     stack_params,
     unstack_params,
@@ -216,7 +218,7 @@ def train_replications(
     check_seed(seed)
     n_given = s_star.shape[0]
     if settings.wordless_copies:
-        s_star = with_wordless_copies(s_star)
+        s_star = with_wordless_copies(s_star, roundness=settings.wordless_roundness)
     # the outputs the "fit" rule checks (None: all of them; stop_rules.checked_outputs)
     checked = (
         checked_outputs(
@@ -260,17 +262,21 @@ def train_replications(
     # Input noise: replication i draws from its own stream, so results do not depend on R.
     noise_rngs = (
         [np.random.default_rng([seed, i, NOISE_STREAM]) for i in range(n_rep)]
-        if settings.input_noise > 0
+        if settings.input_noise > 0 or settings.roundness_noise > 0
         else None
     )
+    # the sd of each sensory unit's noise, (5, 1, 1); roundness_noise replaces input_noise there
+    noise_sd = np.full((engine.noise_shape[0], 1, 1), settings.input_noise)
+    if settings.roundness_noise > 0:
+        noise_sd[ROUNDNESS_UNIT - SENSORY_UNITS.start] = settings.roundness_noise
     k = 0
     for epoch in range(max_epochs + 1):
         if noise_rngs is not None:
-            engine.set_input_noise(
-                np.stack(
-                    [noise_rngs[i].normal(0.0, settings.input_noise, engine.noise_shape) for i in active]
-                )
-            )
+            if settings.roundness_noise > 0:
+                draws = [noise_sd * noise_rngs[i].standard_normal(engine.noise_shape) for i in active]
+            else:  # one sd for the five units (the draws of every run before roundness_noise)
+                draws = [noise_rngs[i].normal(0.0, settings.input_noise, engine.noise_shape) for i in active]
+            engine.set_input_noise(np.stack(draws))
         m, g_h, g_y = engine.run(w_h, w_y, with_loss=False)
         if checked is not None:  # max |err| over the checked outputs only (see stop_mask)
             m.max_abs = np.abs(engine.last_error[:, checked]).max(axis=1)

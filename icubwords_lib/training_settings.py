@@ -47,6 +47,8 @@ POST_02_DEFAULTS: dict[str, object] = {
     "lr_patience": 0,
     "lr_factor": 0.5,
     "wordless_stop": "last-step",
+    "wordless_roundness": True,
+    "roundness_noise": 0.0,
 }
 
 
@@ -105,6 +107,12 @@ class TrainingSettings:
     #: which outputs of the word-less copies the "fit" rule checks (:mod:`icubwords_lib.stop_rules`):
     #: by default not those where nothing in the inputs so far tells the objects apart
     wordless_stop: str = "distinguishable"
+    #: False: the word-less copies' roundness is 0 at every step, as input and target (goes past the
+    #: paper; docs/eyes_open.md): the eye gives no shape and the copy must be named from behaviour
+    wordless_roundness: bool = True
+    #: > 0: the sd of the training noise on the roundness input, in place of ``input_noise`` for that
+    #: unit (goes past the paper; docs/eyes_open.md: vision less reliable than touch and the arm)
+    roundness_noise: float = 0.0
 
     @classmethod
     def settled(cls, **overrides: object) -> TrainingSettings:
@@ -174,6 +182,8 @@ class TrainingSettings:
         check_int(self.lr_patience, "lr_patience (0: a constant learning rate)", 0, MAX_EPOCHS)
         check_float(self.lr_factor, "lr_factor", 0, 1, lo_open=True, hi_open=True)
         check_choice(self.wordless_stop, "wordless_stop", WORDLESS_STOPS)
+        check_type(self.wordless_roundness, "wordless_roundness", bool, "True or False")
+        check_input_noise(self.roundness_noise, "roundness_noise")
 
 
 def recipe(name: str, **overrides: object) -> TrainingSettings:

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from icubwords_lib.network import WORD_UNITS
+from icubwords_lib.network import ROUNDNESS_UNIT, WORD_UNITS
+from icubwords_lib.readings import VARIANTS, PaperReading, eyes_open_readings, grid, reading_ids
 from icubwords_lib.stop_rules import checked_outputs, indistinguishable, stop_mask, with_wordless_copies
-from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
+from icubwords_lib.training import TrainingSettings, recipe, synthetic_training_set, train_replications
 from icubwords_lib.training_files import load_controllers, save_controllers
 
 
@@ -88,7 +89,7 @@ def test_the_best_iterate_is_kept_when_the_stop_rule_is_never_met():
     s = synthetic_training_set()
     # lr 0.2 without clipping wanders: the last iterate is worse than the best one
     wander = {"learning_rate": 0.2, "clip_norm": 0.0, "max_epochs": 400, "record_every": 1}
-    last = train_replications(s, 2, seed=0, **wander)
+    last = train_replications(s, 2, seed=0, keep="last", **wander)
     best = train_replications(s, 2, seed=0, keep="best", **wander)
     assert not last.converged.any() and not best.converged.any()
     assert np.allclose(best.max_abs, last.curve_max_abs.min(axis=0))  # the best recorded epoch
@@ -98,7 +99,7 @@ def test_the_best_iterate_is_kept_when_the_stop_rule_is_never_met():
 def test_best_sse_keeps_the_iterate_with_the_lowest_plain_error():
     s = synthetic_training_set()
     wander = {"learning_rate": 0.2, "clip_norm": 0.0, "max_epochs": 400, "record_every": 1}
-    last = train_replications(s, 2, seed=0, **wander)
+    last = train_replications(s, 2, seed=0, keep="last", **wander)
     kept = train_replications(s, 2, seed=0, keep="best-sse", **wander)
     assert np.allclose(kept.sse, last.curve_sse.min(axis=0))
     assert np.all(kept.sse <= last.sse) and np.any(kept.sse < last.sse)
@@ -113,8 +114,59 @@ def test_the_plateau_schedule_lowers_the_step_only_after_patience():
     assert not np.array_equal(base.params["w_hh"], short.params["w_hh"])
 
 
-def test_new_fields_at_their_defaults_leave_the_stage_key_of_version_02():
-    key = TrainingSettings().key()
-    assert not {"keep", "lr_patience", "lr_factor", "wordless_stop"} & set(key)
+def test_new_fields_at_their_values_of_version_02_leave_its_stage_key():
+    key = recipe("keep-last").key()
+    new = {"keep", "lr_patience", "lr_factor", "wordless_stop", "wordless_roundness", "roundness_noise"}
+    assert not new & set(key)
+    assert TrainingSettings().key()["keep"] == "best-sse"  # the default of 0.3.0 is in the key
+    assert TrainingSettings().key()["wordless_stop"] == "distinguishable"
     assert TrainingSettings.settled().key()["keep"] == "best"
     assert TrainingSettings.settled().key()["wordless_stop"] == "distinguishable"
+
+
+def test_copies_without_the_look_have_roundness_zero_as_input_and_target():
+    s = synthetic_training_set()
+    both = with_wordless_copies(s, roundness=False)
+    assert np.all(both[6:, :, ROUNDNESS_UNIT] == 0)
+    assert np.array_equal(both[:6], s)  # the sequences with the word keep their roundness
+    kept = [u for u in range(8) if u != ROUNDNESS_UNIT]
+    assert np.array_equal(both[6:, 1:, kept], with_wordless_copies(s)[6:, 1:, kept])
+    a = train_replications(s, 1, seed=0, max_epochs=20, wordless_copies=True)
+    b = train_replications(s, 1, seed=0, max_epochs=20, wordless_copies=True, wordless_roundness=False)
+    assert not np.array_equal(a.params["w_hx"], b.params["w_hx"])
+
+
+def test_roundness_noise_replaces_the_input_noise_on_roundness_only():
+    s = synthetic_training_set()
+    base = train_replications(s, 1, seed=0, max_epochs=20, input_noise=0.1)
+    same = train_replications(s, 1, seed=0, max_epochs=20, input_noise=0.1, roundness_noise=0.1)
+    other = train_replications(s, 1, seed=0, max_epochs=20, input_noise=0.1, roundness_noise=0.2)
+    # sd 0.1 on every unit drawn either way: the same noise, to rounding (0.1 z against normal(0, 0.1))
+    np.testing.assert_allclose(same.params["w_hx"], base.params["w_hx"], rtol=0, atol=1e-9)
+    assert np.abs(other.params["w_hx"] - base.params["w_hx"]).max() > 1e-6
+
+
+def test_the_variant_readings_are_named_settings_that_go_past_the_paper():
+    readings = eyes_open_readings()
+    assert [r.variant for r in readings] == ["", *VARIANTS]
+    for r in readings[1:]:
+        assert r.beyond_paper and r.cell_id in reading_ids()
+        assert PaperReading.from_id(r.cell_id) == r
+        assert PaperReading.from_json(r.to_json()) == r
+        assert r.training_id.endswith(r.variant)
+    nolook, noise, exact = (r.training() for r in readings[1:])
+    assert (nolook.wordless_roundness, noise.roundness_noise, exact.feedback_gradient) == (False, 0.2, True)
+    assert readings[0].training() == PaperReading.from_id("desk-wordless-noise0.1-feedback").training()
+    # a reading without a variant keeps the JSON it had before variants existed
+    assert all("variant" not in r.to_json() for r in grid())
+
+
+def test_a_variant_that_needs_word_less_copies_is_refused_without_them():
+    import pytest
+
+    from icubwords_lib.errors import InputError
+
+    with pytest.raises(InputError, match="needs wordless_training"):
+        PaperReading("desk", "feedback", False, 0.1, "nolook")
+    with pytest.raises(InputError, match="variant 'blind' is not allowed"):
+        PaperReading(variant="blind")
