@@ -55,7 +55,9 @@ import numpy as np
 from .checks import check_choice, check_float, check_seed, check_trials, check_type
 from .errors import InputError
 from .experiments import NetworkPolicy, OpenLoopTrial, check_controllers
-from .objects import PRESETS, PROBE_OBJECTS, TRAINING_OBJECTS
+from .intervals import Interval, over_controllers
+from .network import ROUNDNESS_UNIT
+from .objects import PAPER_PROBE_LABELS, PRESETS, PROBE_OBJECTS, TRAINING_OBJECTS
 from .recording import N_CYCLES, run_trial
 from .world import DEFAULT_SETTINGS, MAX_OFFSET, SENSOR_NAMES, Reading, WorldSettings
 
@@ -145,6 +147,28 @@ class CueConflictRun:
     donor_object: str | None
     label: int
     final_words: tuple[float, float, float]
+    #: clean runs only (empty for a swapped one): the label (1-3) at every cycle, the network's
+    #: roundness prediction (output unit 4, activation in [0, 1]) and the touch sensor (0/1)
+    cycle_labels: tuple[int, ...] = ()
+    roundness_prediction: tuple[float, ...] = ()
+    touch: tuple[int, ...] = ()
+
+    @classmethod
+    def from_json(cls, data: dict) -> CueConflictRun:
+        """Inverse of ``dataclasses.asdict`` (lists back to tuples)."""
+        return cls(
+            str(data["object_name"]),
+            int(data["controller"]),
+            int(data["trial"]),
+            data["unit"],
+            data["donor"],
+            data["donor_object"],
+            int(data["label"]),
+            tuple(float(v) for v in data["final_words"]),  # type: ignore[arg-type]
+            tuple(int(v) for v in data.get("cycle_labels", ())),
+            tuple(float(v) for v in data.get("roundness_prediction", ())),
+            tuple(int(v) for v in data.get("touch", ())),
+        )
 
 
 @dataclass(frozen=True)
@@ -190,6 +214,13 @@ class CueConflictResult:
         """True if the swapped run's label differs from the object's clean label."""
         return run.label != self.clean_label(run.object_name, run.controller, run.trial)
 
+    def clean_run(self, name: str, controller: int, trial: int = 0) -> CueConflictRun:
+        """The clean run of ``name`` by ``controller`` (with its per-cycle traces)."""
+        for r in self.clean:
+            if (r.object_name, r.controller, r.trial) == (name, controller, trial):
+                return r
+        raise KeyError((name, controller, trial))
+
     def to_json(self) -> dict:
         """Plain JSON: the settings and every run."""
         return {
@@ -198,6 +229,22 @@ class CueConflictResult:
             "clean": [dataclasses.asdict(r) for r in self.clean],
             "swapped": [dataclasses.asdict(r) for r in self.swapped],
         }
+
+    @classmethod
+    def from_json(cls, data: dict) -> CueConflictResult:
+        """Inverse of :meth:`to_json`; InputError (one line) for anything else."""
+        try:
+            raw = dict(data["settings"])
+            for name in ("objects", "units", "donors"):
+                raw[name] = tuple(raw[name])
+            return cls(
+                settings=CueConflictSettings(**raw),
+                n_controllers=int(data["n_controllers"]),
+                clean=tuple(CueConflictRun.from_json(r) for r in data["clean"]),
+                swapped=tuple(CueConflictRun.from_json(r) for r in data["swapped"]),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"not a cue-conflict result ({type(exc).__name__}: {exc})") from None
 
 
 class _ReadOverride:
@@ -249,9 +296,24 @@ def _record(
     donor: str | None,
     donor_object: str | None,
 ) -> CueConflictRun:
-    """What is kept of one run: its label and final word outputs, with what was swapped."""
+    """What is kept of one run: its label and final word outputs, with what was swapped; for a clean
+    run also the label, the roundness prediction and the touch at every cycle."""
     w1, w2, w3 = (float(v) for v in run.word_outputs[-1])
-    return CueConflictRun(name, r, i, unit, donor, donor_object, run.label, (w1, w2, w3))
+    if unit is not None:
+        return CueConflictRun(name, r, i, unit, donor, donor_object, run.label, (w1, w2, w3))
+    return CueConflictRun(
+        name,
+        r,
+        i,
+        None,
+        None,
+        None,
+        run.label,
+        (w1, w2, w3),
+        cycle_labels=tuple(int(v) for v in run.label_track),
+        roundness_prediction=tuple(float(v) for v in run.outputs[:, ROUNDNESS_UNIT]),
+        touch=tuple(int(v) for v in run.trial.sensors[:, SENSOR_NAMES.index("touch")]),
+    )
 
 
 def _clean_task(task: tuple) -> tuple[CueConflictRun, np.ndarray, np.ndarray]:
@@ -363,3 +425,59 @@ def cue_conflict_summary(result: CueConflictResult) -> dict:
         per_controller.append({"changed": changed, "decides": decides})
     labels = {n: [result.clean_label(n, c) for c in range(result.n_controllers)] for n in s.objects}
     return {"by_unit": by_unit, "per_controller": per_controller, "labels": labels}
+
+
+def expected_label(name: str) -> int:
+    """The label the paper gives ``name``: a training object's own word, a probe's Figure 8 label."""
+    if name in PAPER_PROBE_LABELS:
+        return PAPER_PROBE_LABELS[name]
+    word = PRESETS[name].word
+    if word is None:
+        raise InputError(f"object {name!r} has no label in the paper; give a training object or a probe")
+    return int(word) + 1  # words are numbered from 0, labels from 1
+
+
+def cue_conflict_scores(result: CueConflictResult) -> dict[str, Interval]:
+    """The test's scores, each with its 95 % interval over controllers (:mod:`.intervals`).
+
+    ``label.NAME.clean``: share of ``NAME``'s clean runs (roundness in the input) that end with the
+    paper's label (:func:`expected_label`); ``label.NAME.DONOR`` the same with the roundness unit
+    reading ``DONOR``'s trace (``zero``: the probes without roundness; ``twin``: the look of the
+    object that behaves the same); ``changed.UNIT.DONOR``: share of the runs, over every object,
+    whose label the swap of ``UNIT`` changed.
+    """
+    s = result.settings
+    names: list[str] = []
+    columns: list[tuple[Callable[[CueConflictRun], bool], Callable[[CueConflictRun], bool]]] = []
+    for name in s.objects:
+        want = expected_label(name)
+        names.append(f"label.{name}.clean")
+        columns.append(
+            (lambda r, n=name: r.unit is None and r.object_name == n, lambda r, w=want: r.label == w)
+        )
+        if "roundness" in s.units:
+            for donor in s.donors:
+                names.append(f"label.{name}.{donor}")
+                columns.append(
+                    (
+                        lambda r, n=name, d=donor: (
+                            r.object_name == n and r.unit == "roundness" and r.donor == d
+                        ),
+                        lambda r, w=want: r.label == w,
+                    )
+                )
+    for unit in s.units:
+        for donor in s.donors:
+            names.append(f"changed.{unit}.{donor}")
+            columns.append((lambda r, u=unit, d=donor: r.unit == u and r.donor == d, result.changed))
+    # per controller: hits and counts of every score, columns (2 k, 2 k + 1)
+    table = np.zeros((result.n_controllers, 2 * len(names)))
+    for c in range(result.n_controllers):
+        runs = [r for r in (*result.clean, *result.swapped) if r.controller == c]
+        for k, (counted, hit) in enumerate(columns):
+            chosen = [r for r in runs if counted(r)]
+            table[c, 2 * k] = sum(hit(r) for r in chosen)
+            table[c, 2 * k + 1] = len(chosen)
+    return over_controllers(
+        table, lambda t: [t[2 * k] / t[2 * k + 1] if t[2 * k + 1] else 0.0 for k in range(len(names))], names
+    )

@@ -5,10 +5,13 @@ its outputs atomically into the output folder, followed by a marker
 ``.stage-NAME.json`` holding the key of its settings and inputs:
 
 1. ``record``: the training set (``training_set.npz``) and Figures 3 and 4;
-2. ``train``: ten replications (``controllers.npz``) and Figure 5;
-3. ``test``: the 4 x 100-trial open-loop battery (``battery.json``) and Figure 6;
+2. ``train``: the replications (``controllers.npz``; ten unless said) and Figure 5;
+3. ``test``: the 4 x 100-trial open-loop battery (``battery.json``) and Figure 6; with more
+   than one worker its trials start while the controllers train (:mod:`.early_runs`);
 4. ``meaning``: Figures 7 and 8, the probes for all controllers, the meaning map
-   and the hidden-state trajectories (``probes.json`` and their figures).
+   and the hidden-state trajectories (``probes.json`` and their figures);
+5. ``cue``: the cue-conflict test of every controller (``cue_conflict.json``), its figure
+   and Figure 7 with roundness in the input, per controller.
 
 Then the report, always rewritten: ``results.json`` (a
 :class:`~icubwords_lib.results.Results`) and ``REPRODUCTION.md``
@@ -31,8 +34,17 @@ from dataclasses import asdict, dataclass
 from functools import cached_property
 from pathlib import Path
 
-from . import __version__, analysis, experiments, plots_experiments, plots_training, plots_world
+from . import (
+    __version__,
+    analysis,
+    experiments,
+    plots_cue_conflict,
+    plots_experiments,
+    plots_training,
+    plots_world,
+)
 from .checks import check_type, check_workers
+from .cue_conflict import CueConflictSettings, cue_conflict_scores, cue_conflict_summary, run_cue_conflict
 from .early_runs import EarlyRuns, early_runs
 from .errors import InputError
 from .fileio import ensure_writable_dir, read_json, save_json, save_text
@@ -41,6 +53,7 @@ from .progress import progress_bar
 from .recording import REACH_END, REACH_SPEED, record_training_set, run_trial, save_training_set
 from .report import reproduction_report
 from .results import (
+    CueConflict,
     Figure7,
     Generalization,
     Meaning,
@@ -332,6 +345,49 @@ def do_meaning(run: Run) -> None:
     save_json(run.out / "probes.json", {**result.to_json(), "quick": run.settings.quick})
 
 
+def cue_settings(run: Run) -> CueConflictSettings:
+    """The cue-conflict test of a run: every probe and training object, every sensory unit, the
+    behaviour twin's trace and 0, one run per controller and swap, the run's word input of no-word
+    runs (a quick run: the probes, roundness and touch only)."""
+    if run.settings.quick:
+        return CueConflictSettings(
+            objects=PROBE_OBJECTS, units=("roundness", "touch"), word_feedback=run.test.noling_word_feedback
+        )
+    return CueConflictSettings(word_feedback=run.test.noling_word_feedback)
+
+
+def cue_key(run: Run) -> dict:
+    """The meaning stage's key and the cue-conflict settings."""
+    return {**meaning_key(run), "cue": dataclasses.asdict(cue_settings(run))}
+
+
+def do_cue(run: Run) -> None:
+    """The cue-conflict test of every controller (which input decides the label); its figure and
+    Figure 7 with roundness in the input, per controller."""
+    controllers, _ = run.controllers
+    settings = cue_settings(run)
+    names = {*settings.objects} | {
+        d for n in settings.objects for donor in settings.donors if (d := settings.donor_object(n, donor))
+    }
+    per_controller = settings.trials * (
+        len(names) + len(settings.objects) * len(settings.units) * len(settings.donors)
+    )
+    with progress_bar(
+        per_controller * len(controllers), "cue-conflict runs", disable=not run.show_progress
+    ) as bar:
+        result = run_cue_conflict(controllers, settings, run.world, run.workers, progress=bar.update)
+    summary = cue_conflict_summary(result)
+    scores = CueConflict(
+        cue_conflict_scores(result), tuple(tuple(c["decides"]) for c in summary["per_controller"])
+    )
+    save_json(
+        run.out / "cue_conflict.json",
+        {**scores.to_json(), "result": result.to_json(), "quick": run.settings.quick},
+    )
+    plots_cue_conflict.cue_conflict_figure(result, run.out / "fig_cue_conflict.png")
+    plots_cue_conflict.figure7_with_roundness(result, run.out / "fig7_roundness.png")
+
+
 @dataclass(frozen=True)
 class Stage:
     """One stage: its name, the files it writes, the key of its inputs, and the function that runs it."""
@@ -358,6 +414,7 @@ STAGES: tuple[Stage, ...] = (
         meaning_key,
         do_meaning,
     ),
+    Stage("cue", ("cue_conflict.json", "fig_cue_conflict.png", "fig7_roundness.png"), cue_key, do_cue),
 )
 #: The files each stage writes, by stage name.
 STAGE_OUTPUTS: dict[str, tuple[str, ...]] = {stage.name: tuple(stage.outputs) for stage in STAGES}
@@ -430,6 +487,7 @@ def build_results(run: Run, timings: dict[str, float]) -> Results:
         static_cues=analysis.static_cues(load_training_set(run.out / "training_set.npz")),
         meaning=read_results_file(Meaning, run.out / "probes.json", "probes"),
         timings={**timings, "total": round(sum(timings.values()), 2)},
+        cue_conflict=read_results_file(CueConflict, run.out / "cue_conflict.json", "cue conflict"),
     )
 
 

@@ -65,3 +65,44 @@ def cue_conflict_figure(
     fig.suptitle("Cue conflict: the label at the last cycle (no word input)", fontsize=10, x=0.02, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
     return save_figure(fig, path)
+
+
+def figure7_with_roundness(
+    result: CueConflictResult, path: str | Path | None = None, name: str = "sphere", cycle_s: float = 0.5
+) -> plt.Figure:
+    """Figure 7 with roundness in the input, per controller: the label ``name`` gets at every cycle
+    of its clean run (no word; top: rows controllers, colour the label, a dot where the hand touches)
+    and the network's roundness prediction (bottom: one line per controller, the median in black;
+    the paper's Figure 7 shows it dip towards 0.71, the box's roundness, after contact).
+    ``cycle_s``: seconds per cycle."""
+    runs = [result.clean_run(name, c) for c in range(result.n_controllers)]
+    labels = np.array([r.cycle_labels for r in runs], dtype=int)
+    touch = np.array([r.touch for r in runs], dtype=int)
+    pred = np.array([r.roundness_prediction for r in runs], dtype=float)
+    t = np.arange(labels.shape[1]) * cycle_s
+    fig, (top, bottom) = plt.subplots(
+        2,
+        1,
+        figsize=(7.0, 2.2 + 0.16 * len(runs) + 2.2),
+        sharex=True,
+        height_ratios=(0.16 * len(runs) + 0.6, 2.2),
+    )
+    extent = (t[0] - cycle_s / 2, t[-1] + cycle_s / 2, len(runs) - 0.5, -0.5)
+    top.imshow(labels, cmap=ListedColormap(WORD_COLOURS), vmin=1, vmax=3, aspect="auto", extent=extent)
+    rows, cols = np.nonzero(touch)
+    top.plot(t[cols], rows, "k.", ms=3)
+    top.set_ylabel("controller")
+    top.set_title(f"{name}, no word, roundness in the input: the label at every cycle", fontsize=9)
+    handles = [Patch(color=c, label=f"label {k + 1}") for k, c in enumerate(WORD_COLOURS)]
+    handles.append(plt.Line2D([], [], color="k", marker=".", ls="", label="hand touches"))
+    fig.legend(handles=handles, loc="upper right", fontsize=7, ncol=4, frameon=False)
+    for row in pred:
+        bottom.plot(t, row, color="0.6", lw=0.7)
+    bottom.plot(t, np.median(pred, axis=0), color="k", lw=1.8, label="median over controllers")
+    bottom.axhline(0.71, color="tab:blue", ls="--", lw=1, label="0.71 (the paper's dip: the box's roundness)")
+    bottom.set_ylim(0, 1)
+    bottom.set_xlabel("time (s)")
+    bottom.set_ylabel("roundness prediction")
+    bottom.legend(fontsize=7, loc="lower left", frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    return save_figure(fig, path)

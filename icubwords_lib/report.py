@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .analysis import spearman
+from .cue_conflict import CUE_UNITS as CUE_ORDER
 from .objects import PAPER_PROBE_LABELS, TRAINING_OBJECTS
 from .readings import grid
 from .results import Generalization, ProbeRun, Results
@@ -379,6 +380,66 @@ def reading_lines(r: Results, sweep: dict | None = None) -> list[str]:
     return lines
 
 
+#: The chance level of a label (three words): a share whose interval lies above it is more than chance.
+CHANCE = 1.0 / 3.0
+
+
+def cue_conflict_lines(r: Results) -> list[str]:
+    """The cue-conflict section: each probe's paper label with and without roundness (intervals over
+    controllers), which units' swaps change the labels, and what that says (empty before the stage)."""
+    cue = r.cue_conflict
+    if cue is None:
+        return []
+    sc = cue.scores
+    probes = [n for n in PAPER_PROBE_LABELS if f"label.{n}.clean" in sc]
+    lines = [
+        "## What the network listens to: the probes with and without the look (cue conflict)",
+        "",
+        "Each controller runs each probe once with nothing changed (roundness in the input, no word: the",
+        "paper's probe condition), once with the roundness unit reading 0 (no look) and once with it",
+        "reading the behaviour twin's trace (the look of the object that behaves the same way: rolling",
+        "cylinder - sphere, sliding cylinder - box, fixed box - cylinder); `icubwords_lib/cue_conflict.py`,",
+        "figure `fig_cue_conflict.png`. Shares of controllers giving the paper's label, with 95 % intervals",
+        "over the controllers; chance is 1/3.",
+        "",
+        "| probe | paper's label | with roundness (the paper's condition) | without roundness "
+        "| with the twin's look |",
+        "|---|---|---|---|---|",
+    ]
+    for n in probes:
+        cells = [
+            sc[f"label.{n}.{k}"].text() if f"label.{n}.{k}" in sc else "-" for k in ("clean", "zero", "twin")
+        ]
+        lines.append(f"| {n} | {PAPER_PROBE_LABELS[n]} | " + " | ".join(cells) + " |")
+
+    def above(kind: str) -> list[str]:
+        return [n for n in probes if f"label.{n}.{kind}" in sc and sc[f"label.{n}.{kind}"].low > CHANCE]
+
+    with_look, without = above("clean"), above("zero")
+    lines += [
+        "",
+        f"With roundness, {len(with_look)} of {len(probes)} probes get the paper's label above chance "
+        f"(the interval's lower end above 1/3){': ' + ', '.join(with_look) if with_look else ''}; "
+        f"without roundness, {len(without)} of {len(probes)}{': ' + ', '.join(without) if without else ''}.",
+        "",
+        "| input unit | label changed when it reads the twin's trace | when it reads 0 |",
+        "|---|---|---|",
+    ]
+    units = sorted({k.split(".")[1] for k in sc if k.startswith("changed.")}, key=CUE_ORDER.index)
+    for u in units:
+        cells = [sc[f"changed.{u}.{d}"].text() if f"changed.{u}.{d}" in sc else "-" for d in ("twin", "zero")]
+        lines.append(f"| {u} | " + " | ".join(cells) + " |")
+    counts = {u: sum(u in d for d in cue.decides) for u in units}
+    ranked = ", ".join(f"{u} {counts[u]}" for u in sorted(units, key=lambda u: -counts[u]) if counts[u])
+    lines += [
+        "",
+        f"The unit whose swap changes a controller's labels most often, counted over the {len(cue.decides)} "
+        f"controllers (ties count for each): {ranked or 'none changes any label'}.",
+        "",
+    ]
+    return lines
+
+
 def reproduction_report(r: Results, sweep: dict | None = None) -> str:
     """REPRODUCTION.md: the paper's findings next to ours, each with a verdict; the run's reading and,
     when ``sweep`` (a ``sweep.json`` document) is given, the sweep's choice."""
@@ -401,6 +462,7 @@ def reproduction_report(r: Results, sweep: dict | None = None) -> str:
         "",
         *interval_lines(r),
         *reading_lines(r, sweep),
+        *cue_conflict_lines(r),
     ]
     rates = r.generalization.rates
     lines += [

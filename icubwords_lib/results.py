@@ -375,6 +375,32 @@ class Meaning:
         )
 
 
+@dataclass(frozen=True)
+class CueConflict:
+    """The cue-conflict stage's scores (``cue_conflict.json``; :mod:`icubwords_lib.cue_conflict`):
+    each a share in [0, 1] with its 95 % interval over controllers, by the names of
+    :func:`~icubwords_lib.cue_conflict.cue_conflict_scores`, and per controller the input units
+    whose swap changes its labels most often (empty when none does)."""
+
+    scores: dict[str, Interval]
+    decides: tuple[tuple[str, ...], ...]
+
+    def to_json(self) -> dict:
+        """Plain JSON."""
+        return {
+            "scores": {k: v.to_json() for k, v in self.scores.items()},
+            "decides": [list(d) for d in self.decides],
+        }
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> CueConflict:
+        """Inverse of :meth:`to_json` (other keys, such as the runs, are ignored)."""
+        return cls(
+            {k: Interval.from_json(v) for k, v in data["scores"].items()},
+            tuple(tuple(str(u) for u in d) for d in data["decides"]),
+        )
+
+
 QUICK_NOTE = "QUICK RUN: reduced trials and capped epochs; not the reproduction"
 
 
@@ -389,6 +415,8 @@ class Results:
     static_cues: StaticCues
     meaning: Meaning
     timings: dict[str, float]  #: seconds per stage, and "total"
+    #: the cue-conflict test (None for a run made before the stage existed)
+    cue_conflict: CueConflict | None = None
 
     @property
     def quick(self) -> bool:
@@ -409,6 +437,7 @@ class Results:
             "settings": self.settings.to_json(),
             **self._with_intervals(),
             "static_cues": self.static_cues.to_json(),
+            **({"cue_conflict": self.cue_conflict.to_json()} if self.cue_conflict is not None else {}),
             "timings": dict(self.timings),
         }
 
@@ -444,6 +473,7 @@ class Results:
             static_cues=StaticCues.from_json(data["static_cues"]),
             meaning=Meaning.from_json(data),
             timings={k: float(v) for k, v in data["timings"].items()},
+            cue_conflict=CueConflict.from_json(data["cue_conflict"]) if "cue_conflict" in data else None,
         )
 
 

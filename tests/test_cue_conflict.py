@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -10,8 +11,11 @@ import pytest
 
 from icubwords_lib.cue_conflict import (
     BEHAVIOUR_TWINS,
+    CueConflictResult,
     CueConflictSettings,
+    cue_conflict_scores,
     cue_conflict_summary,
+    expected_label,
     run_cue_conflict,
     swapped_trial,
 )
@@ -109,6 +113,37 @@ def test_the_summary_names_the_deciding_unit(hand_made_result):
     assert summary["per_controller"][1]["decides"] == ["touch"]
     assert summary["per_controller"][1]["changed"] == {"roundness": 0.0, "touch": 0.25}
     assert summary["labels"]["fixed-box"] == [1, 2]
+
+
+def test_the_scores_count_the_paper_labels_per_controller(hand_made_result):
+    scores = cue_conflict_scores(hand_made_result)
+    assert [expected_label(n) for n in ("sphere", "rolling-cylinder", "cylinder", "fixed-box")] == [
+        1,
+        1,
+        3,
+        3,
+    ]
+    # clean labels: roundness copier 1, 3, 3, 1; touch copier 1, 1, 2, 2
+    assert scores["label.sphere.clean"].value == 1.0
+    assert scores["label.rolling-cylinder.clean"].value == 0.5
+    assert scores["label.fixed-box.clean"].value == 0.0
+    assert scores["label.cylinder.clean"].value == 0.5
+    # roundness read as 0: the roundness copier says 3 for all, the touch copier is unmoved
+    assert scores["label.fixed-box.zero"].value == 0.5 and scores["label.sphere.zero"].value == 0.5
+    assert scores["changed.roundness.twin"].value == 0.5  # all four runs of one of the two controllers
+    assert scores["changed.roundness.twin"].low == 0.0 and scores["changed.roundness.twin"].high == 1.0
+    assert scores["changed.touch.zero"].controllers == 2
+
+
+def test_clean_runs_keep_their_traces_and_the_result_round_trips(hand_made_result):
+    run = hand_made_result.clean_run("fixed-box", 1)
+    assert len(run.cycle_labels) == len(run.roundness_prediction) == len(run.touch) == 30
+    assert run.cycle_labels[-1] == run.label == 2 and max(run.touch) == 1
+    assert all(len(r.cycle_labels) == 0 for r in hand_made_result.swapped)
+    back = CueConflictResult.from_json(json.loads(json.dumps(hand_made_result.to_json())))
+    assert back == hand_made_result
+    with pytest.raises(InputError, match="not a cue-conflict result"):
+        CueConflictResult.from_json({"settings": {}})
 
 
 def test_only_what_the_network_reads_is_replaced():

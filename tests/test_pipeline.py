@@ -19,6 +19,7 @@ from factories import make_results
 from conftest import TINY
 from icubwords_lib import analysis, pipeline, report
 from icubwords_lib.errors import InputError
+from icubwords_lib.objects import PROBE_OBJECTS
 from icubwords_lib.pipeline import Stages
 from icubwords_lib.plots_experiments import figure6
 from icubwords_lib.results import Meaning, Results
@@ -47,6 +48,9 @@ def test_pipeline_writes_everything(tiny_run):
         "fig8_probes.png",
         "fig_meaning_map.png",
         "fig_hidden_pca.png",
+        "cue_conflict.json",
+        "fig_cue_conflict.png",
+        "fig7_roundness.png",
     ):
         assert (out / name).exists(), name
     r = Results.from_json(json.loads((out / "results.json").read_text()))
@@ -59,7 +63,11 @@ def test_pipeline_writes_everything(tiny_run):
     for probe in ("rolling-cylinder", "sliding-cylinder", "fixed-box"):
         assert r.meaning.probes[probe].label in (1, 2, 3)
         assert sum(r.meaning.probe_statistics[probe].counts) == 2  # 1 trial x 2 controllers
-    assert set(r.timings) >= {"record", "train", "test", "meaning", "total"}
+    assert set(r.timings) >= {"record", "train", "test", "meaning", "cue", "total"}
+    cue = r.cue_conflict  # the quick run's cue-conflict test: the probes, roundness and touch
+    assert cue is not None and len(cue.decides) == 2
+    assert {f"label.{p}.{k}" for p in PROBE_OBJECTS for k in ("clean", "zero", "twin")} <= set(cue.scores)
+    assert "## What the network listens to" in (out / "REPRODUCTION.md").read_text()
 
 
 def test_second_run_reuses_and_gives_identical_results(tiny_run):
@@ -68,7 +76,7 @@ def test_second_run_reuses_and_gives_identical_results(tiny_run):
     written = [(out / name).stat().st_mtime_ns for name in ("results.json", "REPRODUCTION.md")]
     messages = []
     pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=messages.append)
-    assert sum("reused" in m for m in messages) == 4
+    assert sum("reused" in m for m in messages) == len(pipeline.STAGES) == 5
     assert strip_timings(out / "results.json") == before
     # the report was up to date: not even rewritten (the notebooks do this over the committed figures/)
     assert [(out / name).stat().st_mtime_ns for name in ("results.json", "REPRODUCTION.md")] == written
@@ -78,6 +86,8 @@ def _copy_without_meaning(tiny_run, folder: Path) -> Path:
     """A copy of the tiny run as if it had stopped before its meaning stage."""
     shutil.copytree(tiny_run[0], folder)
     for name in ("results.json", "REPRODUCTION.md", "probes.json", ".stage-meaning.json"):
+        (folder / name).unlink()
+    for name in (*pipeline.STAGE_OUTPUTS["cue"], ".stage-cue.json"):  # the stage after it
         (folder / name).unlink()
     return folder
 
@@ -132,7 +142,7 @@ def test_an_interrupted_or_killed_stage_is_redone_with_the_same_results_and_leav
     pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=messages.append)
     assert [m for m in messages if "up to date" in m] == [
         f"[{s}] up to date, reused" for s in ("record", "train", "test")
-    ]
+    ]  # the meaning stage and the cue stage after it run again
     assert "[meaning] running ..." in messages
     assert strip_timings(out / "results.json") == reference
     left = [p.name for p in out.iterdir() if p.name.startswith(".") and not p.name.startswith(".stage-")]
