@@ -18,7 +18,7 @@ from icubwords_lib.bptt import ClosedLoopSpec, forward_closed_loop
 from icubwords_lib.errors import InputError
 from icubwords_lib.experiments import word_success
 from icubwords_lib.network import init_params, unstack_params
-from icubwords_lib.objects import get_object
+from icubwords_lib.objects import PROBE_OBJECTS, get_object
 from icubwords_lib.readings import PaperReading
 from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
@@ -658,3 +658,43 @@ def test_widgets_carry_a_picture_of_their_default_view(controllers, displays):
     png = base64.b64decode(bundle["image/png"])
     assert png.startswith(b"\x89PNG") and len(png) > 5000
     assert plt.get_fignums() == []  # drawing the picture left no figure open
+
+
+def test_eyes_open_text_marks_the_readings_that_meet_the_target(tmp_path):
+    run = _course_run(tmp_path)
+    assert "docs/eyes_open.md" in course.eyes_open_text(run)
+    from icubwords_lib.intervals import Interval
+    from icubwords_lib.readings import eyes_open_readings
+    from icubwords_lib.scores import Scores
+    from icubwords_lib.sweep import Cell, SweepResult, SweepSettings
+
+    def cell(reading, low):
+        s = Scores(1.0, 1.0, 1.0, 1 / 3, 2 / 3, {p: (0, 0, 1) for p in PROBE_OBJECTS}, {}, 1.0)
+        iv = {f"probe.{p}": Interval(0.5, low, 0.7, 20) for p in PROBE_OBJECTS}
+        iv |= {f"probe_no_roundness.{p}": Interval(0.9, 0.8, 1.0, 20) for p in PROBE_OBJECTS}
+        return Cell(reading, s, (1,), (True,), 0.0, 0.0, intervals=iv)
+
+    base, nolook = eyes_open_readings()[:2]
+    cells = (cell(base, 0.2), cell(nolook, 0.34))
+    (tmp_path / "eyes_open").mkdir()
+    (tmp_path / "eyes_open" / "sweep.json").write_text(
+        json.dumps(SweepResult(SweepSettings(), cells).to_json())
+    )
+    lines = course.eyes_open_text(run).splitlines()
+    assert lines[1].split()[0] == "(base)" and lines[1].split()[-1] == "no"  # 0.20 is not above 1/3
+    assert lines[2].split()[0] == "nolook" and lines[2].split()[-1] == "yes"
+    assert "0.50 [0.34, 0.70]" in lines[2] and lines[2].split()[-2] == "0.90"
+
+
+def test_look_and_behaviour_and_verdict_texts_read_the_run(tiny_run):
+    from icubwords_lib.results import Results
+
+    results = Results.from_json(json.loads((tiny_run[0] / "results.json").read_text()))
+    text = course.look_and_behaviour_text(results).splitlines()
+    assert [line.split()[0] for line in text[1:4]] == list(PROBE_OBJECTS)
+    assert [line.split()[1] for line in text[1:4]] == ["1", "2", "3"]  # the paper's labels
+    assert text[-1].startswith("above chance with roundness:")
+    verdicts = course.verdict_text(results).splitlines()
+    assert len(verdicts) % 2 == 0 and "the paper:" in verdicts[0] and "this run:" in verdicts[1]
+    no_cue = dataclasses.replace(results, cue_conflict=None)
+    assert "no cue-conflict stage" in course.look_and_behaviour_text(no_cue)

@@ -79,9 +79,11 @@ from .ch03_open_loop import (
 from .ch04_meaning import (
     check_label_track,
     check_probe_label,
+    eyes_open_text,
     fixation_comparison_text,
     hidden_report,
     label_tracks_text,
+    look_and_behaviour_text,
     make_map_widget,
     map_run,
     map_view,
@@ -93,6 +95,7 @@ from .ch04_meaning import (
     touch_table,
     touching_controller,
     touching_text,
+    verdict_text,
 )
 from .ch05_questions import (
     check_relabel,
@@ -142,6 +145,9 @@ __all__ = [
     "train_live",
     "touching_controller",
     "touching_text",
+    "verdict_text",
+    "eyes_open_text",
+    "look_and_behaviour_text",
     "probe_trials",
     "plot_variants",
     "solution_text",
