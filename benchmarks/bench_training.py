@@ -7,7 +7,8 @@ synthetic stand-in of the same shape):
   replications together, for the default recipe and for the printed one (the printed
   one also back-propagates through the fed-back output, 2 more NumPy calls per step);
 * the straightforward reference: one replication at a time, a plain loop over epochs
-  calling the readable :func:`icubwords_lib.bptt.loss_and_gradients` and Eq. 4, with
+  calling the readable :func:`icubwords_lib.bptt.loss_and_training_direction` and Eq. 4
+  (:func:`icubwords_lib.bptt.momentum_step`), with
   the default recipe;
 * their ratio.
 
@@ -45,13 +46,12 @@ def reference(s_star: np.ndarray, n_rep: int, n_epochs: int, settings: TrainingS
         p = {k: v[r] for k, v in initial_params(n_rep, 0).items()}
         dw = {k: np.zeros_like(v) for k, v in p.items()}
         for _ in range(n_epochs):
-            _, g = bptt.loss_and_gradients(p, s_star, settings.closed_loop())
+            _, g = bptt.loss_and_training_direction(p, s_star, settings.closed_loop())
             if clip > 0:
                 norm = np.sqrt(sum(np.sum(v**2) for v in g.values()))
                 g = {k: v * min(1.0, clip / norm) for k, v in g.items()}
             for k in p:
-                dw[k] = -lr * g[k] + mom * dw[k]
-                p[k] = p[k] + dw[k]
+                bptt.momentum_step(p[k], dw[k], g[k], lr, mom)
 
 
 def timed(fn, repeats: int) -> tuple[float, float]:

@@ -37,7 +37,7 @@ import numpy as np
 from icubwords_lib.analysis import probe_runs, word_runs
 from icubwords_lib.bptt import forward_closed_loop
 from icubwords_lib.experiments import open_loop_trial
-from icubwords_lib.network import initial_hidden, step, unstack_params
+from icubwords_lib.network import WORD_UNITS, initial_hidden, step, unstack_params
 from icubwords_lib.objects import PROBE_OBJECTS, TRAINING_OBJECTS, get_object
 from icubwords_lib.training import TrainingSettings, train_replications
 from icubwords_lib.training_files import load_controller_list, load_training_set
@@ -98,7 +98,7 @@ def replay_errors(controllers: list[dict], training_set: np.ndarray, settings: T
             for t in range(len(seq) - 1):
                 x = seq[t].copy()
                 # The word as in training: 0.1 m* at t = 0, then the network's own word output.
-                x[5:] = 0.1 * seq[0, 5:] if t == 0 else y[5:]
+                x[WORD_UNITS] = 0.1 * seq[0, WORD_UNITS] if t == 0 else y[WORD_UNITS]
                 y, h = step(params, x, h)
                 worst = max(worst, abs(float(y[SHOULDER]) - float(seq[t + 1, SHOULDER])))
         replay.append(worst)

@@ -23,7 +23,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from icubwords_lib.bptt import ClosedLoopSpec  # noqa: E402
+from icubwords_lib.bptt import ClosedLoopSpec, momentum_step  # noqa: E402
 from icubwords_lib.bptt_batched import BatchedBPTT, fuse_params  # noqa: E402
 from icubwords_lib.training import initial_params  # noqa: E402
 from icubwords_lib.training_files import load_training_set  # noqa: E402
@@ -85,12 +85,8 @@ def run_group(s_star, label, loss, feedback, rule, configs, n_rep, n_epochs, tol
                 norm = np.maximum(norm, 1e-300)
                 scale = 1.0 / norm if rule == "norm" else np.minimum(1.0, rule / norm)
                 g_h, g_y = g_h * scale[:, None, None], g_y * scale[:, None, None]
-            v_h *= mom
-            v_h -= lr * g_h
-            v_y *= mom
-            v_y -= lr * g_y
-            w_h += v_h
-            w_y += v_y
+            momentum_step(w_h, v_h, g_h, lr, mom)  # Eq. 4
+            momentum_step(w_y, v_y, g_y, lr, mom)
     for i, (eta, alpha) in enumerate(configs):
         sl = slice(i * n_rep, (i + 1) * n_rep)
         max_e = f"{np.nanmax(max_at_e[sl]):.2f}" if np.isfinite(max_at_e[sl]).any() else "-"

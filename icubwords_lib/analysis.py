@@ -34,6 +34,7 @@ from .experiments import (
     OpenLoopTrial,
     open_loop_trial,
 )
+from .network import N_WORDS
 from .objects import PROBE_OBJECTS, ROLLING_CYLINDER, TRAINING_OBJECTS, ObjectSpec
 from .results import HiddenStates, LabelRun, ProbeRun, StaticCues
 from .workers import run_tasks
@@ -211,7 +212,7 @@ def probe_statistics(
     results = run_tasks(_probe_task, tasks, workers, progress)
     out = {}
     for name in PROBE_OBJECTS:
-        per = np.zeros((len(controllers), 3), dtype=int)
+        per = np.zeros((len(controllers), N_WORDS), dtype=int)
         for r, n, _, label in results:
             if n == name:
                 per[r, label - 1] += 1

@@ -51,21 +51,28 @@ E (Eq. 3, with the logistic delta) is computed the same way for both losses.
 
 Gradients through the closed loop (decision, ``feedback_gradient=True``): x(t+1)
 depends on y(t), so dL/dy(t) receives 0.9 dL/dx(t+1) as well as the direct error.
-This is the exact gradient of L (verified by :func:`gradient_check`).
-``feedback_gradient=False`` treats the fed-back 0.9 y(t) as a constant input (the
-error signal then stops at each step's output, as in teacher forcing); that is not the
-gradient of L and the gradient check does not apply to it.
+This is the exact gradient of L (:func:`loss_and_exact_gradient`, verified by
+:func:`gradient_check`). ``feedback_gradient=False`` (the training recipe's) treats the
+fed-back 0.9 y(t) as a constant input (the error signal then stops at each step's output,
+as in teacher forcing); that is not the gradient of L and the gradient check does not
+apply to it. :func:`loss_and_training_direction` returns whichever direction the loop
+trains with; :func:`momentum_step` is Eq. 4, the update along it.
 
 The closed loop is one :class:`ClosedLoopSpec` (normalisation, loss, feedback
 gradient, how the word is given): training makes it with
 :meth:`icubwords_lib.training.TrainingSettings.closed_loop`, and every function that
 runs the loop takes it, so a controller is always evaluated in the loop it was trained
-in. Its defaults are the training recipe's.
+in. Its defaults are the training recipe's, and so are the defaults of the small
+functions that take one of its fields (:func:`loss_value`, :func:`recorded_part`,
+:func:`first_input`, :func:`fit_metrics`).
+
+The number of units is read from the training set (S, T, U): U = 8 in the paper's
+layout (:data:`icubwords_lib.network.N_INPUT`), 5 + k for a variant with k words.
 
 Two implementations compute the same thing:
 
-* :func:`loss_and_gradients` (this module): one replication, the readable reference,
-  one line per equation.
+* :func:`loss_and_training_direction` (this module): one replication, the readable
+  reference, one line per equation.
 * :class:`icubwords_lib.bptt_batched.BatchedBPTT`: R replications at once (parameters
   with a leading axis R), with preallocated buffers and fused weight matrices, used by
   training.
@@ -79,7 +86,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .network import H_INIT, N_INPUT, N_OUTPUT, SENSORY_UNITS, WORD_UNITS, hidden_size, sigmoid
+from .network import H_INIT, N_OUTPUT, SENSORY_UNITS, WORD_UNITS, hidden_size, sigmoid
 
 #: Fraction of the recorded input mixed into the closed-loop input (s = 0.1 s* + 0.9 s+).
 MIX_RECORDED: float = 0.1
@@ -128,14 +135,15 @@ class ClosedLoopSpec:
 DEFAULT_LOOP = ClosedLoopSpec()
 
 
-def normalisation_factor(normalisation: str, n_seq: int, n_steps: int) -> float:
-    """The factor c of L and E: 1 ("sum"), 1/S ("sequence") or 1/(S (T-1) 8) ("mean")."""
+def normalisation_factor(normalisation: str, n_seq: int, n_steps: int, n_units: int = N_OUTPUT) -> float:
+    """The factor c of L and E: 1 ("sum"), 1/S ("sequence") or 1/(S (T-1) U) ("mean") for S sequences
+    of T steps with U output units (the paper: U = 8)."""
     if normalisation == "sum":
         return 1.0
     if normalisation == "sequence":
         return 1.0 / n_seq
     if normalisation == "mean":
-        return 1.0 / (n_seq * (n_steps - 1) * N_OUTPUT)
+        return 1.0 / (n_seq * (n_steps - 1) * n_units)
     raise ValueError(f"normalisation must be one of {NORMALISATIONS}, not {normalisation!r}")
 
 
@@ -145,7 +153,7 @@ def check_loss(loss: str) -> None:
         raise ValueError(f"loss must be one of {LOSSES}, not {loss!r}")
 
 
-def loss_value(y: np.ndarray, target: np.ndarray, c: float, loss: str = "squared") -> float:
+def loss_value(y: np.ndarray, target: np.ndarray, c: float, loss: str = DEFAULT_LOOP.loss) -> float:
     """The minimised loss: ``c/2 sum (y* - y)^2`` or ``-c sum [y* ln y + (1 - y*) ln(1 - y)]``."""
     if loss == "squared":
         return float(c * 0.5 * np.sum((target - y) ** 2))
@@ -155,11 +163,12 @@ def loss_value(y: np.ndarray, target: np.ndarray, c: float, loss: str = "squared
     return float(-c * np.sum(np.nan_to_num(terms, nan=0.0, neginf=-745.0)))
 
 
-def recorded_part(s_star: np.ndarray, word_after_start: str = "recorded") -> np.ndarray:
+def recorded_part(s_star: np.ndarray, word_after_start: str = DEFAULT_LOOP.word_after_start) -> np.ndarray:
     """The recorded input s*(t) (and m*(t)) that the closed loop mixes in; shape like ``s_star``.
 
-    ``"recorded"``: the training set itself (the word at every step). ``"zero"``:
-    word units set to 0 after t = 0 (the word only "at the beginning of the sequence").
+    ``"zero"`` (the default, :class:`ClosedLoopSpec`'s): word units set to 0 after t = 0 (the
+    word only "at the beginning of the sequence"). ``"recorded"``: the training set itself (the
+    word at every step).
     """
     if word_after_start == "recorded":
         return s_star
@@ -170,8 +179,9 @@ def recorded_part(s_star: np.ndarray, word_after_start: str = "recorded") -> np.
     raise ValueError(f"word_after_start must be one of {WORD_MODES}, not {word_after_start!r}")
 
 
-def first_input(s_star: np.ndarray, mix_start_word: bool = False) -> np.ndarray:
-    """x(0), shape (S, 8): s*(0) in full (default), or with the word mixed, 0.1 m*(0).
+def first_input(s_star: np.ndarray, mix_start_word: bool = DEFAULT_LOOP.mix_start_word) -> np.ndarray:
+    """x(0), shape (S, 8): s*(0) with the word mixed, 0.1 m*(0) (the default, :class:`ClosedLoopSpec`'s),
+    or s*(0) in full (``mix_start_word=False``).
 
     ``mix_start_word=True`` treats the word at t = 0 like every later step,
     0.1 m*(0) + 0.9 x 0 (nothing self-generated yet); the sensors stay s*(0) in full.
@@ -210,13 +220,13 @@ def forward_closed_loop(
         s*(t+1).
     """
     s_star = np.asarray(s_star, dtype=float)
-    n_seq, n_t, _ = s_star.shape
+    n_seq, n_t, n_units = s_star.shape
     m_star = recorded_part(s_star, spec.word_after_start)
     w_hx, w_hh, k_h, w_yh, k_y = (params[k] for k in ("w_hx", "w_hh", "k_h", "w_yh", "k_y"))
     n_h = hidden_size(params)
-    x = np.empty((n_seq, n_t - 1, N_INPUT))
+    x = np.empty((n_seq, n_t - 1, n_units))
     h = np.empty((n_seq, n_t - 1, n_h))
-    y = np.empty((n_seq, n_t - 1, N_OUTPUT))
+    y = np.empty((n_seq, n_t - 1, n_units))
     h_prev = np.full((n_seq, n_h), H_INIT)
     x[:, 0] = first_input(s_star, spec.mix_start_word)  # x(0) = s*(0) (the word as the spec says)
     if input_noise is not None:
@@ -236,7 +246,9 @@ def forward_closed_loop(
     return {"x": x, "h": h, "y": y, "target": s_star[:, 1:]}
 
 
-def fit_metrics(y: np.ndarray, target: np.ndarray, normalisation: str = "sum") -> dict[str, float]:
+def fit_metrics(
+    y: np.ndarray, target: np.ndarray, normalisation: str = DEFAULT_LOOP.normalisation
+) -> dict[str, float]:
     """E (Eq. 3 as interpreted), plain squared errors and the largest |y* - y| of one controller.
 
     ``y`` and ``target`` have shape (S, T-1, 8). Returns ``E`` = c sum delta^2,
@@ -244,7 +256,7 @@ def fit_metrics(y: np.ndarray, target: np.ndarray, normalisation: str = "sum") -
     ``max_abs`` = max |y* - y| (activation units, outputs are in [0, 1]).
     """
     n_seq, n_steps = y.shape[0], y.shape[1] + 1
-    c = normalisation_factor(normalisation, n_seq, n_steps)
+    c = normalisation_factor(normalisation, n_seq, n_steps, y.shape[2])
     err = target - y
     delta = err * y * (1 - y)  # Eq. 3: the delta of a logistic output unit
     return {
@@ -271,7 +283,7 @@ def hidden_net_input_gradient(
 HiddenTerm = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
-def loss_and_gradients(
+def loss_and_training_direction(
     params: dict[str, np.ndarray],
     training_set: np.ndarray,
     spec: ClosedLoopSpec = DEFAULT_LOOP,
@@ -279,7 +291,12 @@ def loss_and_gradients(
     input_noise: np.ndarray | None = None,
     hidden_term: HiddenTerm = hidden_net_input_gradient,
 ) -> tuple[float, dict[str, np.ndarray]]:
-    """The minimised loss L and its gradient dL/dparam for one controller, by BPTT.
+    """The minimised loss L and the direction training descends, by BPTT, for one controller.
+
+    The direction is the gradient dL/dparam when ``spec.feedback_gradient`` is True. When it is
+    False (the default recipe's loop, :data:`DEFAULT_LOOP`) the fed-back 0.9 y(t) is treated as
+    a constant input, so the error stops at each step's output: the direction is then *not* the
+    gradient of L. :func:`loss_and_exact_gradient` gives the gradient in any loop.
 
     Args:
         params: one controller (see :data:`icubwords_lib.network.PARAM_SHAPES`).
@@ -295,13 +312,13 @@ def loss_and_gradients(
             the course swaps in a student's version and checks it with :func:`gradient_check`).
 
     Returns:
-        L (a float) and a dict with the same keys and shapes as ``params`` holding
-        dL/dparam. Eq. 4's update is ``-eta dL/dw``, i.e. ``eta delta y`` with
-        ``delta = -dL/du``.
+        L (a float) and a dict with the same keys and shapes as ``params`` holding the
+        direction g (dL/dparam with the feedback gradient). Eq. 4's update is ``-eta g``
+        (:func:`momentum_step`), i.e. ``eta delta y`` with ``delta = -dL/du``.
     """
     s_star = np.asarray(training_set, dtype=float)
-    n_seq, n_t, _ = s_star.shape
-    c = normalisation_factor(spec.normalisation, n_seq, n_t)
+    n_seq, n_t, n_units = s_star.shape
+    c = normalisation_factor(spec.normalisation, n_seq, n_t, n_units)
     fwd = forward_closed_loop(params, s_star, spec, input_noise=input_noise)
     x, h, y, y_star = fwd["x"], fwd["h"], fwd["y"], fwd["target"]
     value = loss_value(y, y_star, c, spec.loss)
@@ -309,7 +326,7 @@ def loss_and_gradients(
     w_hx, w_hh, w_yh = params["w_hx"], params["w_hh"], params["w_yh"]
     n_h = hidden_size(params)
     grads = {name: np.zeros_like(value, dtype=float) for name, value in params.items()}
-    dx_next = np.zeros((n_seq, N_INPUT))  # dL/dx(t+1), nothing after the last step
+    dx_next = np.zeros((n_seq, n_units))  # dL/dx(t+1), nothing after the last step
     dh_next = np.zeros((n_seq, n_h))  # dL/dh(t) through u_h(t+1)
     for t in reversed(range(n_t - 1)):
         dsig = y[:, t] * (1 - y[:, t])  # sigma'(u_y) = y (1 - y)
@@ -331,6 +348,42 @@ def loss_and_gradients(
     return value, grads
 
 
+def loss_and_exact_gradient(
+    params: dict[str, np.ndarray],
+    training_set: np.ndarray,
+    spec: ClosedLoopSpec = DEFAULT_LOOP,
+    *,
+    input_noise: np.ndarray | None = None,
+    hidden_term: HiddenTerm = hidden_net_input_gradient,
+) -> tuple[float, dict[str, np.ndarray]]:
+    """The minimised loss L and its exact gradient dL/dparam for one controller, in the loop ``spec``.
+
+    :func:`loss_and_training_direction` with ``spec.with_feedback_gradient()``: the error also
+    flows back through the fed-back 0.9 y(t). Same arguments and returns; this is what
+    :func:`gradient_check` checks.
+    """
+    return loss_and_training_direction(
+        params, training_set, spec.with_feedback_gradient(), input_noise=input_noise, hidden_term=hidden_term
+    )
+
+
+def momentum_step(
+    w: np.ndarray, dw: np.ndarray, g: np.ndarray, eta: float | np.ndarray, alpha: float | np.ndarray
+) -> None:
+    """Eq. 4 in place, batch mode: Delta w(n+1) = -eta g + alpha Delta w(n); w(n+1) = w(n) + Delta w(n+1).
+
+    ``w`` (weights and biases, any shape) and ``dw`` (the previous update Delta w(n), same shape,
+    zeros before the first update) are updated in place; ``g`` is the training direction
+    (:func:`loss_and_training_direction`), same shape. ``eta`` (the learning rate) and ``alpha``
+    (the momentum) are numbers, or arrays that broadcast against ``w`` (e.g. one value per
+    replication, shape (R, 1, 1)). The operations, in this order: ``dw *= alpha; dw -= eta g;
+    w += dw``.
+    """
+    dw *= alpha
+    dw -= eta * g
+    w += dw
+
+
 def gradient_check(
     params: dict[str, np.ndarray],
     training_set: np.ndarray,
@@ -340,7 +393,7 @@ def gradient_check(
     input_noise: np.ndarray | None = None,
     hidden_term: HiddenTerm = hidden_net_input_gradient,
 ) -> float:
-    """Compare :func:`loss_and_gradients` with central finite differences; return the error.
+    """Compare :func:`loss_and_exact_gradient` with central finite differences; return the error.
 
     The gradient checked is the exact one, so ``spec`` is used with ``feedback_gradient=True``.
 
@@ -356,8 +409,8 @@ def gradient_check(
     params = {k: np.array(v, dtype=np.float64) for k, v in params.items()}
     s_star = np.asarray(training_set, dtype=np.float64)
     spec = spec.with_feedback_gradient()
-    c = normalisation_factor(spec.normalisation, s_star.shape[0], s_star.shape[1])
-    _, grads = loss_and_gradients(params, s_star, spec, input_noise=input_noise, hidden_term=hidden_term)
+    c = normalisation_factor(spec.normalisation, *s_star.shape)
+    _, grads = loss_and_exact_gradient(params, s_star, spec, input_noise=input_noise, hidden_term=hidden_term)
     worst = 0.0
     for name, p in params.items():
         numeric = np.zeros_like(p)

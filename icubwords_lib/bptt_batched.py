@@ -1,10 +1,10 @@
 """Back-propagation through time for R replications at once: the fast engine used by training.
 
-The same equations as the readable reference :func:`icubwords_lib.bptt.loss_and_gradients`
+The same equations as the readable reference :func:`icubwords_lib.bptt.loss_and_training_direction`
 (read that first, with the paper's Eqs. 1-4; the tests check agreement to 1e-12), in the
 same closed loop (:class:`~icubwords_lib.bptt.ClosedLoopSpec`), arranged for speed:
 :class:`BatchedBPTT` holds preallocated buffers and fused weight matrices
-(:func:`fuse_params`); :func:`batched_loss_and_gradients` is its dict-in, dict-out front end.
+(:func:`fuse_params`); :func:`batched_loss_and_training_direction` is its dict-in, dict-out front end.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from .bptt import (
     normalisation_factor,
     recorded_part,
 )
-from .network import H_INIT, N_HIDDEN, N_INPUT, N_OUTPUT, SENSORY_UNITS, hidden_size
+from .network import H_INIT, N_HIDDEN, N_SENSORS, SENSORY_UNITS, hidden_size
 
 
 def fuse_params(params: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -38,11 +38,13 @@ def fuse_params(params: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def split_params(w_h: np.ndarray, w_y: np.ndarray) -> dict[str, np.ndarray]:
-    """Inverse of :func:`fuse_params` (copies); the hidden size is read from ``w_h``'s shape."""
+    """Inverse of :func:`fuse_params` (copies); the hidden size and the number of input units
+    are read from ``w_h``'s shape (H, U + H + 1)."""
     n_h = w_h.shape[-2]
+    n_in = w_h.shape[-1] - n_h - 1
     return {
-        "w_hx": w_h[..., :N_INPUT].copy(),
-        "w_hh": w_h[..., N_INPUT : N_INPUT + n_h].copy(),
+        "w_hx": w_h[..., :n_in].copy(),
+        "w_hh": w_h[..., n_in : n_in + n_h].copy(),
         "k_h": w_h[..., -1].copy(),
         "w_yh": w_y[..., :n_h].copy(),
         "k_y": w_y[..., -1].copy(),
@@ -62,8 +64,8 @@ class BatchMetrics:
 class BatchedBPTT:
     """Closed-loop forward and backward pass for R replications, with reusable buffers.
 
-    The same equations as :func:`loss_and_gradients` (the tests check agreement to
-    1e-12), arranged for speed. At 10 replications the cost is the number of NumPy
+    The same equations as :func:`~icubwords_lib.bptt.loss_and_training_direction` (the tests
+    check agreement to 1e-12), arranged for speed. At 10 replications the cost is the number of NumPy
     calls, not arithmetic, so: each call handles all R replications and all S sequences
     of one time step; activations are stored unit-major, replication by replication,
     ``Z[r, unit, t, s]``, so that every per-step product is a stack of R small BLAS
@@ -94,7 +96,8 @@ class BatchedBPTT:
     Without the feedback gradient dL/du_y(t) is known before the sweep (c (y - y*) y (1 - y),
     or c (y - y*) for the cross-entropy) and only the last two lines run per step.
     Results for replication r do not depend on R (tests check bit equality). Shapes in
-    the comments are for the paper's H = 10 hidden units (``n_hidden`` sets H).
+    the comments are for the paper's H = 10 hidden units (``n_hidden`` sets H) and 8 input and
+    output units (the training set's last axis sets their number, 5 + the number of words).
     """
 
     def __init__(
@@ -107,8 +110,14 @@ class BatchedBPTT:
     ) -> None:
         self.spec = spec
         self.loss = spec.loss
-        n_in, n_h, n_out = N_INPUT, int(n_hidden), N_OUTPUT
-        self.n_h = n_h
+        s_star = np.asarray(training_set, dtype=float)
+        if s_star.ndim != 3 or s_star.shape[2] <= N_SENSORS or s_star.shape[1] < 2 or s_star.shape[0] < 1:
+            raise ValueError(
+                f"training set must have shape (S>=1, T>=2, {N_SENSORS} + words), not {s_star.shape}"
+            )
+        n_in, n_h = s_star.shape[2], int(n_hidden)
+        n_out = n_in
+        self.n_in, self.n_h = n_in, n_h
         # row blocks of Z[:, :, t]: tau_y(t-1), tau_h(t-1), the constant 1, o(t)
         self._TY = slice(0, n_in)
         self._TH = slice(n_in, n_in + n_h)
@@ -118,12 +127,9 @@ class BatchedBPTT:
         self._DY = slice(0, n_out)
         self._DH = slice(n_out, n_out + n_h)
         self._E = slice(n_out + n_h, 2 * n_out + n_h)
-        s_star = np.asarray(training_set, dtype=float)
-        if s_star.ndim != 3 or s_star.shape[2] != N_INPUT or s_star.shape[1] < 2 or s_star.shape[0] < 1:
-            raise ValueError(f"training set must have shape (S>=1, T>=2, {N_INPUT}), not {s_star.shape}")
         n_seq, n_t, _ = s_star.shape
         self.n_rep, self.n_seq, self.n_t = n_rep, n_seq, n_t
-        self.c = normalisation_factor(spec.normalisation, n_seq, n_t)
+        self.c = normalisation_factor(spec.normalisation, n_seq, n_t, n_out)
         self.feedback_gradient = spec.feedback_gradient
         self.target = np.ascontiguousarray(s_star[:, 1:].transpose(2, 1, 0))[None]  # y*(t), (1, 8, T-1, S)
         m_star = recorded_part(s_star, spec.word_after_start).transpose(2, 1, 0)  # (8, T, S)
@@ -195,7 +201,8 @@ class BatchedBPTT:
     def forward(self, w_h: np.ndarray, w_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Closed-loop forward pass; returns y (R, 8, T-1, S) and h (R, 10, T-1, S)."""
         u_h, u_y = self._u_h, self._u_y
-        w_hx, w_hh, k_h = w_h[:, :, :N_INPUT], w_h[:, :, N_INPUT:-1], w_h[:, :, -1]
+        n_in = self.n_in
+        w_hx, w_hh, k_h = w_h[:, :, :n_in], w_h[:, :, n_in:-1], w_h[:, :, -1]
         w_yh, k_y = w_y[:, :, : self.n_h], w_y[:, :, -1]
         c_x = 0.25 * (1.0 - MIX_RECORDED)  # (u/2) of 0.45 tau_y
         bias_h = 0.25 * w_hh.sum(axis=2) - 0.5 * k_h  # (u/2) of w_hh (0.5 + ...) - k_h
@@ -249,7 +256,8 @@ class BatchedBPTT:
         )
 
         # [w_yh^T, w_hh^T] (R, 10, 18) acting on [dL/du_y(t); dL/du_h(t+1)]
-        w_cat = np.concatenate([w_y[:, :, : self.n_h], w_h[:, :, N_INPUT:-1]], axis=1).transpose(0, 2, 1)
+        n_in = self.n_in
+        w_cat = np.concatenate([w_y[:, :, : self.n_h], w_h[:, :, n_in:-1]], axis=1).transpose(0, 2, 1)
         w_cat = np.ascontiguousarray(w_cat)
         dh, matmul, multiply = self._dh, np.matmul, np.multiply
         if self.feedback_gradient:
@@ -261,7 +269,7 @@ class BatchedBPTT:
                 np.multiply(err, c / (1.0 - MIX_RECORDED), out=d[:, self._E, 1:])  # e(t) = c (y - y*) / 0.9
             dsig_y *= 1.0 - MIX_RECORDED  # dx(t+1)/du_y(t) = 0.9 y (1 - y), in place
             w_x_eye = np.ascontiguousarray(
-                np.concatenate([w_h[:, :, :N_INPUT], self._eye], axis=1).transpose(0, 2, 1)
+                np.concatenate([w_h[:, :, :n_in], self._eye], axis=1).transpose(0, 2, 1)
             )  # [w_hx^T, I], (R, 8, 18)
             dx = self._dx
             # duh_e = [dL/du_h(t+1); e(t)]; du_y = dL/du_y(t); duy_duh = [dL/du_y(t); dL/du_h(t+1)];
@@ -286,28 +294,29 @@ class BatchedBPTT:
         cols = self.cols
         z = self.z
         du_h_all = d[:, self._DH, :-1].reshape(n_rep, self.n_h, cols)  # dL/du_h(t), t = 0 .. T-2
-        du_y_all = d[:, self._DY, 1:].reshape(n_rep, N_OUTPUT, cols)  # dL/du_y(t)
+        du_y_all = d[:, self._DY, 1:].reshape(n_rep, n_in, cols)  # dL/du_y(t)
         gz = du_h_all @ z[:, :, :-1].reshape(n_rep, -1, cols).transpose(0, 2, 1)  # against z~(t), (R, 10, 27)
         gy = du_y_all @ z[:, th.start : one + 1, 1:].reshape(n_rep, -1, cols).transpose(0, 2, 1)  # (R, 8, 11)
-        g_h = np.empty((n_rep, self.n_h, N_INPUT + self.n_h + 1))
-        g_h[:, :, :N_INPUT] = 0.5 * (1.0 - MIX_RECORDED) * gz[:, :, ty] + gz[:, :, o_sl]  # w_hx
-        g_h[:, :, N_INPUT:-1] = 0.5 * (gz[:, :, th] + gz[:, :, one, None])  # w_hh
+        g_h = np.empty((n_rep, self.n_h, n_in + self.n_h + 1))
+        g_h[:, :, :n_in] = 0.5 * (1.0 - MIX_RECORDED) * gz[:, :, ty] + gz[:, :, o_sl]  # w_hx
+        g_h[:, :, n_in:-1] = 0.5 * (gz[:, :, th] + gz[:, :, one, None])  # w_hh
         g_h[:, :, -1] = -gz[:, :, one]  # k_h
-        g_y = np.empty((n_rep, N_OUTPUT, self.n_h + 1))
+        g_y = np.empty((n_rep, n_in, self.n_h + 1))
         g_y[:, :, :-1] = 0.5 * (gy[:, :, :-1] + gy[:, :, -1:])  # w_yh
         g_y[:, :, -1] = -gy[:, :, -1]  # k_y
         return metrics, g_h, g_y
 
 
-def batched_loss_and_gradients(
+def batched_loss_and_training_direction(
     params: dict[str, np.ndarray],
     training_set: np.ndarray,
     spec: ClosedLoopSpec = DEFAULT_LOOP,
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """:func:`~icubwords_lib.bptt.loss_and_gradients` for R controllers at once, in the loop ``spec``.
+    """:func:`~icubwords_lib.bptt.loss_and_training_direction` for R controllers at once, in the loop
+    ``spec`` (the exact gradient only with ``spec.feedback_gradient``).
 
     ``params`` has a leading replication axis (``w_hx`` of shape (R, 10, 8), ...).
-    Returns the losses, shape (R,), and the gradients, same keys and shapes as
+    Returns the losses, shape (R,), and the training directions, same keys and shapes as
     ``params``.
     """
     w_h, w_y = fuse_params(params)

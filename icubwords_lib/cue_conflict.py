@@ -55,6 +55,7 @@ import numpy as np
 from .checks import check_choice, check_float, check_seed, check_trials, check_type
 from .errors import InputError
 from .experiments import NetworkPolicy, OpenLoopTrial, check_controllers
+from .network import SENSORY_UNITS
 from .objects import PRESETS, PROBE_OBJECTS, TRAINING_OBJECTS
 from .recording import N_CYCLES, run_trial
 from .world import DEFAULT_SETTINGS, MAX_OFFSET, SENSOR_NAMES, Reading, WorldSettings
@@ -265,7 +266,7 @@ def _clean_task(task: tuple) -> tuple[CueConflictRun, np.ndarray, np.ndarray]:
     scripted = np.zeros((0, 5))
     if s.donor_source == "scripted":
         scripted = run_trial(name, offset=offset, cycles=s.cycles, settings=world).sensors
-    return _record(run, name, r, i, None, None, None), run.inputs[:, :5], scripted
+    return _record(run, name, r, i, None, None, None), run.inputs[:, SENSORY_UNITS], scripted
 
 
 def _swap_task(task: tuple) -> CueConflictRun:

@@ -56,7 +56,16 @@ import numpy as np
 from .checks import check_cycles, check_float, check_seed, check_trials, check_type
 from .errors import InputError
 from .fileio import read_json
-from .network import WORD_UNITS, check_params, hidden_size, initial_hidden, step
+from .network import (
+    N_SENSORS,
+    SENSORY_UNITS,
+    WORD_UNITS,
+    check_params,
+    hidden_size,
+    initial_hidden,
+    step,
+    word_count,
+)
 from .objects import MAX_SCALE, MIN_SCALE, TRAINING_OBJECTS, ObjectSpec, get_object
 from .recording import N_CYCLES, Trial, run_trial
 from .workers import run_tasks
@@ -69,7 +78,7 @@ CONDITIONS: tuple[str, ...] = ("ling", "noling", "position", "size")
 _OFFSET_WHY = "with the jitter, offsets stay within the desk and the hand's reach"
 
 ROUNDNESS = SENSOR_NAMES.index("roundness")
-WORD_SLICE = WORD_UNITS  # the three word units (network.UNIT_NAMES)
+WORD_SLICE = WORD_UNITS  # the word units (network.UNIT_NAMES): every unit after the sensory ones
 
 
 @dataclass(frozen=True)
@@ -111,10 +120,12 @@ class BatterySettings:
 
 
 def word_success(final_words: Sequence[float], correct_word: int, tolerance: float = 0.1) -> bool:
-    """The paper's success test: each of the three word outputs (activations in [0, 1]) within
-    ``tolerance`` of the one-hot word of ``correct_word`` (0, 1 or 2)."""
-    desired = np.eye(3)[int(correct_word)]
-    return bool(np.all(np.abs(np.asarray(final_words, dtype=float) - desired) <= tolerance))
+    """The paper's success test: each of the word outputs (activations in [0, 1]; the paper has
+    three, :data:`~icubwords_lib.network.N_WORDS`) within ``tolerance`` of the one-hot word of
+    ``correct_word`` (0, 1 or 2)."""
+    final = np.asarray(final_words, dtype=float)
+    desired = np.eye(final.shape[-1])[int(correct_word)]
+    return bool(np.all(np.abs(final - desired) <= tolerance))
 
 
 @dataclass
@@ -149,7 +160,7 @@ class OpenLoopTrial:
 
     @property
     def word_outputs(self) -> np.ndarray:
-        """The three word outputs over the cycles, shape (T, 3)."""
+        """The word outputs over the cycles, shape (T, number of words): (T, 3) in the paper's layout."""
         return self.outputs[:, WORD_SLICE]
 
     @property
@@ -169,7 +180,7 @@ class OpenLoopTrial:
     @property
     def final_prediction_error(self) -> float:
         """Largest |predicted - actual| of the five sensory units over the last predicted cycle."""
-        return float(np.max(np.abs(self.outputs[-2, :5] - self.inputs[-1, :5])))
+        return float(np.max(np.abs(self.outputs[-2, SENSORY_UNITS] - self.inputs[-1, SENSORY_UNITS])))
 
 
 class NetworkPolicy:
@@ -189,29 +200,31 @@ class NetworkPolicy:
     ):
         self.params = check_params(params)
         self.start_word = check_float(start_word, "start_word", 0.0, 1.0)
+        n_words = word_count(self.params)
         whole = isinstance(word, int | np.integer) and not isinstance(word, bool)
-        if word is not None and not (whole and 0 <= word < len(TRAINING_OBJECTS)):
-            raise InputError(
-                f"word {word!r} is not allowed; give 0, 1, 2 ({', '.join(TRAINING_OBJECTS)}) or None"
-            )
+        if word is not None and not (whole and 0 <= word < n_words):
+            named = f" ({', '.join(TRAINING_OBJECTS)})" if n_words == len(TRAINING_OBJECTS) else ""
+            choices = ", ".join(str(i) for i in range(n_words))
+            raise InputError(f"word {word!r} is not allowed; give {choices}{named} or None")
         for name, flag in (("roundness_input", roundness_input), ("word_feedback", word_feedback)):
             check_type(flag, name, bool, "True or False")
         self.word = word
         self.word_feedback = word_feedback
         self.roundness_input = roundness_input
         self.h = initial_hidden(n_hidden=hidden_size(params))
+        self.n_units = N_SENSORS + n_words  # inputs and outputs
         self.inputs: list[np.ndarray] = []
         self.outputs: list[np.ndarray] = []
         self.hidden: list[np.ndarray] = []
 
     def __call__(self, k: int, reading: Reading) -> float:
-        x = np.zeros(8)
-        x[:5] = reading.sensors
+        x = np.zeros(self.n_units)
+        x[SENSORY_UNITS] = reading.sensors
         if not self.roundness_input:
             x[ROUNDNESS] = 0.0
         if self.word is not None:
             if k == 0:
-                x[5 + self.word] = self.start_word
+                x[N_SENSORS + self.word] = self.start_word
             else:
                 x[WORD_SLICE] = self.outputs[-1][WORD_SLICE]
         elif self.word_feedback and k > 0:
@@ -272,7 +285,7 @@ def trial_conditions(
     if condition not in CONDITIONS:
         raise InputError(f"unknown condition {condition!r}; allowed: {', '.join(CONDITIONS)}")
     rng = np.random.default_rng([test.seed, CONDITIONS.index(condition), controller, index])
-    name = TRAINING_OBJECTS[index % 3]
+    name = TRAINING_OBJECTS[index % len(TRAINING_OBJECTS)]
     offset = rng.uniform(-test.jitter, test.jitter, size=2)
     scale = 1.0
     if condition == "position":
@@ -352,11 +365,11 @@ class BatteryResult:
 
     def _by_object(self, matrix: np.ndarray) -> dict[str, np.ndarray]:
         """Per training object, the mean over its trials of an (R, trials) array, shape (R,) each."""
-        idx = np.arange(self.test.trials)
+        obj = np.arange(self.test.trials) % len(TRAINING_OBJECTS)  # trial i uses object i mod 3
         return {
-            name: matrix[:, idx % 3 == i].mean(axis=1)
+            name: matrix[:, obj == i].mean(axis=1)
             for i, name in enumerate(TRAINING_OBJECTS)
-            if np.any(idx % 3 == i)
+            if np.any(obj == i)
         }
 
     def success(self, condition: str) -> np.ndarray:

@@ -46,27 +46,28 @@ import numpy as np
 from .checks import check_int
 from .errors import InputError
 
-#: Number of input units: 5 sensory + 3 linguistic.
-N_INPUT: int = 8
+#: Names of the sensory input units, in order: readings of the robot's body and eye, in [0, 1].
+SENSOR_UNIT_NAMES: tuple[str, ...] = ("shoulder", "neck_pan", "neck_tilt", "touch", "roundness")
+#: Number of sensory input units (the paper: 5).
+N_SENSORS: int = len(SENSOR_UNIT_NAMES)
+#: Number of words, one linguistic unit each (the paper: 3, one per training object).
+N_WORDS: int = 3
+#: Names of the linguistic (word) units, in order: word1, word2, ...
+WORD_UNIT_NAMES: tuple[str, ...] = tuple(f"word{i + 1}" for i in range(N_WORDS))
+#: Number of input units: the sensory units, then the word units (the paper: 5 + 3 = 8).
+N_INPUT: int = N_SENSORS + N_WORDS
 #: Number of hidden (recurrent) units.
 N_HIDDEN: int = 10
 #: Number of output units: the prediction of the next input, unit by unit.
-N_OUTPUT: int = 8
+N_OUTPUT: int = N_INPUT
 
 #: Names of the input units, in order (the output units predict the same quantities).
-UNIT_NAMES: tuple[str, ...] = (
-    "shoulder",
-    "neck_pan",
-    "neck_tilt",
-    "touch",
-    "roundness",
-    "word1",
-    "word2",
-    "word3",
-)
-#: The five sensory units (indices 0-4) and the three linguistic units (5-7).
-SENSORY_UNITS: slice = slice(0, 5)
-WORD_UNITS: slice = slice(5, 8)
+UNIT_NAMES: tuple[str, ...] = SENSOR_UNIT_NAMES + WORD_UNIT_NAMES
+#: The sensory units (indices 0-4) of an input or output vector.
+SENSORY_UNITS: slice = slice(0, N_SENSORS)
+#: The word units: every unit after the sensory ones (indices 5-7 in the paper's layout of
+#: :data:`N_INPUT` units; a variant with k words, 5 + k units, has k of them).
+WORD_UNITS: slice = slice(N_SENSORS, None)
 #: The roundness unit (the eye's measure of the object's shape).
 ROUNDNESS_UNIT: int = UNIT_NAMES.index("roundness")
 
@@ -74,14 +75,16 @@ ROUNDNESS_UNIT: int = UNIT_NAMES.index("roundness")
 H_INIT: float = 0.5
 
 
-def param_shapes(n_hidden: int = N_HIDDEN) -> dict[str, tuple[int, ...]]:
-    """Parameter names and their shapes for one controller with ``n_hidden`` hidden units."""
+def param_shapes(n_hidden: int = N_HIDDEN, n_words: int = N_WORDS) -> dict[str, tuple[int, ...]]:
+    """Parameter names and their shapes for one controller with ``n_hidden`` hidden units and
+    ``n_words`` word units (so :data:`N_SENSORS` + ``n_words`` input and output units)."""
+    n_units = N_SENSORS + n_words
     return {
-        "w_hx": (n_hidden, N_INPUT),  # input -> hidden
+        "w_hx": (n_hidden, n_units),  # input -> hidden
         "w_hh": (n_hidden, n_hidden),  # hidden(t-1) -> hidden(t), the recurrence
         "k_h": (n_hidden,),  # hidden biases (subtracted, Eq. 1)
-        "w_yh": (N_OUTPUT, n_hidden),  # hidden -> output
-        "k_y": (N_OUTPUT,),  # output biases (subtracted, Eq. 1)
+        "w_yh": (n_units, n_hidden),  # hidden -> output
+        "k_y": (n_units,),  # output biases (subtracted, Eq. 1)
     }
 
 
@@ -103,8 +106,9 @@ def check_hidden(n_hidden: object) -> int:
 
 def check_params(params: object, name: str = "controller") -> dict[str, np.ndarray]:
     """Return ``params`` if it is one controller's parameters: a dict with every array of
-    :func:`param_shapes` (for its number of hidden units), finite numbers of those shapes; else
-    InputError naming ``name`` and the first thing wrong."""
+    :func:`param_shapes` (for its number of hidden units, read from ``w_hh``, and of words, read
+    from ``k_y``), finite numbers of those shapes; else InputError naming ``name`` and the first
+    thing wrong."""
     if not isinstance(params, dict):
         raise InputError(
             f"{name} must be a dict of parameter arrays ({', '.join(PARAM_SHAPES)}), "
@@ -117,7 +121,9 @@ def check_params(params: object, name: str = "controller") -> dict[str, np.ndarr
     n_hidden = w_hh.shape[-1] if w_hh.ndim == 2 else 0
     if not 1 <= n_hidden <= MAX_HIDDEN:
         raise InputError(f"{name}: w_hh has shape {w_hh.shape}; expected (H, H), H from 1 to {MAX_HIDDEN}")
-    for k, shape in param_shapes(n_hidden).items():
+    k_y = np.asarray(params["k_y"])
+    n_words = k_y.shape[0] - N_SENSORS if k_y.ndim == 1 and k_y.shape[0] > N_SENSORS else N_WORDS
+    for k, shape in param_shapes(n_hidden, n_words).items():
         a = np.asarray(params[k])
         if a.shape != shape or a.dtype.kind not in "iuf":
             raise InputError(f"{name}: {k} has shape {a.shape} ({a.dtype}); expected {shape} numbers")
@@ -131,15 +137,27 @@ def hidden_size(params: dict[str, np.ndarray]) -> int:
     return int(params["w_hh"].shape[-1])
 
 
+def word_count(params: dict[str, np.ndarray]) -> int:
+    """The number of word units of one controller or of R stacked controllers (:data:`N_WORDS`
+    for the paper's layout): its output units, read from ``k_y``, after the sensory ones."""
+    return int(params["k_y"].shape[-1]) - N_SENSORS
+
+
+def check_words(n_words: object) -> int:
+    """Return ``n_words`` if it is a whole number of word units, 1 or more, else raise InputError."""
+    return check_int(n_words, "number of words", 1, None)
+
+
 def init_params(
-    rng: np.random.Generator, scale: float = 0.01, n_hidden: int = N_HIDDEN
+    rng: np.random.Generator, scale: float = 0.01, n_hidden: int = N_HIDDEN, n_words: int = N_WORDS
 ) -> dict[str, np.ndarray]:
     """Draw one controller's parameters uniformly in [-scale, scale] (paper: 0.01).
 
     Weights and biases alike are drawn, in the order of :func:`param_shapes`, from
-    ``rng``. Returns a dict name -> float64 array of the shape in ``param_shapes(n_hidden)``.
+    ``rng``. Returns a dict name -> float64 array of the shape in
+    ``param_shapes(n_hidden, n_words)``.
     """
-    shapes = param_shapes(check_hidden(n_hidden))
+    shapes = param_shapes(check_hidden(n_hidden), check_words(n_words))
     return {name: rng.uniform(-scale, scale, size=shape) for name, shape in shapes.items()}
 
 

@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.colors import ListedColormap
 
 from .intervals import over_controllers
+from .network import N_WORDS, ROUNDNESS_UNIT
 from .objects import PAPER_PROBE_LABELS
 from .plots_world import plt, save_figure
 from .results import Generalization, MeaningMap, ProbeCounts
@@ -102,9 +103,9 @@ def battery_table(gen: Generalization, epochs: Sequence[int] | None = None) -> s
 def plot_word_outputs(run, ax: plt.Axes, title: str) -> plt.Axes:
     """Word outputs and roundness prediction of one open-loop run over time, dashed line at first contact."""
     t = run.trial.t
-    for i in range(3):
+    for i in range(N_WORDS):
         ax.plot(t, run.word_outputs[:, i], color=WORD_COLOURS[i], lw=1.8, label=WORD_LABELS[i])
-    ax.plot(t, run.outputs[:, 4], color="k", ls=":", lw=1.6, label="roundness prediction")
+    ax.plot(t, run.outputs[:, ROUNDNESS_UNIT], color="k", ls=":", lw=1.6, label="roundness prediction")
     k = run.trial.first_contact
     if k is not None:
         ax.axvline(t[k], color="grey", ls="--", lw=1)
@@ -147,7 +148,7 @@ def meaning_map_figure(result: MeaningMap, path=None) -> plt.Figure:
     """The label a controller gives as the cylinder's axis angle and mass are swept."""
     labels = np.asarray(result.labels)
     fig, ax = plt.subplots(figsize=(6, 3.8))
-    ax.imshow(labels, cmap=ListedColormap(WORD_COLOURS), vmin=1, vmax=3, origin="lower", aspect="auto")
+    ax.imshow(labels, cmap=ListedColormap(WORD_COLOURS), vmin=1, vmax=N_WORDS, origin="lower", aspect="auto")
     for (i, j), v in np.ndenumerate(labels):
         ax.text(j, i, str(v), ha="center", va="center", color="w", fontsize=9)
     ax.set_xticks(range(len(result.angles_deg)), [f"{a:g}" for a in result.angles_deg])
@@ -201,7 +202,7 @@ def probe_table_text(stats: Mapping[str, ProbeCounts]) -> str:
         paper = ""
         if name in PAPER_PROBE_LABELS:
             k = PAPER_PROBE_LABELS[name] - 1
-            per = np.asarray(s.per_controller, dtype=float).reshape(-1, 3)
+            per = np.asarray(s.per_controller, dtype=float).reshape(-1, N_WORDS)
             table = np.column_stack([per[:, k], per.sum(axis=1)])
             iv = over_controllers(table, lambda t: [t[0] / t[1] if t[1] else 0.0], ["share"])["share"]
             paper = f"  {k + 1}: {iv.text(0, percent=True)}"

@@ -17,11 +17,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch  # noqa: E402
 
 from .bptt import MIX_RECORDED  # noqa: E402
-from .network import N_HIDDEN, UNIT_NAMES  # noqa: E402
+from .network import N_HIDDEN, SENSORY_UNITS, UNIT_NAMES, WORD_UNITS  # noqa: E402
 from .plots_world import save_figure  # noqa: E402
 
-_SENSORS = ", ".join(UNIT_NAMES[:5]).replace("_", " ")
-_WORDS = ", ".join(UNIT_NAMES[5:])
+_SENSORS = ", ".join(UNIT_NAMES[SENSORY_UNITS]).replace("_", " ")
+_WORDS = ", ".join(UNIT_NAMES[WORD_UNITS])
 
 
 def _box(ax: plt.Axes, x: float, y: float, w: float, h: float, text: str, colour: str) -> None:

@@ -32,6 +32,7 @@ from . import __version__
 from .checks import MAX_CYCLES, MIN_CYCLES, check_cycles, check_type  # noqa: F401 - re-exported
 from .errors import InputError
 from .fileio import save_npz
+from .network import N_WORDS, WORD_UNIT_NAMES
 from .objects import TRAINING_OBJECTS, ObjectSpec, get_object
 from .vision import check_frame_size
 from .world import DEFAULT_SETTINGS, SENSOR_NAMES, Reading, World, WorldSettings
@@ -41,7 +42,9 @@ N_CYCLES = 30
 REACH_SPEED = 0.25
 #: Shoulder roll (rad) at the end of the reach: the arm points to the front.
 REACH_END = 0.0
-WORD_NAMES: tuple[str, ...] = ("word1", "word2", "word3")
+#: The word units of the training set, one per training object (the network's: word1, word2, word3).
+WORD_NAMES: tuple[str, ...] = WORD_UNIT_NAMES
+#: The units of the training set's last axis: the five sensors, then the words.
 UNIT_NAMES: tuple[str, ...] = SENSOR_NAMES + WORD_NAMES
 #: A policy maps (cycle index, reading) to the next shoulder target scaled to [0, 1].
 Policy = Callable[[int, Reading], float]
@@ -204,10 +207,11 @@ def run_trial(
 
 
 def training_set_from_trials(trials: list[Trial]) -> np.ndarray:
-    """Build the (2 * n, T, 8) training set from trials of the training objects, in word order."""
+    """Build the (2 * n, T, 8) training set from trials of the training objects, in word order (trial
+    i gets word i of :data:`~icubwords_lib.network.N_WORDS`)."""
     seqs = []
     for word, trial in enumerate(trials):
-        words = np.zeros((len(trial.t), 3))
+        words = np.zeros((len(trial.t), N_WORDS))
         words[:, word] = 1.0
         seqs.append(np.concatenate([trial.sensors, words], axis=1))
     with_roundness = np.stack(seqs)

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .intervals import Interval, over_controllers
+from .network import N_WORDS
 from .objects import PAPER_PROBE_LABELS
 
 if TYPE_CHECKING:
@@ -41,7 +42,7 @@ def run_intervals(results: Results) -> dict[str, Interval]:
     n_ctrl = len(reps)
     probes = [(n, p) for n, p in results.meaning.probe_statistics.items() if n in PAPER_PROBE_LABELS]
     for name, stat in probes:
-        per = np.asarray(stat.per_controller, dtype=float).reshape(-1, 3)
+        per = np.asarray(stat.per_controller, dtype=float).reshape(-1, N_WORDS)
         if per.shape[0] != n_ctrl:
             continue
         columns += [per[:, PAPER_PROBE_LABELS[name] - 1], per.sum(axis=1)]

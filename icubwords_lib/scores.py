@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .intervals import Interval, over_controllers
+from .network import N_WORDS
 from .objects import PAPER_PROBE_LABELS
 
 #: The paper's value of each scored finding (see the module docstring).
@@ -140,15 +141,15 @@ def switch_after_contact(runs: Sequence[RunRecord]) -> float:
 
 def label_counts(runs: Sequence[RunRecord]) -> tuple[int, int, int]:
     """How many runs end with label 1, 2 and 3."""
-    counts = np.bincount([r.final_label - 1 for r in runs], minlength=3)
-    return int(counts[0]), int(counts[1]), int(counts[2])
+    counts = np.bincount([r.final_label - 1 for r in runs], minlength=N_WORDS)
+    return tuple(int(c) for c in counts)
 
 
 def probe_agreement(counts: dict[str, Sequence[int]]) -> float:
     """Mean over the probes of the fraction of runs with the paper's label (0 for no runs)."""
     fractions = []
     for name, label in PAPER_PROBE_LABELS.items():
-        c = counts.get(name, (0, 0, 0))
+        c = counts.get(name, (0,) * N_WORDS)
         total = sum(c)
         fractions.append(c[label - 1] / total if total else 0.0)
     return float(np.mean(fractions))
@@ -295,7 +296,7 @@ _RATE_COLUMNS: tuple[tuple[str, str], ...] = (
 
 def _per_controller_counts(runs: Sequence[RunRecord]) -> np.ndarray:
     """One controller's (or any set of runs') sufficient counts: for each fraction of
-    :data:`_RATE_COLUMNS` (count, runs), then the label counts (3 each) of every probe with and
+    :data:`_RATE_COLUMNS` (count, runs), then the label counts (N_WORDS each) of every probe with and
     without roundness. The fractions come from :func:`score_runs` itself (one home per formula)."""
     s = score_runs(runs)
     n = {
@@ -324,15 +325,15 @@ def _scores_from_counts(total: np.ndarray) -> Scores:
     for _ in range(2):
         d = {}
         for probe in PAPER_PROBE_LABELS:
-            d[probe] = (int(total[k]), int(total[k + 1]), int(total[k + 2]))
-            k += 3
+            d[probe] = tuple(int(v) for v in total[k : k + N_WORDS])
+            k += N_WORDS
         probes.append(d)
     return Scores(probes=probes[0], probes_no_roundness=probes[1], **rates)
 
 
 def paper_label_share(counts: dict[str, tuple[int, int, int]], probe: str) -> float:
     """The share of ``probe``'s runs (label counts ``counts[probe]``) given the paper's label (0: no runs)."""
-    c = counts.get(probe, (0, 0, 0))
+    c = counts.get(probe, (0,) * N_WORDS)
     return c[PAPER_PROBE_LABELS[probe] - 1] / sum(c) if sum(c) else 0.0
 
 

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .network import N_INPUT, N_SENSORS, N_WORDS, SENSORY_UNITS, WORD_UNITS
 from .recording import Trial
 from .results import Results
 
@@ -86,7 +87,7 @@ def ex2_2_network_step(
 def ex2_3_closed_loop_input(s_star_next: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Exercise 2.3: x(t+1) = 0.1 s*(t+1) + 0.9 y(t), with the word's m*(t+1) = 0 (word only at t = 0)."""
     recorded = np.array(s_star_next, dtype=float)
-    recorded[..., 5:8] = 0.0  # m* = 0 after t = 0: the word is given at the start only
+    recorded[..., WORD_UNITS] = 0.0  # m* = 0 after t = 0: the word is given at the start only
     return 0.1 * recorded + 0.9 * np.asarray(y, dtype=float)
 
 
@@ -107,7 +108,7 @@ def ex2_5_hidden_gradient(
 
 def ex3_1_is_success(final_words: Sequence[float], correct_word: int) -> bool:
     """Exercise 3.1: every word output within 0.1 of the one-hot word of ``correct_word``."""
-    desired = np.zeros(3)
+    desired = np.zeros(N_WORDS)  # one output per word
     desired[correct_word] = 1.0
     return bool(np.all(np.abs(np.asarray(final_words, dtype=float) - desired) <= 0.1))
 
@@ -126,12 +127,12 @@ def ex3_3_drive(params: dict[str, np.ndarray], world, word: int, cycles: int = 3
     reading = world.reset()  # the reading at t = 0
     outputs = []
     for k in range(cycles):
-        x = np.zeros(8)
-        x[:5] = reading.sensors  # shoulder, neck pan, neck tilt, touch, roundness
+        x = np.zeros(N_INPUT)  # 5 sensory units, then 3 word units
+        x[SENSORY_UNITS] = reading.sensors  # shoulder, neck pan, neck tilt, touch, roundness
         if k == 0:
-            x[5 + word] = 0.1  # the word, given at the start only (as in training: 0.1 m*)
+            x[N_SENSORS + word] = 0.1  # the word, given at the start only (as in training: 0.1 m*)
         else:
-            x[5:8] = outputs[-1][5:8]  # then the network hears its own word outputs
+            x[WORD_UNITS] = outputs[-1][WORD_UNITS]  # then the network hears its own word outputs
         y, h = step(params, x, h)  # Eqs. 1-2
         outputs.append(y)
         if k < cycles - 1:
@@ -146,7 +147,7 @@ def ex4_1_probe_label(results: Results, probe: str = "fixed-box") -> int:
 
 def ex4_2_labels_over_time(run) -> list[int]:
     """Exercise 4.2: the label (1-3, the largest word output) at every cycle."""
-    return [int(k) + 1 for k in np.argmax(run.outputs[:, 5:8], axis=1)]
+    return [int(k) + 1 for k in np.argmax(run.outputs[:, WORD_UNITS], axis=1)]
 
 
 def ex5_1_without_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
@@ -161,7 +162,8 @@ def ex5_1_without_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
 def ex5_2_with_words(training_set: np.ndarray, words: Sequence[int]) -> np.ndarray:
     """Exercise 5.2: object i (sequences i and i + 3) gets the one-hot word words[i]."""
     out = np.array(training_set, dtype=float)
-    for i in range(6):
-        out[i, :, 5:8] = 0.0
-        out[i, :, 5 + words[i % 3]] = 1.0
+    n_objects = out.shape[0] // 2  # sequences 0-2: the objects; 3-5: the same without roundness
+    for i in range(out.shape[0]):
+        out[i, :, WORD_UNITS] = 0.0
+        out[i, :, N_SENSORS + words[i % n_objects]] = 1.0
     return out

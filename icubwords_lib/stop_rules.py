@@ -5,10 +5,10 @@ replication's training when every checked output is within ``fit_tolerance`` of 
 With word-less copies of the sequences (``wordless_copies=True``: word input 0 at t = 0, the
 object's word kept in the targets; goes past the paper) some outputs can never be checked:
 
-* ``wordless_stop="last-step"`` (the rule of version 0.2 and the committed sweep): every output
+* ``wordless_stop="last-step"`` (the rule the committed sweep was trained with): every output
   of the sequences with the word given, every sensory output of the copies, and the copies'
   word outputs only at the last step (the paper's success test "after 30 cycles").
-* ``wordless_stop="distinguishable"`` (issue 17): as ``"last-step"``, and also not a copy's
+* ``wordless_stop="distinguishable"`` (the default): as ``"last-step"``, and also not a copy's
   output at a step where nothing in the recorded inputs so far tells its object from another
   sequence's whose target there is more than 2 x ``fit_tolerance`` away. No network can put one
   output within the tolerance of two targets that far apart when it has seen the same inputs
@@ -51,15 +51,15 @@ def with_wordless_copies(training_set: np.ndarray, roundness: bool = True) -> np
     return np.concatenate([s_star, copies], axis=0)
 
 
-def stop_mask(n_given: int, n_wordless: int, n_steps: int) -> np.ndarray:
+def stop_mask(n_given: int, n_wordless: int, n_steps: int, n_units: int = N_INPUT) -> np.ndarray:
     """Which outputs the "fit" stop rule checks with ``wordless_stop="last-step"``: bool
-    (8, T-1, S) in the engine's (unit, t, s) order.
+    (U, T-1, S) in the engine's (unit, t, s) order, U = ``n_units`` (the paper: 8).
 
     Every output of the ``n_given`` sequences with the word given, and every sensory output of
     the ``n_wordless`` word-less copies; their word outputs only at the last step (the
     prediction of reading T - 1), the paper's success test "after 30 cycles".
     """
-    mask = np.ones((N_INPUT, n_steps - 1, n_given + n_wordless), dtype=bool)
+    mask = np.ones((n_units, n_steps - 1, n_given + n_wordless), dtype=bool)
     mask[WORD_UNITS, :-1, n_given:] = False
     return mask
 
@@ -107,8 +107,8 @@ def checked_outputs(
         raise InputError(
             f"wordless_stop {wordless_stop!r} is not allowed; allowed: {', '.join(WORDLESS_STOPS)}"
         )
-    n_seq, n_t = s_star.shape[:2]
-    mask = stop_mask(n_given, n_seq - n_given, n_t)
+    n_seq, n_t, n_units = s_star.shape
+    mask = stop_mask(n_given, n_seq - n_given, n_t, n_units)
     if wordless_stop == "distinguishable":
         never = indistinguishable(s_star, tolerance, mix_start_word).transpose(2, 1, 0)  # (8, T-1, S)
         never[:, :, :n_given] = False  # the sequences with the word given are always checked

@@ -46,7 +46,7 @@ from .checks import (
 from .errors import InputError
 from .fileio import read_json
 from .intervals import Interval
-from .objects import PAPER_PROBE_LABELS
+from .objects import PAPER_PROBE_LABELS, TRAINING_OBJECTS
 from .readings import PaperReading
 from .recording import N_CYCLES
 from .scores import Scores, distances, overall_distance, paper_label_share
@@ -77,7 +77,10 @@ class SweepSettings:
     recipe: str = "default"
 
     def __post_init__(self) -> None:
-        check_int(self.trials, "trials", 3, MAX_TRIALS, "one run of each object at least; 10 x the default")
+        n_obj = len(TRAINING_OBJECTS)
+        check_int(
+            self.trials, "trials", n_obj, MAX_TRIALS, "one run of each object at least; 10 x the default"
+        )
         check_replications(self.replications)
         check_seed(self.seed)
         if self.max_epochs is not None:
@@ -96,7 +99,7 @@ class SweepSettings:
     @property
     def probe_trials(self) -> int:
         """Runs of each probe per controller and roundness condition: as many as of each training object."""
-        return max(1, self.trials // 3)
+        return max(1, self.trials // len(TRAINING_OBJECTS))
 
 
 @dataclass(frozen=True)

@@ -11,10 +11,11 @@ held at -1, Eq. 1)::
     Delta w(n+1) = -eta dL/dw + alpha Delta w(n)      (= eta delta_i y_j + alpha Delta w(n))
     w(n+1)       = w(n) + Delta w(n+1)
 
-with Delta w(0) = 0. "Epochs to threshold" is the number n of updates after which
-the weights meet the stop rule: E < threshold (the paper's) or every output within
-``fit_tolerance`` of its target (the default), evaluated on the weights before each
-update; a replication whose initial weights already met it would have 0 epochs.
+with Delta w(0) = 0 (:func:`icubwords_lib.bptt.momentum_step`; dL/dw is the loop's training
+direction, :func:`icubwords_lib.bptt.loss_and_training_direction`). "Epochs to threshold" is
+the number n of updates after which the weights meet the stop rule: E < threshold (the
+paper's) or every output within ``fit_tolerance`` of its target (the default), evaluated on
+the weights before each update; a replication whose initial weights already met it would have 0 epochs.
 
 The R replications are trained together: one :class:`~icubwords_lib.bptt_batched.BatchedBPTT`
 pass computes all of them per epoch. A replication that meets the stop rule is
@@ -43,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from .bptt import momentum_step
 from .bptt_batched import BatchedBPTT, fuse_params, split_params
 from .checks import (
     MAX_CYCLES,
@@ -54,6 +56,8 @@ from .errors import InputError
 from .network import (
     N_HIDDEN,
     N_INPUT,
+    N_SENSORS,
+    N_WORDS,
     ROUNDNESS_UNIT,
     SENSORY_UNITS,
     init_params,
@@ -169,12 +173,15 @@ DoneCallback = Callable[[int, dict[str, np.ndarray]], None]
 
 
 def initial_params(
-    n_replications: int, seed: int, init_scale: float = 0.01, n_hidden: int = N_HIDDEN
+    n_replications: int, seed: int, init_scale: float = 0.01, n_hidden: int = N_HIDDEN, n_words: int = N_WORDS
 ) -> dict[str, np.ndarray]:
-    """Stacked initial parameters (H = ``n_hidden``); replication i from ``default_rng([seed, i])``."""
+    """Stacked initial parameters (H = ``n_hidden``, ``n_words`` word units); replication i from
+    ``default_rng([seed, i])``."""
     return stack_params(
         [
-            init_params(np.random.default_rng([seed, i]), scale=init_scale, n_hidden=n_hidden)
+            init_params(
+                np.random.default_rng([seed, i]), scale=init_scale, n_hidden=n_hidden, n_words=n_words
+            )
             for i in range(n_replications)
         ]
     )
@@ -194,7 +201,8 @@ def train_replications(
     """Train R controllers together, each until it meets the stop rule (or max_epochs).
 
     Args:
-        training_set: s*, shape (S, T, 8), values in [0, 1] (the paper: (6, 30, 8)).
+        training_set: s*, shape (S, T, 8), values in [0, 1] (the paper: (6, 30, 8)); a variant
+            with k words has 5 + k units (the controllers then have as many inputs and outputs).
         n_replications: R >= 1.
         seed: >= 0; replication i starts from ``default_rng([seed, i])``.
         settings: the recipe; keyword ``overrides`` replace single fields
@@ -213,7 +221,7 @@ def train_replications(
         settings = TrainingSettings(**{**asdict(settings), **overrides})
     settings.validate()
     s_star = np.asarray(training_set, dtype=float)
-    check_training_set(s_star)
+    check_training_set(s_star, n_words=None)
     check_replications(n_replications)
     check_seed(seed)
     n_given = s_star.shape[0]
@@ -230,9 +238,12 @@ def train_replications(
     n_rep, max_epochs, every = int(n_replications), int(settings.max_epochs), int(settings.record_every)
     lr, mom, thr = settings.learning_rate, settings.momentum, settings.threshold
     clip = float(settings.clip_norm)
-    n_out = s_star.shape[0] * (s_star.shape[1] - 1) * N_INPUT
+    n_out = s_star.shape[0] * (s_star.shape[1] - 1) * s_star.shape[2]
 
-    w_h_all, w_y_all = fuse_params(initial_params(n_rep, seed, settings.init_scale, settings.n_hidden))
+    n_words = s_star.shape[2] - N_SENSORS
+    w_h_all, w_y_all = fuse_params(
+        initial_params(n_rep, seed, settings.init_scale, settings.n_hidden, n_words)
+    )
     epochs = np.full(n_rep, max_epochs, dtype=np.int64)
     converged = np.zeros(n_rep, dtype=bool)
     final = {k: np.full(n_rep, np.nan) for k in ("E", "sse", "max_abs")}
@@ -370,12 +381,8 @@ def train_replications(
             g_y *= scale
         # Eq. 4: Delta w(n+1) = -eta dL/dw + alpha Delta w(n); batch mode, one update per epoch
         eta = lr_now[active][:, None, None] if schedule else lr  # (R, 1, 1) with the plateau schedule
-        v_h *= mom
-        v_h -= eta * g_h
-        v_y *= mom
-        v_y -= eta * g_y
-        w_h += v_h
-        w_y += v_y
+        momentum_step(w_h, v_h, g_h, eta, mom)
+        momentum_step(w_y, v_y, g_y, eta, mom)
     if progress is not None:
         progress(int(epochs.max()), last_E.copy(), np.ones(n_rep, dtype=bool))
 
@@ -405,14 +412,23 @@ def train_replications(
     )
 
 
-def check_training_set(s_star: np.ndarray, where: str = "training set") -> None:
-    """Raise :class:`InputError` unless ``s_star`` is a finite array (S >= 1, T, 8) in [0, 1],
-    with T from :data:`~icubwords_lib.checks.MIN_CYCLES` to :data:`~icubwords_lib.checks.MAX_CYCLES`."""
+def check_training_set(
+    s_star: np.ndarray, where: str = "training set", n_words: int | None = N_WORDS
+) -> None:
+    """Raise :class:`InputError` unless ``s_star`` is a finite array (S >= 1, T, 5 + ``n_words``) in
+    [0, 1], with T from :data:`~icubwords_lib.checks.MIN_CYCLES` to :data:`~icubwords_lib.checks.MAX_CYCLES`.
+
+    ``n_words``: the number of word units (default :data:`~icubwords_lib.network.N_WORDS`, so 8
+    units); None accepts any number from 1 (a variant with other words than the paper's three)."""
     steps_ok = s_star.ndim == 3 and MIN_CYCLES <= s_star.shape[1] <= MAX_CYCLES
-    if not steps_ok or s_star.shape[0] < 1 or s_star.shape[2] != N_INPUT:
+    n_units = f"{N_INPUT}" if n_words == N_WORDS else f"{N_SENSORS} + {n_words or 'words'}"
+    units_ok = s_star.ndim == 3 and (
+        s_star.shape[2] == N_SENSORS + n_words if n_words is not None else s_star.shape[2] > N_SENSORS
+    )
+    if not steps_ok or s_star.shape[0] < 1 or not units_ok:
         raise InputError(
             f"{where} has shape {s_star.shape}; expected (sequences >= 1, steps {MIN_CYCLES} to "
-            f"{MAX_CYCLES:,}, {N_INPUT}), e.g. (6, 30, 8)"
+            f"{MAX_CYCLES:,}, {n_units}), e.g. (6, 30, 8)"
         )
     if not np.all(np.isfinite(s_star)):
         raise InputError(f"{where} contains NaN or infinite values")
@@ -432,9 +448,10 @@ def synthetic_training_set(n_steps: int = 30) -> np.ndarray:
     ranges only.
     """
     t = np.arange(n_steps, dtype=float)
-    out = np.zeros((6, n_steps, N_INPUT))
-    roundness = (0.87, 0.71, 0.43)
-    for k in range(3):
+    roundness = (0.87, 0.71, 0.43)  # one object per word
+    n_obj = len(roundness)
+    out = np.zeros((2 * n_obj, n_steps, N_SENSORS + n_obj))
+    for k in range(n_obj):
         contact = n_steps // 3 + k - 1
         shoulder = np.clip(0.2 + 0.6 * t / n_steps, 0, 1)
         touch = np.zeros(n_steps)
@@ -448,8 +465,8 @@ def synthetic_training_set(n_steps: int = 30) -> np.ndarray:
         moved = np.clip(t - contact, 0, None) / n_steps
         pan = 0.5 + (0.4, 0.2, 0.0)[k] * moved
         tilt = 0.4 + (0.3, 0.1, 0.0)[k] * moved
-        for j, rnd in ((k, roundness[k]), (k + 3, 0.0)):
+        for j, rnd in ((k, roundness[k]), (k + n_obj, 0.0)):
             out[j, :, 0], out[j, :, 1], out[j, :, 2], out[j, :, 3] = shoulder, pan, tilt, touch
             out[j, :, 4] = rnd
-            out[j, :, 5 + k] = 1.0
+            out[j, :, N_SENSORS + k] = 1.0  # the object's one-hot word
     return out

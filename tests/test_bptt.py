@@ -48,18 +48,18 @@ def test_gradient_check_other_settings(s_star, kw):
 def test_gradient_check_detects_a_wrong_gradient(s_star, monkeypatch):
     """The check must fail when the gradient is wrong: drop the closed-loop term."""
     p = _random_params(4, 1.0)
-    real = bptt.loss_and_gradients
+    real = bptt.loss_and_training_direction
 
     def wrong(params, training_set, spec, **kw):
         return real(params, training_set, dataclasses.replace(spec, feedback_gradient=False), **kw)
 
-    monkeypatch.setattr(bptt, "loss_and_gradients", wrong)
+    monkeypatch.setattr(bptt, "loss_and_training_direction", wrong)
     assert bptt.gradient_check(p, s_star[:, :10], PRINTED) > 1e-3
 
 
-def test_loss_and_gradients_shapes_and_value(s_star):
+def test_loss_and_training_direction_shapes_and_value(s_star):
     p = _random_params(5, 1.0)
-    loss, g = bptt.loss_and_gradients(p, s_star, PRINTED)
+    loss, g = bptt.loss_and_training_direction(p, s_star, PRINTED)
     assert isinstance(loss, float)
     assert set(g) == set(p) and all(g[k].shape == p[k].shape for k in p)
     fwd = bptt.forward_closed_loop(p, s_star, PRINTED)
@@ -82,10 +82,10 @@ def test_closed_loop_inputs_follow_the_mixing_rule(s_star):
 def test_batched_equals_single(s_star, feedback, word, norm):
     ps = [_random_params(10 + r, 2.0 if r % 2 else 0.01) for r in range(3)]
     kw = {"feedback_gradient": feedback, "word_after_start": word, "normalisation": norm}
-    losses, grads = bptt_batched.batched_loss_and_gradients(net.stack_params(ps), s_star, loop(**kw))
+    losses, grads = bptt_batched.batched_loss_and_training_direction(net.stack_params(ps), s_star, loop(**kw))
     assert losses.shape == (3,)
     for r, p in enumerate(ps):
-        loss, g = bptt.loss_and_gradients(p, s_star, loop(**kw))
+        loss, g = bptt.loss_and_training_direction(p, s_star, loop(**kw))
         assert losses[r] == pytest.approx(loss, rel=1e-12, abs=1e-15)
         for k in p:
             assert grads[k].shape == (3, *p[k].shape)
@@ -130,11 +130,11 @@ def test_batched_equals_reference_at_the_default_recipe(s_star):
     """The engine that trains and the readable reference agree in the loop the controllers are trained in."""
     ps = [_random_params(40 + r, 2.0 if r % 2 else 0.01) for r in range(3)]
     loop = TrainingSettings().closed_loop()
-    losses, grads = bptt_batched.batched_loss_and_gradients(net.stack_params(ps), s_star, loop)
+    losses, grads = bptt_batched.batched_loss_and_training_direction(net.stack_params(ps), s_star, loop)
     w_h, w_y = bptt_batched.fuse_params(net.stack_params(ps))
     metrics, _, _ = bptt_batched.BatchedBPTT(s_star, 3, loop).run(w_h, w_y)
     for r, p in enumerate(ps):
-        loss, g = bptt.loss_and_gradients(p, s_star, loop)
+        loss, g = bptt.loss_and_training_direction(p, s_star, loop)
         assert losses[r] == pytest.approx(loss, rel=1e-12)
         for k in p:
             np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-10, atol=1e-13 * np.abs(g[k]).max())
@@ -155,9 +155,9 @@ def test_gradient_check_cross_entropy(s_star):
 def test_batched_equals_single_cross_entropy(s_star, feedback):
     ps = [_random_params(30 + r, 2.0 if r % 2 else 0.01) for r in range(3)]
     kw = {"feedback_gradient": feedback, "loss": "cross_entropy"}
-    losses, grads = bptt_batched.batched_loss_and_gradients(net.stack_params(ps), s_star, loop(**kw))
+    losses, grads = bptt_batched.batched_loss_and_training_direction(net.stack_params(ps), s_star, loop(**kw))
     for r, p in enumerate(ps):
-        loss, g = bptt.loss_and_gradients(p, s_star, loop(**kw))
+        loss, g = bptt.loss_and_training_direction(p, s_star, loop(**kw))
         assert losses[r] == pytest.approx(loss, rel=1e-12)
         for k in p:
             np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-12, atol=1e-12 * np.abs(g[k]).max())
@@ -167,8 +167,8 @@ def test_cross_entropy_output_delta_has_no_sigmoid_factor(s_star):
     """A saturated wrong output still gets the full error signal with the cross-entropy."""
     p = _random_params(8, 0.01)
     p["k_y"] = np.full(8, 30.0)  # every output saturated near 0
-    _, g_sq = bptt.loss_and_gradients(p, s_star, loop(feedback_gradient=False))
-    _, g_ce = bptt.loss_and_gradients(p, s_star, loop(feedback_gradient=False, loss="cross_entropy"))
+    _, g_sq = bptt.loss_and_training_direction(p, s_star, loop(feedback_gradient=False))
+    _, g_ce = bptt.loss_and_training_direction(p, s_star, loop(feedback_gradient=False, loss="cross_entropy"))
     # dL/dk_y = -sum (y - y*) (times y (1 - y) ~ 1e-13 for the squared loss)
     assert np.abs(g_sq["k_y"]).max() < 1e-9
     np.testing.assert_allclose(g_ce["k_y"], np.sum(s_star[:, 1:], axis=(0, 1)), rtol=1e-6)
@@ -190,9 +190,9 @@ def test_other_network_sizes_gradient_check_and_batched_equals_single(s_star, n_
     fwd = bptt.forward_closed_loop(ps[0], s_star, PRINTED)
     assert fwd["h"].shape == (s_star.shape[0], s_star.shape[1] - 1, n_hidden)
     kw = {"feedback_gradient": True, "loss": "cross_entropy"}
-    losses, grads = bptt_batched.batched_loss_and_gradients(net.stack_params(ps), s_star, loop(**kw))
+    losses, grads = bptt_batched.batched_loss_and_training_direction(net.stack_params(ps), s_star, loop(**kw))
     for r, p in enumerate(ps):
-        loss, g = bptt.loss_and_gradients(p, s_star, loop(**kw))
+        loss, g = bptt.loss_and_training_direction(p, s_star, loop(**kw))
         assert losses[r] == pytest.approx(loss, rel=1e-12)
         for k in p:
             np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-10, atol=1e-13 * np.abs(g[k]).max())
@@ -226,10 +226,70 @@ def test_input_noise_gradient_check_and_batched_equals_single(s_star):
     _, g_h, g_y = engine.run(w_h, w_y)
     grads = bptt_batched.split_params(g_h, g_y)
     for r, p in enumerate(ps):
-        _, g = bptt.loss_and_gradients(p, s_star, loop(**kw), input_noise=noise[r])
+        _, g = bptt.loss_and_training_direction(p, s_star, loop(**kw), input_noise=noise[r])
         for k in p:
             np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-10, atol=1e-13 * np.abs(g[k]).max())
     engine.set_input_noise(None)  # back to the noise-free inputs
     _, g_h0, _ = engine.run(w_h, w_y)
-    _, g0 = bptt.loss_and_gradients(ps[0], s_star, loop(**kw))
+    _, g0 = bptt.loss_and_training_direction(ps[0], s_star, loop(**kw))
     np.testing.assert_allclose(bptt_batched.split_params(g_h0, g_y)["w_hx"][0], g0["w_hx"], rtol=1e-10)
+
+
+def test_the_small_functions_default_to_the_training_loop(s_star):
+    """loss_value, recorded_part, first_input and fit_metrics default to DEFAULT_LOOP's fields."""
+    import inspect
+
+    loop = bptt.DEFAULT_LOOP
+    defaults = {
+        (bptt.loss_value, "loss"): loop.loss,
+        (bptt.recorded_part, "word_after_start"): loop.word_after_start,
+        (bptt.first_input, "mix_start_word"): loop.mix_start_word,
+        (bptt.fit_metrics, "normalisation"): loop.normalisation,
+    }
+    for (fn, name), value in defaults.items():
+        assert inspect.signature(fn).parameters[name].default == value, fn.__name__
+    np.testing.assert_array_equal(bptt.recorded_part(s_star)[:, 1:, 5:], 0.0)  # the word only at t = 0
+    np.testing.assert_array_equal(bptt.first_input(s_star)[:, 5:], 0.1 * s_star[:, 0, 5:])
+    y = np.full((2, 3, 8), 0.25)
+    assert bptt.loss_value(y, np.ones_like(y), 1.0) == pytest.approx(-48 * np.log(0.25))  # cross-entropy
+
+
+def test_the_training_direction_is_not_the_gradient_and_the_exact_gradient_is_one_call(s_star):
+    """In the training loop (no feedback gradient) the direction differs from dL/dparam; the exact
+    gradient is loss_and_exact_gradient, the direction with the feedback gradient switched on."""
+    p = _random_params(50, 1.0)
+    short = s_star[:, :10]
+    loss_d, direction = bptt.loss_and_training_direction(p, short)
+    loss_g, exact = bptt.loss_and_exact_gradient(p, short)
+    assert loss_d == loss_g
+    _, same = bptt.loss_and_training_direction(p, short, bptt.DEFAULT_LOOP.with_feedback_gradient())
+    assert all(np.array_equal(exact[k], same[k]) for k in p)
+    far = max(np.linalg.norm(direction[k] - exact[k]) / np.linalg.norm(exact[k]) for k in p)
+    assert far > 1e-2  # the truncated direction is not the gradient ...
+    assert bptt.gradient_check(p, short) < 1e-6  # ... which the finite differences confirm
+
+
+def test_momentum_step_is_eq4_in_place_and_trains():
+    """Delta w(n+1) = -eta g + alpha Delta w(n), w += Delta w, bit for bit, with per-replication rates."""
+    rng = np.random.default_rng(0)
+    w, dw, g = rng.normal(size=(3, 4, 5)), rng.normal(size=(3, 4, 5)), rng.normal(size=(3, 4, 5))
+    eta = np.array([0.1, 0.2, 0.3])[:, None, None]
+    want_dw = dw * 0.3
+    want_dw -= eta * g
+    want_w = w + want_dw
+    bptt.momentum_step(w, dw, g, eta, 0.3)
+    assert np.array_equal(dw, want_dw) and np.array_equal(w, want_w)
+
+
+def test_training_updates_with_momentum_step(s_star, monkeypatch):
+    from icubwords_lib import training
+
+    calls = []
+
+    def counting(w, dw, g, eta, alpha):
+        calls.append(w.shape)
+        bptt.momentum_step(w, dw, g, eta, alpha)
+
+    monkeypatch.setattr(training, "momentum_step", counting)
+    training.train_replications(s_star, 2, seed=0, max_epochs=5)
+    assert calls == [(2, 10, 19), (2, 8, 11)] * 5  # W_h and W_y of both replications, every update

@@ -138,9 +138,11 @@ def test_reference_bptt_takes_the_hidden_term():
 
     params = network.init_params(np.random.default_rng(0), scale=0.5)
     ts = synthetic_training_set()[:, :6]
-    _, g = bptt.loss_and_gradients(params, ts)
-    _, g_mine = bptt.loss_and_gradients(params, ts, hidden_term=solutions.ex2_5_hidden_gradient)
-    _, g_trunc = bptt.loss_and_gradients(params, ts, hidden_term=lambda du, w, dn, h: (du @ w) * h * (1 - h))
+    _, g = bptt.loss_and_training_direction(params, ts)
+    _, g_mine = bptt.loss_and_training_direction(params, ts, hidden_term=solutions.ex2_5_hidden_gradient)
+    _, g_trunc = bptt.loss_and_training_direction(
+        params, ts, hidden_term=lambda du, w, dn, h: (du @ w) * h * (1 - h)
+    )
     assert all(np.array_equal(g[k], g_mine[k]) for k in g)
     assert not np.allclose(g["w_hh"], g_trunc["w_hh"])
 

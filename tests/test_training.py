@@ -9,8 +9,13 @@ import pytest
 
 from icubwords_lib import training as tr
 from icubwords_lib import training_files as tf
-from icubwords_lib.bptt import ClosedLoopSpec, forward_closed_loop, gradient_check, loss_and_gradients
-from icubwords_lib.bptt_batched import batched_loss_and_gradients
+from icubwords_lib.bptt import (
+    ClosedLoopSpec,
+    forward_closed_loop,
+    gradient_check,
+    loss_and_training_direction,
+)
+from icubwords_lib.bptt_batched import batched_loss_and_training_direction
 from icubwords_lib.errors import InputError
 from icubwords_lib.experiments import open_loop_trial
 from icubwords_lib.network import init_params, stack_params
@@ -89,9 +94,9 @@ def test_momentum_update_matches_eq4(s_star):
     printed = tr.TrainingSettings.printed()
     res = tr.train_replications(s_star, 1, seed=3, settings=printed, max_epochs=2)
     p0 = tr.initial_params(1, 3)
-    _, g0 = batched_loss_and_gradients(p0, s_star, printed.closed_loop())
+    _, g0 = batched_loss_and_training_direction(p0, s_star, printed.closed_loop())
     p1 = {k: p0[k] - 0.2 * g0[k] for k in p0}
-    _, g1 = batched_loss_and_gradients(p1, s_star, printed.closed_loop())
+    _, g1 = batched_loss_and_training_direction(p1, s_star, printed.closed_loop())
     p2 = {k: p1[k] + (-0.2 * g1[k] + 0.3 * (-0.2 * g0[k])) for k in p0}
     for k in p0:
         np.testing.assert_allclose(res.params[k], p2[k], rtol=1e-12, atol=1e-15)
@@ -237,9 +242,9 @@ def test_mix_start_word_option(s_star):
     np.testing.assert_array_equal(forward_closed_loop(p, short, unmixed)["x"][:, 0], short[:, 0])
     assert gradient_check(p, short, mixed) < 1e-6
     ps = [p, init_params(np.random.default_rng(4), scale=0.01)]
-    losses, grads = batched_loss_and_gradients(stack_params(ps), short, mixed)
+    losses, grads = batched_loss_and_training_direction(stack_params(ps), short, mixed)
     for r, pr in enumerate(ps):
-        loss, g = loss_and_gradients(pr, short, mixed)
+        loss, g = loss_and_training_direction(pr, short, mixed)
         assert losses[r] == pytest.approx(loss, rel=1e-12)
         for k in pr:
             np.testing.assert_allclose(grads[k][r], g[k], rtol=1e-10, atol=1e-13 * np.abs(g[k]).max())

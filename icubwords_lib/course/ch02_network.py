@@ -12,7 +12,8 @@ from ..bptt import (
     forward_closed_loop,
     gradient_check,
     hidden_net_input_gradient,
-    loss_and_gradients,
+    loss_and_exact_gradient,
+    loss_and_training_direction,
     recorded_part,
 )
 from ..network import N_HIDDEN, N_INPUT, PARAM_SHAPES, UNIT_NAMES, init_params, run_open_loop, step
@@ -172,7 +173,9 @@ def check_hidden_gradient(fn: object, training_set: np.ndarray) -> bool:
     gradient check also names the first input where the term differs from the library's."""
     if not callable(fn):
         return verdict(False, "", "define a function hidden_gradient(du_y, w_yh, dh_next, h_t)")
-    if not own_work(fn, (hidden_net_input_gradient, loss_and_gradients, gradient_check)):
+    if not own_work(
+        fn, (hidden_net_input_gradient, loss_and_training_direction, loss_and_exact_gradient, gradient_check)
+    ):
         return False
     params = init_params(np.random.default_rng(1), scale=0.5)
     seq = np.asarray(training_set, dtype=float)[:2, :8]  # two short sequences keep the check fast

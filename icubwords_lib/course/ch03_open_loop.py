@@ -102,9 +102,9 @@ def plot_open_loop(run: OpenLoopTrial, title: str = "") -> plt.Figure:
 def success_report(run: OpenLoopTrial, correct_word: int, tolerance: float = 0.1) -> str:
     """The success test on one run: word outputs at the last cycle next to the desired one-hot word."""
     final = run.word_outputs[-1]
-    desired = np.eye(3)[correct_word]
+    desired = np.eye(len(final))[correct_word]
     columns = [("unit", "<8"), ("output", ">8.3f"), ("desired", ">9.0f"), ("|diff|", ">8.3f")]
-    rows = [[f"word{i + 1}", final[i], desired[i], abs(final[i] - desired[i])] for i in range(3)]
+    rows = [[f"word{i + 1}", final[i], desired[i], abs(final[i] - desired[i])] for i in range(len(final))]
     ok = run.success(correct_word, tolerance)
     return text_table(columns, rows) + f"\nlabel {run.label}; success (every |diff| <= {tolerance:g}): {ok}"
 

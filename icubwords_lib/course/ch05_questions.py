@@ -8,7 +8,7 @@ import numpy as np
 
 from ..analysis import label_name
 from ..bptt import forward_closed_loop
-from ..network import UNIT_NAMES, unstack_params
+from ..network import N_SENSORS, UNIT_NAMES, WORD_UNITS, unstack_params
 from ..objects import ObjectSpec
 from ..training import (
     TrainingResult,
@@ -41,8 +41,8 @@ def relabel(training_set: np.ndarray, words: Sequence[int]) -> np.ndarray:
     out = np.array(training_set, dtype=float)
     n_obj = out.shape[0] // 2
     for i in range(out.shape[0]):
-        out[i, :, 5:8] = 0.0
-        out[i, :, 5 + int(words[i % n_obj])] = 1.0
+        out[i, :, WORD_UNITS] = 0.0
+        out[i, :, N_SENSORS + int(words[i % n_obj])] = 1.0
     return out
 
 
