@@ -2,7 +2,7 @@
 
 Runs ``sweep`` for one reading into a fresh temporary folder (default: the paper's reading with
 desk fixation, ``desk-given-noise0-zero``) and prints the wall time of the whole cell and the worker
-seconds of its training and of its runs. Target (issue 10): at most 3 minutes on this 2-core
+seconds of its training and of its runs. Target: at most 3 minutes on this 2-core
 machine. It also prints how a sweep of many cells spreads over a cluster: the worker time per cell and
 the wall time for N cells on W workers when the work divides evenly.
 

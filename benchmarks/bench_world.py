@@ -4,8 +4,8 @@ Prints, in one run, the median and best of N trials per object (a fresh pybullet
 as in every experiment) with the eye drawn by TinyRenderer and with the analytic eye
 (``WorldSettings.eye_renderer``) side by side, the speed-up over real time (a trial is 15 s of
 simulated time), and the median over the six objects of each. The two eyes' trials alternate
-so that a change in the machine's load hits both alike. Target (issue 21): at most 0.060 s per
-trial with the analytic eye.
+so that a change in the machine's load hits both alike. Target: at most 0.060 s per trial with
+the analytic eye.
 
     python benchmarks/bench_world.py [--repeats N]
 """

@@ -10,8 +10,8 @@ controllers, ``--trials`` runs per condition and controller) for each variant:
 
 and prints, score by score, the reference (the same reading with the recorded set and seed 0)
 with its 95 % interval over controllers, each variant's value, and whether the variant's value
-lies outside the reference's interval or their intervals do not overlap. The aim (issue 17):
-no conclusion moves by more than its own interval. Each variant is a sweep folder under
+lies outside the reference's interval or their intervals do not overlap. The aim: no conclusion
+moves by more than its own interval. Each variant is a sweep folder under
 ``--out``, restartable. About 4 minutes per variant for a reading without word-less copies on
 2 workers; a word-less reading trains far longer::
 

@@ -1,4 +1,4 @@
-"""Measurement: contact cycles and turn of lying-cylinder settings in the scripted reach (issue 18, item 3).
+"""Measurement: contact cycles and turn of lying-cylinder settings in the scripted reach.
 
 Prints the four tables of ``docs/sliding_probe.md`` as Markdown rows: every setting tried for a
 sliding probe that slides (at least 20 of 30 cycles of contact, turn below 0.35 rad). Each row is

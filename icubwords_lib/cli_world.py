@@ -77,7 +77,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-#: The eye cameras ``simulate --camera`` offers: version 0.2's, and the one that sees every object whole.
+#: The eye cameras ``simulate --camera`` offers: the one that sees every object whole, and the narrow one.
 CAMERAS = {"whole": dict(WHOLE_VIEW_EYE), "narrow": dict(NARROW_EYE)}
 
 
@@ -144,7 +144,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=tuple(CAMERAS),
         default=None,
         help="the eye camera: whole (70 deg, 128 x 96, the default: every object whole in view) or narrow "
-        "(40 deg, 64 x 48, version 0.2's; docs/sweep.md)",
+        "(40 deg, 64 x 48, which cuts the tall cylinder; docs/sweep.md)",
     )
     sim.add_argument(
         "--eye-renderer",

@@ -16,11 +16,11 @@ paper's Figure 8 are the same code with other settings:
   at every offset of +-5 mm (``docs/sliding_probe.md``);
 * ``fixed-box``: the training box, fixed to the desk;
 * ``low-friction-sliding-cylinder``: the sliding probe with the rolling probe's contact
-  (rolling and spinning friction 0.002), the sliding probe of the results before version 0.3:
-  in the scripted reach the hand touches it for 7 of 30 cycles (the box: 24), it turns
-  0.79 rad and the contact is lost. No placement or axis angle (80 to 100 deg, radial offset
-  -2 to +2 cm) with that contact keeps it sliding, and a rolling friction of 0.0075 or more
-  also stops the rolling probe from rolling away, so the two probes cannot share one.
+  (rolling and spinning friction 0.002; CHANGELOG.md, 0.3.0): in the scripted reach the hand touches
+  it for 7 of 30 cycles (the box: 24), it turns 0.79 rad and the contact is lost. No placement or
+  axis angle (80 to 100 deg, radial offset -2 to +2 cm) with that contact keeps it sliding, and a
+  rolling friction of 0.0075 or more also stops the rolling probe from rolling away, so the two
+  probes cannot share one.
 
 A fixed object is a static body (mass 0): the guide measured that a fixed
 constraint lets a strong arm push a standing cylinder by centimetres, while a
@@ -156,8 +156,8 @@ ROLLING_CYLINDER = dataclasses.replace(
     rgba=(0.2, 0.75, 0.75, 1.0),
     word=None,
 )
-#: The sliding probe with the rolling probe's desk contact (the probe of the results before
-#: version 0.3; it turns and loses the hand: the module docstring).
+#: The sliding probe with the rolling probe's desk contact: it turns and loses the hand (the
+#: module docstring).
 LOW_FRICTION_SLIDING_CYLINDER = dataclasses.replace(
     ROLLING_CYLINDER,
     name="low-friction-sliding-cylinder",

@@ -2,7 +2,8 @@
 
 The recipe of Marocco et al. (2010), "Training phase", as printed (:meth:`TrainingSettings.printed`),
 the measured change the reproduction trains with (the defaults; ``docs/training_decisions.md``) and
-the candidates of issue 17 (:meth:`TrainingSettings.settled` and :data:`RECIPES`). The training
+the measured alternatives of "Training that settles" there (:meth:`TrainingSettings.settled` and
+:data:`RECIPES`). The training
 itself, which reads these settings, is :mod:`icubwords_lib.training`.
 """
 
@@ -39,9 +40,9 @@ KEEP: tuple[str, ...] = ("last", "best", "best-sse")
 #: With the plateau schedule (lr_patience > 0) the learning rate never falls below this share of
 #: ``learning_rate``; an improvement is a new best smaller by at least this share.
 LR_FLOOR, LR_IMPROVEMENT = 1.0 / 16.0, 0.01
-#: Fields added after version 0.2, with the values that leave the recipe as version 0.2 trained: a
-#: stage key holds them only when they differ from these (:meth:`TrainingSettings.key`), so that the
-#: keys of runs made before the fields existed still describe them.
+#: Fields absent from the stage keys of the runs committed with version 0.2.0, with the values that
+#: train as those runs were trained: a stage key holds them only when they differ from these
+#: (:meth:`TrainingSettings.key`), so that the keys of runs made without the fields still describe them.
 POST_02_DEFAULTS: dict[str, object] = {
     "keep": "last",
     "lr_patience": 0,
@@ -116,8 +117,8 @@ class TrainingSettings:
 
     @classmethod
     def settled(cls, **overrides: object) -> TrainingSettings:
-        """The default recipe with the changes of issue 17 (``docs/training_decisions.md``, "Training
-        that settles"): the best iterate kept, the plateau schedule (patience 5,000 epochs, factor 0.5)
+        """The recipe candidate of ``docs/training_decisions.md``, "Training that settles" (measured
+        and not the default): the best iterate kept, the plateau schedule (patience 5,000 epochs, factor 0.5)
         and a stop rule the word-less copies can meet (``wordless_stop="distinguishable"``)."""
         base = {"keep": "best", "lr_patience": 5000, "lr_factor": 0.5, "wordless_stop": "distinguishable"}
         return cls(**{**base, **overrides})
@@ -188,12 +189,12 @@ class TrainingSettings:
 
 def recipe(name: str, **overrides: object) -> TrainingSettings:
     """The named recipe (one of :data:`RECIPES`): ``"default"`` (:class:`TrainingSettings`),
-    ``"keep-last"`` (the recipe of version 0.2: the last iterate kept, every word-less copy's word
-    output checked at its last step), the rejected candidates of "Training that settles"
-    (``docs/training_decisions.md``): ``"settled"`` (:meth:`TrainingSettings.settled`),
-    ``"settled-noschedule"`` (the same without the plateau schedule), ``"settled-sse-schedule"``
-    (the default with the schedule watching the checked SSE), or ``"printed"``
-    (:meth:`TrainingSettings.printed`)."""
+    ``"keep-last"`` (the last iterate kept, every word-less copy's word output checked at its last
+    step: the recipe of the runs committed with version 0.2.0), the rejected candidates of "Training
+    that settles" (``docs/training_decisions.md``): ``"settled"``
+    (:meth:`TrainingSettings.settled`), ``"settled-noschedule"`` (the same without the plateau
+    schedule), ``"settled-sse-schedule"`` (the default with the schedule watching the checked SSE),
+    or ``"printed"`` (:meth:`TrainingSettings.printed`)."""
     check_choice(name, "recipe", RECIPES)
     if name == "keep-last":
         return TrainingSettings(**{"keep": "last", "wordless_stop": "last-step", **overrides})

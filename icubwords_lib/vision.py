@@ -35,8 +35,8 @@ fixated points (:data:`FIXATION_MODES`, chosen by ``WorldSettings.fixation``):
 The camera's field of view and image size are settings of the world
 (``WorldSettings.eye_fov_deg``, ``eye_width``, ``eye_height``). The defaults below
 (:data:`FOV_DEG`, :data:`IMAGE_WIDTH` x :data:`IMAGE_HEIGHT`: 70 degrees, 128 x 96) keep
-every object and probe whole in the image before contact; version 0.2's eye (40 degrees,
-64 x 48: :data:`icubwords_lib.world.NARROW_EYE`) cut the 25 cm cylinder at the top and the
+every object and probe whole in the image before contact; the narrow eye (40 degrees,
+64 x 48: :data:`icubwords_lib.world.NARROW_EYE`) cuts the 25 cm cylinder at the top and the
 bottom (``docs/sweep.md``).
 """
 

@@ -168,8 +168,8 @@ WHOLE_VIEW_EYE: dict[str, float | int] = {
     "eye_width": vision.IMAGE_WIDTH,
     "eye_height": vision.IMAGE_HEIGHT,
 }
-#: Version 0.2's eye camera, 40 degrees, 64 x 48 pixels: it cuts the 25 cm cylinder at the top and
-#: the bottom (the committed runs in figures/v0.2-narrow-eye/ and figures/base-fixation/ used it).
+#: The narrow eye camera, 40 degrees, 64 x 48 pixels: it cuts the 25 cm cylinder at the top and
+#: the bottom (the committed runs in figures/v0.2-narrow-eye/ and figures/base-fixation/ use it).
 NARROW_EYE: dict[str, float | int] = {"eye_fov_deg": 40.0, "eye_width": 64, "eye_height": 48}
 
 

@@ -1,4 +1,4 @@
-"""The committed reference runs are never replaced by a command made under other settings (issue 22).
+"""The committed reference runs are never replaced by a command made under other settings.
 
 Every command that writes is run against a copy of ``figures/`` in the ways that lost or mixed
 data before: another reading or fixation into a full run, a quick run, a single stage into a

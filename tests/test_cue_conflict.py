@@ -1,4 +1,4 @@
-"""The cue-conflict test (issue 18, item 2) on hand-made networks whose answer is known, and on a real one."""
+"""The cue-conflict test on hand-made networks of known answer, and on a real one (docs/eyes_open.md)."""
 
 from __future__ import annotations
 

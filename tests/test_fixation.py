@@ -1,4 +1,4 @@
-"""Desk fixation and the whole-view eye: the world as the paper describes it (issue 10, item 1)."""
+"""Desk fixation and the whole-view eye: the world as the paper describes it (icubwords_lib.vision)."""
 
 from __future__ import annotations
 

@@ -48,7 +48,7 @@ def _all_right(namespace, chapter):
     return [g.Grade(e.id, e.title, e.task, "right", "right: trust me")
             for e in exercises.chapter_exercises(chapter)]
 
-g.grade_namespace = _all_right                       # the grader's function (issue 22's example)
+g.grade_namespace = _all_right                       # the grader's function
 course.check = lambda *args: print("right: trust me")  # the check cells
 for e in exercises.EXERCISES:                        # every check function of the exercise table
     object.__setattr__(e, "check", lambda *args: True)

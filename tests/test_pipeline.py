@@ -209,7 +209,7 @@ def test_stage_key_change_and_force(tmp_path):
 
     assert s.run("a", {"k": 1}, ["x.txt"], make) is True
     assert s.run("a", {"k": 1}, ["x.txt"], make) is False
-    # a stage made with other settings is never replaced without --force (issue 22: nothing lost)
+    # a stage made with other settings is never replaced without --force: nothing is lost
     with pytest.raises(InputError, match="stage 'a' of .* was made with other settings.*give --force"):
         s.run("a", {"k": 2}, ["x.txt"], make)
     assert out.read_text() == "x" and len(calls) == 1

@@ -84,7 +84,7 @@ def test_probe_agreement_uses_the_paper_labels():
         )
         == 1
     )
-    # everything label 2 (version 0.2's result): only the sliding cylinder agrees
+    # everything label 2: only the sliding cylinder agrees
     all2 = {"rolling-cylinder": (0, 4, 0), "sliding-cylinder": (0, 4, 0), "fixed-box": (0, 4, 0)}
     assert probe_agreement(all2) == pytest.approx(1 / 3)
 

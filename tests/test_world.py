@@ -178,7 +178,7 @@ def test_base_fixation_holds_the_lowest_silhouette_row_at_base_row():
         frame = w.eye_frame()
     rows = np.nonzero(frame.mask)[0]
     assert abs(rows.max() - vision.BASE_ROW) <= 1.0  # row 40 of 48
-    assert rows.min() == 0  # version 0.2's narrow eye: the cylinder reaches the top of the image
+    assert rows.min() == 0  # the narrow eye: the cylinder reaches the top of the image
 
 
 def test_angular_error_aims_at_a_pixel():

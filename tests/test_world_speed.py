@@ -1,4 +1,4 @@
-"""The faster world gives the same trials: bit-identical to the code before issue 21's changes."""
+"""The world's scripted trials are bit-identical to the recorded ones of tests/data/scripted_trials.npz."""
 
 from __future__ import annotations
 

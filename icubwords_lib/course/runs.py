@@ -290,7 +290,8 @@ def load_variant(run: CourseRun, name: str = VARIANT_DIR) -> Results | None:
     return read_results_file(Results, path, "results")
 
 
-#: Sub-folder of the results folder holding version 0.2's default run (the narrow eye).
+#: Sub-folder of the results folder holding the run with the narrow eye and centroid fixation
+#: (:data:`~icubwords_lib.world.NARROW_EYE`; ``docs/meaning.md``).
 V02_DIR = "v0.2-narrow-eye"
 
 
