@@ -2,16 +2,24 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from conftest import run_main
-from icubwords_lib.cli import main
+from icubwords_lib import __version__
+from icubwords_lib.cli import PROG, build_parser, main
+from icubwords_lib.network import UNIT_NAMES
+from icubwords_lib.objects import TRAINING_OBJECTS
+from icubwords_lib.recording import REACH_END, REACH_SPEED
+from icubwords_lib.world import DEFAULT_SETTINGS
 
 
 def test_simulate_json_shape_and_silence():
@@ -68,16 +76,43 @@ def test_record_writes_training_set_atomically(tmp_path):
     with np.load(tmp_path / "training_set.npz", allow_pickle=False) as f:
         ts = f["training_set"]
         assert ts.shape == (6, 30, 8) and ts.dtype == np.float64
-        assert list(f["unit_names"])[:5] == ["shoulder", "neck_pan", "neck_tilt", "touch", "roundness"]
-        assert str(f["version"])
+        assert tuple(f["unit_names"]) == UNIT_NAMES  # the network's units, in the network's order
+        # what made the set: this version of the library, its objects, its world and its reach
+        assert str(f["version"]) == __version__
+        assert tuple(f["objects"]) == TRAINING_OBJECTS
+        assert json.loads(str(f["settings_json"])) == json.loads(json.dumps(DEFAULT_SETTINGS.to_json()))
+        assert json.loads(str(f["reach_json"])) == {"reach_speed": REACH_SPEED, "reach_end": REACH_END}
     assert np.all(ts[3:, :, 4] == 0) and np.all(ts[:3, :, 4] > 0.3)
     assert np.array_equal(ts[:3, :, :4], ts[3:, :, :4])
     assert np.array_equal(ts[:, 0, 5:], np.tile(np.eye(3), (2, 1)))
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left behind
 
 
-def test_help_for_each_command(capsys):
-    for cmd in ("record", "simulate", "train", "test", "probe", "reproduce"):
+def _registered_commands() -> list[str]:
+    """The commands the parser knows, in --help's order."""
+    (sub,) = [a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)]
+    return list(sub.choices)
+
+
+def _readme_commands() -> list[str]:
+    """The commands of the README's command table (its rows start with | `command ...`)."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    table = readme.split("## The command line", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"^\| `([a-z]+)[ `]", table, flags=re.MULTILINE)
+
+
+def test_every_command_is_documented_and_has_help(capsys):
+    """Every registered command is a row of the README's table (and every row is a command), is listed
+    by the top-level --help, and prints its own usage line."""
+    commands = _registered_commands()
+    assert {"record", "simulate", "train", "test", "probe", "reproduce", "sweep", "grade"} <= set(commands)
+    assert sorted(_readme_commands()) == sorted(commands)
+    with pytest.raises(SystemExit) as exc_info:
+        main(["--help"])
+    top = capsys.readouterr().out
+    assert exc_info.value.code == 0 and all(f"    {cmd} " in top or f"    {cmd}\n" in top for cmd in commands)
+    for cmd in commands:
         with pytest.raises(SystemExit) as exc_info:
             main([cmd, "--help"])
-        assert exc_info.value.code == 0 and capsys.readouterr().out.startswith("usage")
+        out = capsys.readouterr().out
+        assert exc_info.value.code == 0 and out.startswith(f"usage: {PROG} {cmd}"), (cmd, out[:80])

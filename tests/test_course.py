@@ -51,14 +51,42 @@ def test_summarise_never_touched(trials):
     assert "never" in course.summary_table([t])
 
 
-def test_plots_return_figures(training):
-    for fig in (
-        course.plot_displacement(training),
-        course.plot_reach(10),
-        course.plot_fixation({"x": (np.arange(3.0), np.zeros((3, 2)))}),
-    ):
-        assert isinstance(fig, plt.Figure)
-        plt.close(fig)
+def test_displacement_plot_draws_each_object_and_its_touches(training):
+    fig = course.plot_displacement(training)
+    (ax,) = fig.axes
+    lines = ax.get_lines()
+    assert len(lines) == 2 * len(training)  # per trial: the displacement, then its touch readings
+    for trial, line, dots in zip(training, lines[::2], lines[1::2], strict=True):
+        touched = trial.sensors[:, 3] > 0.5
+        assert line.get_label() == trial.object_name
+        np.testing.assert_array_equal(line.get_xdata(), trial.t)
+        np.testing.assert_array_equal(line.get_ydata(), trial.displacement)
+        np.testing.assert_array_equal(dots.get_xdata(), trial.t[touched])
+        np.testing.assert_array_equal(dots.get_ydata(), trial.displacement[touched])
+        assert dots.get_color() == line.get_color() and touched.any()
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == list(TRAINING_OBJECTS)
+    plt.close(fig)
+
+
+def test_reach_plot_is_the_scripted_target():
+    from icubwords_lib.recording import scripted_targets
+
+    fig = course.plot_reach(10)
+    (line,) = fig.axes[0].get_lines()
+    assert line.get_drawstyle() == "steps-post"  # a target holds for the whole cycle after its reading
+    np.testing.assert_array_equal(line.get_xdata(), 0.5 * np.arange(10))
+    np.testing.assert_array_equal(line.get_ydata(), scripted_targets(10))
+    plt.close(fig)
+
+
+def test_fixation_plot_is_the_distance_from_the_centre():
+    t = np.arange(3.0)
+    fig = course.plot_fixation({"box": (t, np.array([[3.0, 4.0], [0.0, 0.0], [-6.0, 8.0]]))})
+    (line,) = fig.axes[0].get_lines()
+    assert line.get_label() == "box"
+    np.testing.assert_array_equal(line.get_xdata(), t)
+    np.testing.assert_array_equal(line.get_ydata(), [5.0, 0.0, 10.0])  # px, the offset's length
+    plt.close(fig)
 
 
 def test_eye_at_start_and_plot():
@@ -67,7 +95,11 @@ def test_eye_at_start_and_plot():
     assert frame.rgb.shape == (*size, 3) and frame.mask.shape == size
     assert frame.roundness == pytest.approx(0.892, abs=0.01)  # the sphere at t = 0 (paper 0.87)
     fig = course.plot_eye(frame, "sphere")
-    assert isinstance(fig, plt.Figure)
+    image, mask = fig.axes
+    np.testing.assert_array_equal(image.images[0].get_array(), frame.rgb)
+    np.testing.assert_array_equal(mask.images[0].get_array(), frame.mask)
+    assert image.get_title() == f"sphere eye image ({vision.IMAGE_WIDTH} x {vision.IMAGE_HEIGHT})"
+    assert mask.get_title() == f"mask, roundness {frame.roundness:.3f}"
     plt.close(fig)
 
 
@@ -93,19 +125,43 @@ def test_explore_trial_is_cached_and_has_frames(short_frames_trial):
     assert course.explore_trial("box", 0.0, 0.0, 1.0, cycles=8) is short_frames_trial
 
 
+def _shown_cycle(fig: plt.Figure, trial) -> int:
+    """The cycle a :func:`course.show_cycle` picture shows, read from its title; checks that the viewer
+    and eye frames, the eye's title and the marker on the sensor traces are of that cycle too."""
+    viewer, eye, traces = fig.axes
+    shown = [
+        k for k in range(len(trial.t)) if viewer.get_title() == f"{trial.object_name}  t = {trial.t[k]:.1f} s"
+    ]
+    assert len(shown) == 1
+    k = shown[0]
+    np.testing.assert_array_equal(viewer.images[0].get_array(), trial.frames[k][0])
+    np.testing.assert_array_equal(eye.images[0].get_array(), trial.frames[k][1])
+    assert eye.get_title() == f"left eye  roundness {trial.sensors[k, 4]:.2f}"
+    assert list(traces.get_lines()[-1].get_xdata()) == [trial.t[k]] * 2  # the cycle's time on the traces
+    return k
+
+
 def test_show_cycle_clamps_and_needs_frames(short_frames_trial, training):
-    for k in (0, 3, 99, -5):
+    last = len(short_frames_trial.frames) - 1
+    for k, want in ((0, 0), (3, 3), (99, last), (-5, 0)):
         fig = course.show_cycle(short_frames_trial, k)
-        assert isinstance(fig, plt.Figure)
+        assert _shown_cycle(fig, short_frames_trial) == want
         plt.close(fig)
     with pytest.raises(ValueError, match="no frames"):
         course.show_cycle(training[0], 0)
 
 
-def test_explorer_view(monkeypatch, short_frames_trial):
-    monkeypatch.setattr(course.ch01_recording, "explore_trial", lambda *a, **k: short_frames_trial)
-    fig = course.explorer_view("box", 0.0, 0.0, 1.0, 2)
-    assert isinstance(fig, plt.Figure)
+def test_explorer_view_shows_the_cycle_of_the_trial_for_its_settings(monkeypatch, short_frames_trial):
+    asked = []
+
+    def explore(*args, **kwargs):
+        asked.append((args, kwargs))
+        return short_frames_trial
+
+    monkeypatch.setattr(course.ch01_recording, "explore_trial", explore)
+    fig = course.explorer_view("box", 0, 0.01, 1, 2)  # the widgets may give ints
+    assert asked == [(("box", 0.0, 0.01, 1.0), {})] and all(type(v) is float for v in asked[0][0][1:])
+    assert _shown_cycle(fig, short_frames_trial) == 2
     plt.close(fig)
 
 

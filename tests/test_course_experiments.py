@@ -319,9 +319,25 @@ def test_open_loop_run_is_cached_and_word_rules(controllers):
 def test_plot_and_success_report(controllers):
     run = course.open_loop_run(controllers[0], "sphere")
     fig = course.plot_open_loop(run)
-    assert isinstance(fig, plt.Figure)
+    words, arm = fig.axes
+    t = run.trial.t
+    drawn = {line.get_label(): line for line in words.get_lines()}
+    for i in range(3):  # the three word outputs, then the roundness prediction
+        np.testing.assert_array_equal(drawn[f"linguistic_output_{i + 1}"].get_ydata(), run.outputs[:, 5 + i])
+    np.testing.assert_array_equal(drawn["roundness prediction"].get_ydata(), run.outputs[:, 4])
+    assert words.get_title() == f"sphere: label {run.label}"
+    if run.trial.first_contact is not None:  # the dashed line at the first contact
+        assert list(words.get_lines()[-1].get_xdata()) == [t[run.trial.first_contact]] * 2
+    shoulder_read, shoulder_out, touch = arm.get_lines()
+    np.testing.assert_array_equal(shoulder_read.get_ydata(), run.inputs[:, 0])
+    np.testing.assert_array_equal(shoulder_out.get_ydata(), run.outputs[:, 0])
+    np.testing.assert_array_equal(touch.get_ydata(), run.inputs[:, 3])
+    assert all(np.array_equal(line.get_xdata(), t) for line in (shoulder_read, shoulder_out, touch))
     plt.close(fig)
     text = course.success_report(run, 0)
+    rows = text.splitlines()[1:-1]  # the header, one row per word, the verdict
+    assert [r.split()[0] for r in rows] == ["word1", "word2", "word3"]
+    assert [float(r.split()[2]) for r in rows] == [1.0, 0.0, 0.0]  # the desired one-hot word of the sphere
     assert text.splitlines()[-1].endswith(str(run.success(0)))
     assert word_success(run.word_outputs[-1], 0) == run.success(0)
     assert word_success([0.95, 0.05, 0.1], 0) and not word_success([0.95, 0.05, 0.11], 0)

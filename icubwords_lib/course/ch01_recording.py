@@ -45,17 +45,19 @@ def plot_reach(cycles: int = N_CYCLES) -> plt.Figure:
 def eye_at_start(
     object_name: str = "sphere", offset: tuple[float, float] = (0.0, 0.0), scale: float = 1.0
 ) -> vision.EyeFrame:
-    """The left eye's 64 x 48 frame at t = 0 (RGB, object mask, centroid, roundness)."""
+    """The left eye's frame at t = 0 (RGB, object mask, centroid, roundness), of the default eye's
+    size (:data:`~icubwords_lib.vision.IMAGE_WIDTH` x :data:`~icubwords_lib.vision.IMAGE_HEIGHT`)."""
     with World(object_name, offset=offset, scale=scale) as world:
         world.reset()
         return world.eye_frame()
 
 
 def plot_eye(frame: vision.EyeFrame, title: str = "") -> plt.Figure:
-    """An eye frame next to its object mask, titled with the mask's roundness."""
+    """An eye frame next to its object mask, titled with the image size (pixels) and the mask's roundness."""
     fig, (a, b) = plt.subplots(1, 2, figsize=(6, 2.4))
     a.imshow(frame.rgb)
-    a.set_title(f"{title} eye image (64 x 48)".strip(), fontsize=9)
+    height, width = frame.mask.shape
+    a.set_title(f"{title} eye image ({width} x {height})".strip(), fontsize=9)
     b.imshow(frame.mask, cmap="gray")
     b.set_title(f"mask, roundness {vision.roundness(frame.mask):.3f}", fontsize=9)
     for x in (a, b):
