@@ -4,7 +4,7 @@ Runs ``sweep`` for one reading into a fresh temporary folder (default: the paper
 desk fixation, ``desk-given-noise0-zero``) and prints the wall time of the whole cell and the worker
 seconds of its training and of its runs, with the analytic eye (the default) and, in the same run,
 with the eye drawn by TinyRenderer (the reading's world with ``eye_renderer="tinyrenderer"``; the
-training set and the controllers are then the drawn eye's). Target (issue 21): at most 90 s on
+training set and the controllers are then the drawn eye's). Target: at most 90 s on
 this 2-core machine with 12 runs per condition and the analytic eye. It also prints how a sweep
 of many cells spreads over a cluster: the worker time per cell and
 the wall time for N cells on W workers when the work divides evenly.

@@ -56,7 +56,7 @@ from .checks import check_choice, check_float, check_seed, check_trials, check_t
 from .errors import InputError
 from .experiments import NetworkPolicy, OpenLoopTrial, check_controllers
 from .intervals import Interval, over_controllers
-from .network import ROUNDNESS_UNIT
+from .network import ROUNDNESS_UNIT, SENSORY_UNITS
 from .objects import PAPER_PROBE_LABELS, PRESETS, PROBE_OBJECTS, TRAINING_OBJECTS
 from .recording import N_CYCLES, run_trial
 from .world import DEFAULT_SETTINGS, MAX_OFFSET, SENSOR_NAMES, Reading, WorldSettings
@@ -327,7 +327,7 @@ def _clean_task(task: tuple) -> tuple[CueConflictRun, np.ndarray, np.ndarray]:
     scripted = np.zeros((0, 5))
     if s.donor_source == "scripted":
         scripted = run_trial(name, offset=offset, cycles=s.cycles, settings=world).sensors
-    return _record(run, name, r, i, None, None, None), run.inputs[:, :5], scripted
+    return _record(run, name, r, i, None, None, None), run.inputs[:, SENSORY_UNITS], scripted
 
 
 def _swap_task(task: tuple) -> CueConflictRun:
