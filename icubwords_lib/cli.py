@@ -39,6 +39,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "icubwords_lib.cli_reproduce",
     "icubwords_lib.cli_sweep",
     "icubwords_lib.cli_grade",
+    "icubwords_lib.cli_release",
 )
 
 PROG = "python -m icubwords_lib"

@@ -1,4 +1,5 @@
-"""Command ``grade``: run a student's course notebook and print which exercise checks pass."""
+"""Commands ``grade`` (run a student's course notebook and print which exercise checks pass) and
+``grade-all`` (grade a folder of submissions into one CSV of points per exercise)."""
 
 from __future__ import annotations
 
@@ -70,8 +71,32 @@ def _answer_key_folder(args: argparse.Namespace) -> list[Path]:
     return [] if args.write_solved is None else [args.write_solved.parent]
 
 
+def cmd_grade_all(args: argparse.Namespace) -> int:
+    """Grade every course notebook in SUBMISSIONS/STUDENT/... (one folder per student), each as
+    ``grade`` does, and write one CSV to --out: a row per student, the points of each exercise (the
+    rubric's, docs/teaching.md), the total, and notes on what is not right. A line per notebook is
+    printed as it is graded. Exit status 0 when the CSV is written, 2 with one line otherwise (then
+    nothing is written)."""
+    from .grading_batch import grade_folder, write_grades
+
+    timeout = DEFAULT_TIMEOUT if args.timeout is None else args.timeout
+    grades = grade_folder(args.submissions, timeout=timeout, progress=lambda line: print(line, flush=True))
+    write_grades(args.out, grades)
+    hidden = "with the teacher's hidden cases" if grades.hidden_cases else "public checks only"
+    print(f"grades of {len(grades.students)} students written to {args.out} ({hidden})")
+    return 0
+
+
+def check_grade_all(args: argparse.Namespace) -> None:
+    """Refuse a CSV name that is not a .csv file (the arguments swapped, or a folder)."""
+    if args.out.suffix.lower() != ".csv":
+        raise InputError(f"--out {str(args.out)!r} is not a .csv file name; give e.g. grades.csv")
+    if args.out.is_dir():
+        raise InputError(f"--out {str(args.out)!r} is a folder; give a .csv file name")
+
+
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``grade`` command."""
+    """Add the ``grade`` and ``grade-all`` commands."""
     g = sub.add_parser("grade", help="grade a student's course notebook", description=cmd_grade.__doc__)
     g.add_argument("notebook", type=path_text, help="the notebook (.ipynb) to grade")
     g.add_argument(
@@ -86,3 +111,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--write-solved", type=path_text, default=None, metavar="OUT", help="write an answer key to OUT"
     )
     g.set_defaults(func=cmd_grade, check=check_choices, writes=_answer_key_folder)
+
+    a = sub.add_parser(
+        "grade-all", help="grade a folder of submissions into one CSV", description=cmd_grade_all.__doc__
+    )
+    a.add_argument("submissions", type=path_text, help="the folder: SUBMISSIONS/STUDENT/NOTEBOOK.ipynb")
+    a.add_argument("--out", required=True, type=path_text, help="the CSV file to write (e.g. grades.csv)")
+    a.add_argument(
+        "--timeout",
+        type=checked_int(check_timeout),
+        default=None,
+        metavar="S",
+        help=f"whole seconds allowed per cell (default {DEFAULT_TIMEOUT}, at most {MAX_TIMEOUT:,})",
+    )
+    a.set_defaults(func=cmd_grade_all, check=check_grade_all, writes=lambda args: [args.out.parent])

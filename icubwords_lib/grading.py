@@ -15,8 +15,10 @@ with the teacher's rights (it can change files, the library's included: a change
 library is detected and refused), and a function answer runs, when its check calls it, inside the
 clean process.
 
-:func:`solved_notebook` fills every blank answer of a notebook with the worked solution (the tests
-grade a blank and a solved copy; a teacher can make an answer key with it).
+:func:`solved_notebook` fills every blank answer of a notebook with the worked solution, written out
+from the teacher's ``solutions.py`` (the tests grade a blank and a solved copy; a teacher can make an
+answer key with it). With the teacher's files (:mod:`icubwords_lib.course.teacher`) the grader also
+applies each exercise's hidden cases; the student's kernel runs with those files hidden.
 """
 
 from __future__ import annotations
@@ -39,8 +41,10 @@ from pathlib import Path
 
 import nbformat
 
+from .course import teacher
 from .course.committed import WIDGET_TAG
-from .course.exercises import EXERCISES, chapter_exercises
+from .course.exercises import EXERCISES, Exercise, chapter_exercises, worked_solution
+from .course.own_work import refusal
 from .errors import InputError
 from .fileio import read_json, read_notebook
 from .grading_transfer import ANSWERS_FILE
@@ -75,11 +79,17 @@ class Grade:
     message: str
 
 
+class LibraryChanged(InputError):
+    """A file of the library or of the teacher's folder changed while a graded notebook ran."""
+
+
 def grade_namespace(namespace: Mapping[str, object], chapter: int) -> list[Grade]:
     """Apply every check of ``chapter`` to a notebook's variables; never raises for a bad answer.
 
     An answer variable that is missing or None is "not answered"; a check whose context variable
-    is missing (the notebook stopped before defining it) "cannot check".
+    is missing (the notebook stopped before defining it) "cannot check". With the teacher's files
+    (:mod:`icubwords_lib.course.teacher`), an answer that reaches them is refused, and an answer that
+    passes its public check must also pass the exercise's hidden cases to be "right".
     """
     grades = []
     for ex in chapter_exercises(chapter):
@@ -90,16 +100,36 @@ def grade_namespace(namespace: Mapping[str, object], chapter: int) -> list[Grade
         elif missing:
             status, message = "cannot check", f"the notebook did not define {', '.join(missing)}"
         else:
-            out = io.StringIO()
-            with contextlib.redirect_stdout(out):
-                try:
-                    ok = bool(ex.check(answer, *(namespace[name] for name in ex.context)))
-                except Exception as exc:  # a check must never stop the grading of the others
-                    print(f"the check raised {type(exc).__name__}: {exc}")
-                    ok = False
-            status, message = ("right" if ok else "not yet"), " ".join(out.getvalue().split())
+            ok, message = _apply_checks(ex, answer, [namespace[name] for name in ex.context])
+            status = "right" if ok else "not yet"
         grades.append(Grade(ex.id, ex.title, ex.task, status, message))
     return grades
+
+
+def _apply_checks(ex: Exercise, answer: object, context: list[object]) -> tuple[bool, str]:
+    """The public check of ``ex`` and, when it passes and the teacher's files are here, its hidden
+    cases: (right?, the message in one line)."""
+    reason = refusal(answer, teacher.LOADERS) if callable(answer) else None
+    if reason is not None:
+        return False, f"not yet: {reason} (the teacher's files)"
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        try:
+            ok = bool(ex.check(answer, *context))
+        except Exception as exc:  # a check must never stop the grading of the others
+            print(f"the check raised {type(exc).__name__}: {exc}")
+            ok = False
+    message = " ".join(out.getvalue().split())
+    if not ok or not teacher.has_teacher_files():
+        return ok, message
+    with contextlib.redirect_stdout(io.StringIO()):  # what the student's function prints
+        hidden = teacher.hidden_verdict(ex.id, answer, context, worked_solution(ex.id))
+    if hidden is None:
+        return ok, message
+    hidden_ok, said = hidden
+    if hidden_ok:
+        return True, f"{message} ({said})"
+    return False, f"not yet: {said} (the public check passed)"
 
 
 def grading_source(chapter: int, folder: str | os.PathLike[str]) -> str:
@@ -145,6 +175,8 @@ class GradeReport:
     chapter: int
     grades: tuple[Grade, ...]
     errors: tuple[CellError, ...]
+    #: True when the teacher's hidden cases were applied (the teacher's files were found)
+    hidden_cases: bool = False
 
     @property
     def all_right(self) -> bool:
@@ -170,6 +202,10 @@ class GradeReport:
             lines.append(f"cell {e.cell} raised {e.error}")
         n_right = sum(g.status == "right" for g in self.grades)
         lines.append(f"{n_right} of {len(self.grades)} exercises right")
+        if self.hidden_cases:
+            lines.append("checked with the public checks and the teacher's hidden cases")
+        else:
+            lines.append("checked with the public checks only (no teacher's files: no hidden case)")
         return "\n".join(lines)
 
     def to_json(self) -> dict:
@@ -245,6 +281,21 @@ def _grading_client_class() -> type:
     return GradingClient
 
 
+def kernel_environment() -> dict[str, str]:
+    """The environment of the graded notebook's kernel: the grader's, with the teacher's folder
+    hidden (:data:`~icubwords_lib.course.teacher.TEACHER_ENV` empty), so the library in the
+    student's kernel finds no worked solution and no hidden case."""
+    return {**os.environ, teacher.TEACHER_ENV: ""}
+
+
+def clean_environment() -> dict[str, str]:
+    """The environment of the clean process: the grader's, with the teacher's folder named by its
+    absolute path (the clean process runs in a temporary folder, where a relative
+    ``ICUBWORDS_TEACHER`` would name nothing)."""
+    folder = teacher.teacher_folder()
+    return {**os.environ, teacher.TEACHER_ENV: "" if folder is None else str(folder.resolve())}
+
+
 def _run_in_kernel(client: object, path: Path, timeout: int) -> None:
     """Execute the client's notebook; InputError for a cell past ``timeout`` or a dead kernel.
 
@@ -262,7 +313,9 @@ def _run_in_kernel(client: object, path: Path, timeout: int) -> None:
             # nowhere; what the cells print comes through the notebook's outputs
             # asyncio.run: a loop of this thread's own, whose tasks left behind by a timeout are
             # cancelled at the end (nbclient's own loop would report them when the process exits)
-            asyncio.run(client.async_execute(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+            # the teacher's folder hidden from the kernel (kernel_environment)
+            kernel = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": kernel_environment()}
+            asyncio.run(client.async_execute(**kernel))
         except BaseException as exc:  # handed to the main thread
             failure.append(exc)
 
@@ -287,12 +340,14 @@ def _run_in_kernel(client: object, path: Path, timeout: int) -> None:
 
 
 def library_digest() -> dict[str, str]:
-    """The SHA-256 of every file of the library's package, by path (to see if a notebook changed one)."""
+    """The SHA-256 of every ``.py`` file of the library's package and of the teacher's folder, by path
+    (to see if a notebook changed one: a changed hidden case or check would change the grades)."""
     root = Path(__file__).resolve().parent
-    return {
-        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
-        for p in sorted(root.rglob("*.py"))
-    }
+    files = {str(p.relative_to(root)): p for p in sorted(root.rglob("*.py"))}
+    folder = teacher.teacher_folder()
+    if folder is not None and folder.is_dir():
+        files |= {f"{folder.name}/{p.relative_to(folder)}": p for p in sorted(folder.rglob("*.py"))}
+    return {name: hashlib.sha256(p.read_bytes()).hexdigest() for name, p in files.items()}
 
 
 def _changed(before: Mapping[str, str], after: Mapping[str, str]) -> list[str]:
@@ -309,6 +364,7 @@ def _check_in_clean_process(answers: Path, chapter: int, path: Path, timeout: in
         proc = subprocess.Popen(
             cmd,
             cwd=where,
+            env=clean_environment(),
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
@@ -383,7 +439,7 @@ def grade_notebook(path: str | os.PathLike[str], timeout: int = DEFAULT_TIMEOUT)
         _run_in_kernel(client, path, timeout)
         changed = _changed(before, library_digest())
         if changed:
-            raise InputError(
+            raise LibraryChanged(
                 f"the library's file {changed[0]} changed while {path} ran: the notebook may have "
                 "rewritten a check; grade it in a sandbox (README, 'Grading runs student code')"
             )
@@ -400,19 +456,38 @@ def grade_notebook(path: str | os.PathLike[str], timeout: int = DEFAULT_TIMEOUT)
         for out in cell.get("outputs", [])
         if out.get("output_type") == "error"
     )
-    return GradeReport(str(path), chapter, grades, errors)
+    return GradeReport(str(path), chapter, grades, errors, teacher.has_teacher_files())
+
+
+def solution_block(ex: Exercise) -> str:
+    """The code that answers ``ex`` with the worked solution, written out: the imports of the teacher's
+    ``solutions.py`` (but ``from __future__``), the solution function's source, then :attr:`Exercise.use`.
+    Self-contained, so an answer key runs and is graded without the teacher's files."""
+    import ast
+    import inspect
+
+    module = teacher.solutions()
+    tree = ast.parse(inspect.getsource(module))
+    imports = [
+        ast.get_source_segment(inspect.getsource(module), node)
+        for node in tree.body
+        if isinstance(node, ast.Import | ast.ImportFrom) and getattr(node, "module", None) != "__future__"
+    ]
+    source = inspect.getsource(worked_solution(ex.id))
+    return "\n".join(["# the worked solution (the teacher's solutions.py)", *imports, "", "", source, ex.use])
 
 
 def solved_notebook(nb: nbformat.NotebookNode, chapter: int) -> nbformat.NotebookNode:
-    """A copy of ``nb`` in which every blank answer (``ANSWER = None ...``) is set from the worked
-    solution (:attr:`Exercise.use`); InputError if an exercise of the chapter has no blank answer."""
+    """A copy of ``nb`` in which every blank answer (``ANSWER = None ...``) is replaced by the worked
+    solution written out (:func:`solution_block`); InputError if an exercise of the chapter has no
+    blank answer, TeacherFilesMissing without the teacher's files."""
     solved = copy.deepcopy(nb)
     for ex in chapter_exercises(chapter):
         blank = re.compile(rf"^{re.escape(ex.answer)} = None\b.*$", re.MULTILINE)
         for cell in solved.cells:
             if cell.cell_type == "code" and blank.search(cell.source):
-                line = f"from icubwords_lib import solutions\n{ex.use}"
-                cell.source = blank.sub(lambda _m, line=line: line, cell.source, count=1)
+                block = solution_block(ex)
+                cell.source = blank.sub(lambda _m, block=block: block, cell.source, count=1)
                 break
         else:
             raise InputError(f"exercise {ex.id} has no blank answer `{ex.answer} = None` in the notebook")

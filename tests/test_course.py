@@ -6,8 +6,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from icubwords_lib import course, solutions, vision
+from icubwords_lib import course, vision
+from icubwords_lib.course import teacher
 from icubwords_lib.objects import TRAINING_OBJECTS
+
+#: The teacher's worked solutions (teacher/solutions.py; not in the student release).
+solutions = teacher.solutions()
 
 
 @pytest.fixture(scope="module")

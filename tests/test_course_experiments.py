@@ -13,8 +13,9 @@ import pytest
 from factories import make_results
 
 from conftest import TINY
-from icubwords_lib import course, pipeline, solutions
+from icubwords_lib import course, pipeline
 from icubwords_lib.bptt import ClosedLoopSpec, forward_closed_loop
+from icubwords_lib.course import teacher
 from icubwords_lib.errors import InputError
 from icubwords_lib.experiments import word_success
 from icubwords_lib.network import init_params, unstack_params
@@ -22,6 +23,9 @@ from icubwords_lib.objects import get_object
 from icubwords_lib.readings import PaperReading
 from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
+
+#: The teacher's worked solutions (teacher/solutions.py; not in the student release).
+solutions = teacher.solutions()
 
 
 @pytest.fixture(scope="module")

@@ -12,12 +12,15 @@ import numpy as np
 import pytest
 from skimage.measure import find_contours
 
-from icubwords_lib import course, grading, network, solutions, vision
-from icubwords_lib.course import committed, exercises
+from icubwords_lib import course, grading, network, vision
+from icubwords_lib.course import committed, exercises, teacher
 from icubwords_lib.errors import InputError
 from icubwords_lib.objects import TRAINING_OBJECTS
 from icubwords_lib.training import synthetic_training_set
 from icubwords_lib.world import DEFAULT_SETTINGS
+
+#: The teacher's worked solutions (teacher/solutions.py; not in the student release).
+solutions = teacher.solutions()
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 
@@ -191,7 +194,8 @@ def test_every_exercise_solution_passes_its_check(notebook_context, capsys):
     context = notebook_context
     for ex in exercises.EXERCISES:
         ns = dict(context)
-        exec(f"from icubwords_lib import solutions\n{ex.use}", ns)  # noqa: S102 - the documented use line
+        ns[ex.solution] = getattr(solutions, ex.solution)
+        exec(ex.use, ns)  # noqa: S102 - the documented use line
         assert ex.check(ns[ex.answer], *(ns[name] for name in ex.context)) is True, ex.id
     assert capsys.readouterr().out.count("not yet") == 0
 
@@ -252,7 +256,7 @@ def test_show_solution_only_shows(capsys):
     from IPython.core.interactiveshell import InteractiveShell
 
     text = course.solution_text("2.5")
-    assert "def ex2_5_hidden_gradient" in text and "hidden_gradient = solutions.ex2_5_hidden_gradient" in text
+    assert "def ex2_5_hidden_gradient" in text and "hidden_gradient = ex2_5_hidden_gradient" in text
     shell = InteractiveShell.instance()
     shell.user_ns["hidden_gradient"] = marker = object()
     shell.run_cell('from icubwords_lib import course\ncourse.show_solution("2.5")')
@@ -521,7 +525,8 @@ def test_what_library_use_detects():
 def test_the_worked_solutions_are_not_refused(notebook_context, capsys):
     for ex in exercises.EXERCISES:
         ns = dict(notebook_context)
-        exec(f"from icubwords_lib import solutions\n{ex.use}", ns)  # noqa: S102 - the documented use line
+        ns[ex.solution] = getattr(solutions, ex.solution)
+        exec(ex.use, ns)  # noqa: S102 - the documented use line
         assert _run_check(ex.id, ns[ex.answer], ns) is True, ex.id
     assert "use your own code" not in capsys.readouterr().out
 

@@ -12,7 +12,9 @@ in the library), and each function has a unit test (``tests/test_course*.py``).
 * :mod:`.exercises`: every checked exercise in one table, :func:`show_hint` (the hints in stages,
   the formula last) and :func:`show_solution`, which shows a worked solution only when a student
   asks for it;
-* :mod:`.own_work`: whether an answer is, or calls, the library's own answer (then it is refused).
+* :mod:`.own_work`: whether an answer is, or calls, the library's own answer (then it is refused);
+* :mod:`.teacher`: the teacher's files (worked solutions, hidden cases), outside the library and
+  the student release; :mod:`.rubric`: the points of every exercise.
 
 Exercise checks (``check_*``) never raise: they print ``right: ...`` or ``not yet: ...``
 with a hint and return True or False, so a notebook with a blank answer still runs.

@@ -4,10 +4,11 @@ Every checked exercise of the notebooks is one :class:`Exercise`. A student writ
 a notebook variable (``answer``: ``farthest``, ``my_step``, ...) and runs the check cell,
 ``course.check("0.1", farthest, trials)``, which calls the exercise's ``check`` with that variable
 and the notebook variables named in ``context``.
-The worked solution stays hidden until the student asks for it with :func:`show_solution`, which
-only prints it: it sets no variable and runs nothing. The grader (:mod:`icubwords_lib.grading`,
-``python -m icubwords_lib grade NOTEBOOK``) runs a notebook and applies every check of its chapter
-to the notebook's own variables.
+The worked solutions are the teacher's (``teacher/solutions.py``, outside the installed library:
+:mod:`.teacher`): in the teacher's copy :func:`show_solution` prints one (it sets no variable and runs
+nothing); in a student's copy, which holds none, it says the solution is with the teacher. The
+grader (:mod:`icubwords_lib.grading`, ``python -m icubwords_lib grade NOTEBOOK``) runs a notebook and
+applies every check of its chapter to the notebook's own variables.
 
 "Your task" exercises (``task=True``) ask the student to write a real piece of the model (the
 network step, a backward-pass term, the closed-loop input, the open-loop control loop, roundness,
@@ -22,8 +23,8 @@ from dataclasses import dataclass
 
 from IPython import display as ipython_display
 
-from .. import solutions
 from ..errors import InputError
+from . import teacher
 from .ch00_question import check_farthest, check_first_contact
 from .ch01_recording import check_disc_mask, check_roundness, check_servo_step, check_touch_counter
 from .ch02_network import (
@@ -52,9 +53,10 @@ class Exercise:
     context: tuple[str, ...]
     #: check(answer, *context) prints "right: ..." or "not yet: ..." and returns True or False
     check: Callable[..., bool]
-    #: the worked solution (a function of :mod:`icubwords_lib.solutions`)
-    solution: Callable[..., object]
-    #: the line that sets ``answer`` from the solution, e.g. "farthest = solutions.ex0_1_farthest(trials)"
+    #: the name of the worked solution, a function of the teacher's ``solutions.py``
+    #: (:mod:`icubwords_lib.course.teacher`; not in the student release)
+    solution: str
+    #: the line that sets ``answer`` from the solution, e.g. "farthest = ex0_1_farthest(trials)"
     use: str
     #: True for a "your task" exercise: the student writes a real piece of the model
     task: bool = False
@@ -75,8 +77,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "farthest",
         ("trials",),
         check_farthest,
-        solutions.ex0_1_farthest,
-        "farthest = solutions.ex0_1_farthest(trials)",
+        "ex0_1_farthest",
+        "farthest = ex0_1_farthest(trials)",
         hints=(
             "Compare how far each object ends from where it started.",
             "trial.displacement[-1] is that distance (m) at the last reading of each trial.",
@@ -88,8 +90,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "first_contact",
         ("trials",),
         check_first_contact,
-        solutions.ex0_2_first_contact,
-        "first_contact = solutions.ex0_2_first_contact",
+        "ex0_2_first_contact",
+        "first_contact = ex0_2_first_contact",
         task=True,
         hints=(
             "The touch sensor is column 3 of trial.sensors (1 while the hand touches the object); "
@@ -104,8 +106,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "touch_counter",
         ("trials",),
         check_touch_counter,
-        solutions.ex1_1_touch_counter,
-        "touch_counter = solutions.ex1_1_touch_counter",
+        "ex1_1_touch_counter",
+        "touch_counter = ex1_1_touch_counter",
         task=True,
         hints=(
             "The touch sensor is column 3 of trial.sensors.",
@@ -118,8 +120,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "mask",
         (),
         check_disc_mask,
-        solutions.ex1_2_disc_mask,
-        "mask = solutions.ex1_2_disc_mask()",
+        "ex1_2_disc_mask",
+        "mask = ex1_2_disc_mask()",
         hints=(
             "A pixel (row, col) belongs to the disc when its distance from the image centre is at "
             "most the radius.",
@@ -132,8 +134,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "my_roundness",
         (),
         check_roundness,
-        solutions.ex1_3_roundness,
-        "my_roundness = solutions.ex1_3_roundness",
+        "ex1_3_roundness",
+        "my_roundness = ex1_3_roundness",
         task=True,
         hints=(
             "Roundness (circularity) is 4 pi A / P^2: A the area and P the perimeter of the "
@@ -149,8 +151,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "servo_step",
         (),
         check_servo_step,
-        solutions.ex1_4_servo_step,
-        "servo_step = solutions.ex1_4_servo_step",
+        "ex1_4_servo_step",
+        "servo_step = ex1_4_servo_step",
         task=True,
         hints=(
             "Each neck angle turns by the gain times the angle between the optical axis and the "
@@ -167,8 +169,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "n_parameters",
         (),
         check_parameter_count,
-        solutions.ex2_1_parameter_count,
-        "n_parameters = solutions.ex2_1_parameter_count()",
+        "ex2_1_parameter_count",
+        "n_parameters = ex2_1_parameter_count()",
         hints=(
             "Count the entries of every array of one controller (the parameter table above lists them).",
             "w_hx (10 x 8), w_hh (10 x 10), k_h (10), w_yh (8 x 10) and k_y (8).",
@@ -180,8 +182,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "my_step",
         (),
         check_network_step,
-        solutions.ex2_2_network_step,
-        "my_step = solutions.ex2_2_network_step",
+        "ex2_2_network_step",
+        "my_step = ex2_2_network_step",
         task=True,
         hints=(
             "Eqs. 1-2: the hidden units from the input and the previous hidden state, then the "
@@ -197,8 +199,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "next_input",
         ("training_set",),
         check_closed_loop_input,
-        solutions.ex2_3_closed_loop_input,
-        "next_input = solutions.ex2_3_closed_loop_input",
+        "ex2_3_closed_loop_input",
+        "next_input = ex2_3_closed_loop_input",
         task=True,
         hints=(
             "In training the network mostly hears its own prediction and only a little of the "
@@ -213,8 +215,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "output_delta",
         (),
         check_output_delta,
-        solutions.ex2_4_output_delta,
-        "output_delta = solutions.ex2_4_output_delta",
+        "ex2_4_output_delta",
+        "output_delta = ex2_4_output_delta",
         task=True,
         hints=(
             "The delta of a logistic output unit is its error times the slope of the logistic at its output.",
@@ -227,8 +229,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "hidden_gradient",
         ("training_set",),
         check_hidden_gradient,
-        solutions.ex2_5_hidden_gradient,
-        "hidden_gradient = solutions.ex2_5_hidden_gradient",
+        "ex2_5_hidden_gradient",
+        "hidden_gradient = ex2_5_hidden_gradient",
         task=True,
         hints=(
             "The error reaching h(t) comes from two places: the outputs at t (through w_yh) and "
@@ -242,8 +244,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "is_success",
         (),
         check_success_fn,
-        solutions.ex3_1_is_success,
-        "is_success = solutions.ex3_1_is_success",
+        "ex3_1_is_success",
+        "is_success = ex3_1_is_success",
         task=True,
         hints=(
             "The paper's test looks at all three word outputs at the last cycle, not only the largest one.",
@@ -257,8 +259,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "lowest",
         ("results",),
         check_lowest_condition,
-        solutions.ex3_2_lowest_condition,
-        "lowest = solutions.ex3_2_lowest_condition(results)",
+        "ex3_2_lowest_condition",
+        "lowest = ex3_2_lowest_condition(results)",
         hints=(
             "Compare the mean success of the four conditions over the controllers.",
             "np.mean(results.generalization.rates[c]) for each condition c in "
@@ -271,8 +273,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "drive",
         ("params", "world"),
         check_drive,
-        solutions.ex3_3_drive,
-        "drive = solutions.ex3_3_drive",
+        "ex3_3_drive",
+        "drive = ex3_3_drive",
         task=True,
         hints=(
             "Each cycle: build the input from the reading and the word, step the network (keeping "
@@ -290,8 +292,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "fixed_box_label",
         ("results",),
         check_probe_label,
-        solutions.ex4_1_probe_label,
-        'fixed_box_label = solutions.ex4_1_probe_label(results, "fixed-box")',
+        "ex4_1_probe_label",
+        'fixed_box_label = ex4_1_probe_label(results, "fixed-box")',
         hints=(
             "Figure 8 shows each probe with the label the analysis controller gives it.",
             "results.meaning.probes['fixed-box'].label holds it.",
@@ -303,8 +305,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "labels_over_time",
         ("with_roundness",),
         check_label_track,
-        solutions.ex4_2_labels_over_time,
-        "labels_over_time = solutions.ex4_2_labels_over_time",
+        "ex4_2_labels_over_time",
+        "labels_over_time = ex4_2_labels_over_time",
         task=True,
         hints=(
             "The label at a cycle is the word unit with the largest output, numbered 1 to 3.",
@@ -318,8 +320,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "without_unit",
         ("training_set",),
         check_zero_unit,
-        solutions.ex5_1_without_unit,
-        "without_unit = solutions.ex5_1_without_unit",
+        "ex5_1_without_unit",
+        "without_unit = ex5_1_without_unit",
         task=True,
         hints=(
             "Work on a copy: only the unit's column changes, in every sequence and cycle.",
@@ -333,8 +335,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "with_words",
         ("training_set",),
         check_relabel,
-        solutions.ex5_2_with_words,
-        "with_words = solutions.ex5_2_with_words",
+        "ex5_2_with_words",
+        "with_words = ex5_2_with_words",
         task=True,
         hints=(
             "Work on a copy: only the word columns 5-7 change; sequence i + 3 is the no-roundness "
@@ -381,13 +383,20 @@ def hint_text(exercise_id: str, level: int = 1) -> str:
     if isinstance(level, bool) or not isinstance(level, int) or level < 1:
         raise InputError(f"hint level {level!r} is not allowed; give 1, 2, ... (1 is the first hint)")
     if not ex.hints:
-        return f"Exercise {ex.id} has no hints; the worked solution: course.show_solution({ex.id!r})"
+        return f"Exercise {ex.id} has no hints; {_after_the_hints(ex)}"
     n = len(ex.hints)
     k = min(level, n)
     head = f"Hint {k} of {n} for Exercise {ex.id} ({ex.title}): {ex.hints[k - 1]}"
     if k < n:
         return f'{head}\nStill stuck? The next hint: course.show_hint("{ex.id}", {k + 1})'
-    return f'{head}\nStill stuck? The worked solution: course.show_solution("{ex.id}")'
+    return f"{head}\nStill stuck? {_after_the_hints(ex)}"
+
+
+def _after_the_hints(ex: Exercise) -> str:
+    """What comes after the last hint: the worked solution in the teacher's copy, the teacher otherwise."""
+    if teacher.has_teacher_files():
+        return f'The worked solution: course.show_solution("{ex.id}")'
+    return "Ask your teacher: the worked solutions are with the teacher, not in this copy of the course"
 
 
 def show_hint(exercise_id: str, level: int = 1) -> None:
@@ -399,22 +408,41 @@ def show_hint(exercise_id: str, level: int = 1) -> None:
     print(hint_text(exercise_id, level))
 
 
+def worked_solution(exercise_id: str) -> Callable[..., object]:
+    """The worked solution function of an exercise, from the teacher's ``solutions.py``;
+    :class:`~.teacher.TeacherFilesMissing` in a student's copy."""
+    return teacher.solution(exercise(exercise_id).solution)
+
+
 def solution_text(exercise_id: str) -> str:
-    """The worked solution of an exercise as text: the solution's source and how to use it."""
+    """The worked solution of an exercise as text (its source and how to use it); in a copy without
+    the teacher's files, one line saying that the solution is with the teacher."""
     ex = exercise(exercise_id)
+    if not teacher.has_teacher_files():
+        return (
+            f"The worked solution to Exercise {ex.id} ({ex.title}) is with your teacher: this copy of "
+            f'the course holds no solutions. The hints: course.show_hint("{ex.id}"), then '
+            f'course.show_hint("{ex.id}", 2).'
+        )
     return (
         f"# Worked solution to Exercise {ex.id}: {ex.title}\n"
-        f"# (icubwords_lib/solutions.py; this only shows it: none of your variables changed)\n\n"
-        f"{inspect.getsource(ex.solution)}\n"
-        f"# To use it instead of your own answer:\n"
-        f"# from icubwords_lib import solutions\n"
+        f"# (the teacher's solutions.py; this only shows it: none of your variables changed)\n\n"
+        f"{inspect.getsource(worked_solution(ex.id))}\n"
+        f"# To use it instead of your own answer (in the teacher's copy only):\n"
+        f"# from icubwords_lib.course.teacher import solution\n"
+        f'# {ex.solution} = solution("{ex.solution}")\n'
         f"# {ex.use}\n"
     )
 
 
 def show_solution(exercise_id: str) -> None:
-    """Show the worked solution of an exercise (e.g. ``course.show_solution("2.3")``), highlighted.
+    """Show the worked solution of an exercise (e.g. ``course.show_solution("2.3")``), highlighted; in
+    a copy without the teacher's files, say that it is with the teacher.
 
     It only displays text: no variable of the notebook is set or changed.
     """
-    ipython_display.display(ipython_display.Code(solution_text(exercise_id), language="python"))
+    text = solution_text(exercise_id)
+    if not teacher.has_teacher_files():
+        print(text)
+        return
+    ipython_display.display(ipython_display.Code(text, language="python"))

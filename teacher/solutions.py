@@ -1,7 +1,11 @@
-"""Worked solutions to the course exercises (opt-in: the notebooks reveal them on request).
+"""The worked solutions of the course's exercises: the teacher's, never in the student release.
 
-Each function is the answer to one exercise; ``tests/test_course.py`` checks that
-every solution passes its ``course.check_*`` function.
+Each function is the answer to one exercise (:data:`icubwords_lib.course.exercises.EXERCISES` names
+it); ``tests/test_exercises.py`` checks that every solution passes its ``course.check_*`` function.
+This file lives outside the installed library, in the teacher's folder: the library loads it when it
+is there (:mod:`icubwords_lib.course.teacher`), and ``python -m icubwords_lib release`` leaves it out.
+The grader also uses each solution as the reference of the exercise's hidden cases
+(``hidden_cases.py`` beside this file).
 """
 
 from __future__ import annotations
@@ -10,8 +14,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .recording import Trial
-from .results import Results
+from icubwords_lib.recording import Trial
+from icubwords_lib.results import Results
 
 
 def ex0_1_farthest(trials: Sequence[Trial]) -> str:
@@ -55,7 +59,7 @@ def ex1_3_roundness(mask: np.ndarray) -> float:
 
 def ex1_4_servo_step(pan: float, tilt: float, point_px: tuple[float, float]) -> tuple[float, float]:
     """Exercise 1.4: the neck angles (rad) after one servo step towards ``point_px`` (column, row)."""
-    from . import vision
+    from icubwords_lib import vision
 
     f = vision.focal_px()  # focal length (px) of the 96-row, 70-degree eye
     centre_col, centre_row = (vision.IMAGE_WIDTH - 1) / 2, (vision.IMAGE_HEIGHT - 1) / 2
@@ -67,7 +71,7 @@ def ex1_4_servo_step(pan: float, tilt: float, point_px: tuple[float, float]) -> 
 
 def ex2_1_parameter_count() -> int:
     """Exercise 2.1: weights and biases of one controller, from the parameter shapes."""
-    from .network import PARAM_SHAPES
+    from icubwords_lib.network import PARAM_SHAPES
 
     return int(sum(np.prod(shape) for shape in PARAM_SHAPES.values()))
 
@@ -120,7 +124,7 @@ def ex3_2_lowest_condition(results: Results) -> str:
 
 def ex3_3_drive(params: dict[str, np.ndarray], world, word: int, cycles: int = 30) -> np.ndarray:
     """Exercise 3.3: the open-loop control loop; returns the network's outputs, shape (cycles, 8)."""
-    from .network import initial_hidden, step
+    from icubwords_lib.network import initial_hidden, step
 
     h = initial_hidden()  # h(-1) = 0.5
     reading = world.reset()  # the reading at t = 0
@@ -151,7 +155,7 @@ def ex4_2_labels_over_time(run) -> list[int]:
 
 def ex5_1_without_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
     """Exercise 5.1: a copy of the training set with one unit set to 0 everywhere."""
-    from .network import UNIT_NAMES
+    from icubwords_lib.network import UNIT_NAMES
 
     out = np.array(training_set, dtype=float)  # a copy: the original stays as it is
     out[:, :, UNIT_NAMES.index(unit)] = 0.0
