@@ -98,7 +98,7 @@ def _readme_commands() -> list[str]:
     """The commands of the README's command table (its rows start with | `command ...`)."""
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
     table = readme.split("## The command line", 1)[1].split("\n## ", 1)[0]
-    return re.findall(r"^\| `([a-z]+)[ `]", table, flags=re.MULTILINE)
+    return re.findall(r"^\| `([a-z][a-z-]*)[ `]", table, flags=re.MULTILINE)
 
 
 def test_every_command_is_documented_and_has_help(capsys):

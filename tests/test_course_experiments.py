@@ -449,7 +449,9 @@ def test_static_cues_touch_and_variant_comparison(tmp_path):
             for c, v in {"ling": [1.0, 1.0, 1.0], "noling": [1.0, 0.5, 0.0]}.items()
         },
     }
-    default = _course_run(tmp_path, tilts=(0.43, 0.36, 0.61), probe_rates=([0.1, 0.9, 0.0],) * 3, **touch)
+    default = _course_run(
+        tmp_path, fixation="centroid", tilts=(0.43, 0.36, 0.61), probe_rates=([0.1, 0.9, 0.0],) * 3, **touch
+    )
     cues = course.static_cues_text(default.results).splitlines()
     assert "centroid fixation" in cues[0] and cues[3].split() == ["cylinder", "0.610", "0.410"]
     assert cues[-1].endswith("0.250")
@@ -483,7 +485,7 @@ def test_static_cues_touch_and_variant_comparison(tmp_path):
     assert rows["Fig. 8, fixed box (paper 3)"] == (
         "3 (all: the paper's label in 0 % [0, 0]) 2 (all: the paper's label in 0 % [0, 0])".split()
     )
-    assert rows["no-word runs: word input"] == ["feedback", "feedback"]
+    assert rows["no-word runs: word input"] == ["zero", "zero"]  # the default reading's
     three = course.runs_comparison_text([default.results, loaded, default.results]).splitlines()
     assert three[0].split()[1:] == ["centroid", "base", "centroid"]
 

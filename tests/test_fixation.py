@@ -40,7 +40,8 @@ def test_desk_fixation_gives_the_same_non_roundness_sensors_before_contact(desk_
 
 def test_centroid_fixation_tells_the_objects_apart_before_contact():
     # the confound desk fixation removes: with centroid fixation the tilt at t = 0 differs by height
-    tilts = [run_trial(n, cycles=2).sensors[0, 2] for n in TRAINING_OBJECTS]
+    centroid = WorldSettings(fixation="centroid", **WHOLE_VIEW_EYE)
+    tilts = [run_trial(n, cycles=2, settings=centroid).sensors[0, 2] for n in TRAINING_OBJECTS]
     assert np.ptp(tilts) > 0.1
 
 
