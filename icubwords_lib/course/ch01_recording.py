@@ -68,9 +68,9 @@ def plot_eye(frame: vision.EyeFrame, title: str = "") -> plt.Figure:
 
 
 def fixation_trace(object_name: str = "sphere", cycles: int = N_CYCLES) -> tuple[np.ndarray, np.ndarray]:
-    """Run the scripted reach and return (t (T,) s, offset (T, 2) px): the silhouette centroid's
-    offset from the eye image's centre (columns right, rows down) at every reading; NaN when
-    the object is out of sight."""
+    """Run the scripted reach and return (t (T,) s, offset (T, 2) px): the fixated point's offset
+    from the eye image's centre (columns right, rows down; the point ``WorldSettings.fixation``
+    names) at every reading; NaN when the object is out of sight."""
     script = scripted_targets(cycles)
     t = np.zeros(cycles)
     off = np.full((cycles, 2), np.nan)
