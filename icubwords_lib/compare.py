@@ -52,10 +52,12 @@ def run_settings(folder: Path) -> ReproduceSettings | None:
 
 
 def reference_for(settings: ReproduceSettings) -> Path | None:
-    """The committed run made with the same world and protocol as ``settings`` (as a full run), or None."""
-    wanted = settings.full()
+    """The committed run made with the same world and protocol as ``settings`` (whatever its number of
+    controllers and trials), or None."""
+    wanted = settings.protocol()
     for folder in reference_runs():
-        if run_settings(folder) == wanted:
+        stored = run_settings(folder)
+        if stored is not None and stored.protocol() == wanted:
             return folder
     return None
 

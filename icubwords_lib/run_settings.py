@@ -121,14 +121,22 @@ class ReproduceSettings:
         return dataclasses.replace(self, trials=3, probe_trials=1, max_epochs=2000, quick=True)
 
     def full(self) -> ReproduceSettings:
-        """These settings as a full run: the paper's sizes, the world and protocol kept."""
+        """These settings as a full run: the paper's trials, the world and protocol kept, and the
+        number of controllers kept too unless this is a quick run (whose reduced number becomes the
+        paper's 10): a full run of 30 controllers stays one."""
         return dataclasses.replace(
             ReproduceSettings(),
+            replications=ReproduceSettings().replications if self.quick else self.replications,
             world=self.world,
             noling_word=self.noling_word,
             wordless_training=self.wordless_training,
             input_noise=self.input_noise,
         )
+
+    def protocol(self) -> tuple[WorldSettings, str, bool, float]:
+        """The world and the protocol, without the sizes (controllers, trials): two runs with the same
+        protocol can be compared score by score whatever their sizes."""
+        return (self.world, self.noling_word, self.wordless_training, float(self.input_noise))
 
     def to_json(self) -> dict:
         """Plain JSON (the world's tuples become lists; the world as :meth:`WorldSettings.to_json`)."""

@@ -84,3 +84,17 @@ def test_the_committed_reference_runs_exist_and_are_found_by_their_settings():
     for folder in folders:
         assert (folder / "results.json").is_file() and (folder / "controllers.npz").is_file()
         assert reference_for(run_settings(folder)) == folder
+
+
+def test_a_run_of_any_size_is_compared_with_the_committed_run_of_its_protocol():
+    from icubwords_lib.run_settings import ReproduceSettings
+
+    committed = run_settings(reference_runs()[0])
+    assert committed.replications == 30  # the committed runs: 30 controllers
+    assert reference_for(ReproduceSettings()) == reference_runs()[0]  # the default: 10 controllers
+    quick = ReproduceSettings().reduced()
+    assert quick.full() == ReproduceSettings() and reference_for(quick) == reference_runs()[0]
+    big = ReproduceSettings(replications=30)
+    assert big.full() == big and big.protocol() == ReproduceSettings().protocol()
+    other = ReproduceSettings(noling_word="feedback")
+    assert other.protocol() != big.protocol() and reference_for(other) is None

@@ -324,10 +324,11 @@ def live_training_claims(result: TrainingResult, replication: int = 0) -> str:
     """What notebook 02's live training shows on every machine, one line per statement.
 
     The training is chaotic in its weights: moving the training set by one ulp (what another
-    CPU's recording does) changes the log of :func:`training_log` from epoch 3,000 on, and
-    SSE at epoch 15,000 by a factor of about 2 (measured over six one-ulp moves: 0.21 to
-    0.54; largest error 0.12 to 0.23). The start is the same everywhere, and each statement
-    below holds in all six with a margin of at least a factor 2 (``docs/training_decisions.md``,
+    CPU's recording does) changes the log of :func:`training_log` from epoch 3,000 on, and the
+    end (measured on the desk-fixation training set of 0.3.0 over six one-ulp moves and the set
+    itself, ``benchmarks/notebook_claims.py``: SSE 1.34 to 1.82, largest error 0.27 to 0.36, E
+    0.043 to 0.066). The start is the same everywhere, and each statement below holds in all
+    seven with a margin of at least a factor 2.7, or 0.34 in an error (``docs/training_decisions.md``,
     "What the notebooks show"); ``tests/test_ulp.py`` re-runs the notebook on a moved set.
     """
     r = replication
@@ -337,11 +338,11 @@ def live_training_claims(result: TrainingResult, replication: int = 0) -> str:
         [
             f"start (epoch 0): SSE {sse[0]:.1f}, largest error {worst[0]:.2f}: the same on every machine",
             f"end (epoch {int(ep[-1]):,}), on every machine:",
-            claim("SSE below 2 (it started at over 200)", bool(sse[-1] < 2.0)),
-            claim("largest error below 0.5", bool(worst[-1] < 0.5)),
+            claim("SSE below 5 (it started at over 200)", bool(sse[-1] < 5.0)),
+            claim("largest error below 0.7", bool(worst[-1] < 0.7)),
             claim(
-                "E between 0.001 and 0.1: close to a fit, yet far above the paper's E < 0.001",
-                bool(1e-3 < e[-1] < 0.1),
+                "E between 0.001 and 0.2: far below the start, yet far above the paper's E < 0.001",
+                bool(1e-3 < e[-1] < 0.2),
             ),
         ]
     )

@@ -25,6 +25,8 @@ VARIANT_EPOCHS = 8_000
 #: :func:`variant_claims`; every value measured over six one-ulp moves of the training set lies at
 #: least 0.13 away from it (touch: 0.44 to 0.99 where it is in the set; any unit without touch: at most 0.17).
 LEARNT_BOUND = 0.3
+#: The largest error above which a variant without touch is "not learnt" (measured 0.75 to 0.78).
+NOT_LEARNT_BOUND = 0.5
 
 
 def zero_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
@@ -85,13 +87,17 @@ def unit_errors(result: TrainingResult, training_set: np.ndarray) -> str:
 
 
 def variant_claims(result: TrainingResult, training_set: np.ndarray) -> str:
-    """What a retrained variant shows on every machine, one line: the touch pulse is the hard part.
+    """What a retrained variant shows on every machine, one line.
 
     With touch in the training set, the touch unit's largest error stays above
-    :data:`LEARNT_BOUND` in every replication under the cap (the sphere's two-cycle pulse);
-    without it, every unit's largest error is below it. The numbers of :func:`unit_errors` and
-    :func:`~.ch02_network.fit_table` move with a one-ulp change of the training set (another
-    CPU's rounding); this statement did not in any of six such moves.
+    :data:`LEARNT_BOUND` in every replication under the cap (the sphere's two-cycle pulse).
+    Without it (on the desk-fixation training set of 0.3.0), some output stays wrong by more than
+    :data:`NOT_LEARNT_BOUND` in one replication or more: before contact only roundness tells the
+    objects apart, and without touch the contact is seen only in how the arm and the eye move.
+    The numbers of :func:`unit_errors` and :func:`~.ch02_network.fit_table` move with a one-ulp
+    change of the training set (another CPU's rounding): measured over six moves and the set itself
+    (``benchmarks/notebook_claims.py``), the touch unit's largest error 0.78 to 0.92 with touch, the
+    largest error of any unit 0.75 to 0.78 without; the statement did not change in any of them.
     """
     errors = unit_error_array(result, training_set)
     touch = UNIT_NAMES.index("touch")
@@ -101,8 +107,8 @@ def variant_claims(result: TrainingResult, training_set: np.ndarray) -> str:
             bool(np.all(errors[:, touch] > LEARNT_BOUND)),
         )
     return claim(
-        f"every unit's largest error is below {LEARNT_BOUND} in every replication: nearly learnt",
-        bool(np.all(errors < LEARNT_BOUND)),
+        f"some output's largest error is above {NOT_LEARNT_BOUND} in a replication: not learnt either",
+        bool(np.any(errors > NOT_LEARNT_BOUND)),
     )
 
 
