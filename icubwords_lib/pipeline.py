@@ -537,6 +537,11 @@ def reproduce(
     check_type(
         settings, "settings", ReproduceSettings, "a ReproduceSettings (ReproduceSettings().reduced(): quick)"
     )
+    if settings.quick and not force and holds_full_run(Path(out)):
+        raise InputError(
+            f"{str(out)!r} holds a full run, and a quick run would replace it; "
+            "give another folder (reproduce --quick alone uses runs/quick), or --force"
+        )
     if not force and (Path(out) / "results.json").is_file():
         stored = results_settings(Path(out), if_damaged=settings)
         if stored.full() != settings.full():
@@ -545,11 +550,6 @@ def reproduce(
                 f"{settings.describe()}: give --force to replace it, or --out another folder"
             )
     out = ensure_writable_dir(out)
-    if settings.quick and not force and holds_full_run(out):
-        raise InputError(
-            f"{str(out)!r} holds a full run, and a quick run would replace it; "
-            "give another folder (reproduce --quick alone uses runs/quick), or --force"
-        )
     run = Run(out, settings, check_workers(workers), show_progress)
     log = log or (lambda s: print(s, file=sys.stderr))
     stages = Stages(out, force, log, quick=settings.quick)

@@ -78,7 +78,7 @@ class TrainingSummary:
     def from_json(cls, data: Mapping[str, Any]) -> TrainingSummary:
         """Inverse of :meth:`to_json`."""
         return cls(
-            settings_from_json(TrainingSettings, data["settings"]),
+            TrainingSettings.from_json(data["settings"]),
             tuple(Replication.from_json(r) for r in data["replications"]),
         )
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict, fields
+from dataclasses import asdict
 
 import numpy as np
 
@@ -78,8 +78,7 @@ def load_controllers(path: str | os.PathLike[str]) -> TrainingResult:
         raw = parse_json(str(settings_json), "settings_json")
         if not isinstance(raw, dict):
             raise ValueError(f"settings_json holds {type(raw).__name__}, not an object")
-        known = {f.name for f in fields(TrainingSettings)}
-        settings = TrainingSettings(**{k: v for k, v in raw.items() if k in known})
+        settings = TrainingSettings.from_json(raw)
     except (ValueError, TypeError) as exc:  # InputError is a ValueError
         raise InputError(f"{where}: settings are unreadable ({exc})") from None
     seed = data["seed"]

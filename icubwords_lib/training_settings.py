@@ -9,7 +9,7 @@ itself, which reads these settings, is :mod:`icubwords_lib.training`.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 from .bptt import DEFAULT_LOOP, LOSSES, NORMALISATIONS, WORD_MODES, ClosedLoopSpec
 from .checks import (
@@ -122,6 +122,15 @@ class TrainingSettings:
         and a stop rule the word-less copies can meet (``wordless_stop="distinguishable"``)."""
         base = {"keep": "best", "lr_patience": 5000, "lr_factor": 0.5, "wordless_stop": "distinguishable"}
         return cls(**{**base, **overrides})
+
+    @classmethod
+    def from_json(cls, data: dict) -> TrainingSettings:
+        """The recipe from its ``asdict`` JSON: unknown keys dropped, and a field of
+        :data:`POST_02_DEFAULTS` that is missing (a file written before it existed) read as the value
+        that recipe trained with, not as today's default."""
+        known = {f.name for f in fields(cls)}
+        values = {k: v for k, v in data.items() if k in known}
+        return cls(**{**POST_02_DEFAULTS, **values})
 
     def key(self) -> dict[str, object]:
         """The recipe as a stage key: :func:`dataclasses.asdict` without the fields of

@@ -42,7 +42,7 @@ def commands(c: Path) -> list[list[str]]:
     """Every writing command in a way that would have replaced or mixed committed files."""
     data, ctrl = str(c / "training_set.npz"), str(c / "controllers.npz")
     return [
-        ["reproduce", "--out", str(c), "--reading", "desk-given-noise0-zero", "--no-progress"],
+        ["reproduce", "--out", str(c), "--reading", "centroid-given-noise0-feedback", "--no-progress"],
         ["reproduce", "--out", str(c), "--fixation", "base", "--no-progress"],
         ["reproduce", "--out", str(c), "--quick", "--no-progress"],
         ["reproduce", "--out", str(c / "v0.2-narrow-eye"), "--no-progress"],
@@ -72,7 +72,7 @@ def commands(c: Path) -> list[list[str]]:
             "--cells",
             "centroid-given-noise0-zero",
         ],
-        ["sweep", "--out", str(c / "sweep"), "--trials", "12", "--no-progress"],
+        ["sweep", "--out", str(c / "sweep"), "--trials", "6", "--no-progress"],
     ]
 
 
@@ -89,8 +89,8 @@ def test_a_command_under_other_settings_is_refused_and_changes_nothing(index, co
 def test_the_refusal_names_the_folders_run_and_the_commands(copy, capsys):
     folder, before = copy
     code, err = run_main(capsys, ["reproduce", "--out", str(folder), "--reading", "desk-given-noise0-zero"])
-    assert code == 2 and len(err) == 1
-    assert "holds a run of reading centroid-given-noise0-feedback, 10 controllers, 100 trials" in err[0]
+    assert code == 2 and len(err) == 1  # the same reading, the command's default of 10 controllers
+    assert "holds a run of reading desk-given-noise0-zero, 30 controllers, 100 trials" in err[0]
     assert "this command asks for reading desk-given-noise0-zero, 10 controllers, 100 trials" in err[0]
     assert digests(folder) == before
 

@@ -124,8 +124,9 @@ def test_load_results_refuses_an_incomplete_folder(folder, no_run):
     with pytest.raises(runs.ResultsNotReady) as err:
         course.load_results(settings=TINY)
     text = str(err.value)
-    assert text.startswith(f"the results folder {str(folder)!r} is not complete: 2 of 4 stages must run")
+    assert text.startswith(f"the results folder {str(folder)!r} is not complete: 3 of 5 stages must run")
     assert "test (battery.json is missing; about " in text and "meaning (redone after test; about " in text
+    assert "cue (redone after test; about " in text
     assert "course.load_results(run=True)" in text and f"reproduce --quick --out {folder}" in text
     assert "\n" not in text and err.value._render_traceback_() == [f"ResultsNotReady: {text}"]
     (folder / ".stage-record.json").write_text('{"key": "other", "seconds": 1, "quick": true}')
@@ -144,7 +145,7 @@ def test_load_results_with_run_runs_the_missing_stages_with_progress(folder, cap
     (folder / "probes.json").unlink()
     r = course.load_results(run=True, settings=TINY)
     out = capsys.readouterr()
-    assert f"running meaning into {folder} (about " in out.out
+    assert f"running meaning, cue into {folder} (about " in out.out
     assert "[record] up to date, reused" in out.out and "[meaning] done in" in out.out
     assert (folder / "probes.json").is_file() and len(r.controllers) == 2
 
@@ -195,18 +196,18 @@ def test_a_new_results_folder_starts_from_the_committed_one(tiny_run, tmp_path, 
     )
     assert out.count("\n") == 1
 
-    # a committed folder without its last stage: three stages copied, the last refused, then run on request
+    # a committed folder without its meaning stage: three stages copied, the last two refused, then run
     monkeypatch.undo()
     monkeypatch.setattr(runs, "committed_dir", lambda: committed)
     (committed / "probes.json").unlink()
     before = _snapshot(committed)
     other = tmp_path / "home" / "other"
     monkeypatch.setenv(course.RESULTS_ENV, str(other))
-    with pytest.raises(runs.ResultsNotReady, match="1 of 4 stages must run.*meaning \\(it has not run here"):
+    with pytest.raises(runs.ResultsNotReady, match="2 of 5 stages must run.*meaning \\(it has not run here"):
         course.load_results(settings=TINY)
     assert (other / "battery.json").is_file() and not (other / "results.json").exists()
     assert len(course.load_results(run=True, settings=TINY).controllers) == 2
-    assert "running meaning into" in capsys.readouterr().out
+    assert "running meaning, cue into" in capsys.readouterr().out
     assert _snapshot(committed) == before  # the committed folder is only read
 
 
