@@ -3,9 +3,9 @@
 Prints, in one run, the median and best of N trials per object (a fresh pybullet client each,
 as in every experiment) with the eye drawn by TinyRenderer and with the analytic eye
 (``WorldSettings.eye_renderer``) side by side, the speed-up over real time (a trial is 15 s of
-simulated time), and the median over the six objects of each. The two eyes' trials alternate
-so that a change in the machine's load hits both alike. Target: at most 0.060 s per trial with
-the analytic eye.
+simulated time), and the median over the six objects (the training objects and the probes) of
+each. The two eyes' trials alternate so that a change in the machine's load hits both alike.
+Target: at most 0.060 s per trial with the analytic eye.
 
     python benchmarks/bench_world.py [--repeats N]
 """
@@ -20,7 +20,7 @@ import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from icubwords_lib.objects import OBJECT_NAMES  # noqa: E402
+from icubwords_lib.objects import PROBE_OBJECTS, TRAINING_OBJECTS  # noqa: E402
 from icubwords_lib.recording import run_trial  # noqa: E402
 from icubwords_lib.vision import EYE_RENDERERS  # noqa: E402
 from icubwords_lib.world import DEFAULT_SETTINGS  # noqa: E402
@@ -41,7 +41,7 @@ def main() -> None:
     print(f"{'eye:':18s}" + "".join(f"{r:>30s}" for r in EYE_RENDERERS))
     print(f"{'object':18s}" + f"{'median s':>12s}{'best s':>9s}{'x real':>9s}" * len(EYE_RENDERERS))
     medians: dict[str, list[float]] = {r: [] for r in EYE_RENDERERS}
-    for name in OBJECT_NAMES:
+    for name in (*TRAINING_OBJECTS, *PROBE_OBJECTS):
         times: dict[str, list[float]] = {r: [] for r in EYE_RENDERERS}
         for _ in range(args.repeats):
             for renderer, world in worlds.items():
