@@ -510,6 +510,14 @@ def test_sweep_text(tmp_path):
     assert lines[1].startswith("desk-wordless-noise0-zero *") and lines[1].split()[-1] == "0.000"
     assert lines[2].startswith("desk-given-noise0-zero ") and lines[2].split()[-3] == "0.33"  # probes
     assert lines[-1].startswith("default by the rule of docs/sweep.md: desk-given-noise0-zero;")
+    short = course.sweep_text(run, short=True).splitlines()  # the default and the closest, in words
+    assert short[1].startswith("desk-wordless-noise0-zero *")
+    assert short[2] == "  (eye on where it stands, no word input, + word-less copies)"
+    assert short[4] == "  (eye on where it stands, no word input, the paper's sequences)"
+    words = course.reading_in_words(PaperReading("centroid", "feedback", True, 0.1, "roundnoise0.2"))
+    assert (
+        words == "eye on its centre, its own word fed back, + word-less copies, + noise 0.1, + roundnoise0.2"
+    )
     # a sweep.json that is not what 'sweep' writes: one line naming the file, no traceback
     doc = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
     del doc["cells"][0]["scores"]

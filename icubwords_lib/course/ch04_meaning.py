@@ -12,6 +12,7 @@ from ..analysis import label_name, map_object, word_runs
 from ..errors import InputError
 from ..experiments import CONDITIONS, OpenLoopTrial
 from ..objects import PAPER_PROBE_LABELS, PROBE_OBJECTS, TRAINING_OBJECTS
+from ..readings import PaperReading
 from ..recording import Trial
 from ..results import MeaningMap, Results
 from ..sweep import read_sweep_cells
@@ -166,9 +167,24 @@ SWEEP_KEYS = (
 )
 
 
-def sweep_text(run: CourseRun) -> str:
+def reading_in_words(reading: PaperReading) -> str:
+    """A reading of the protocol in plain words, e.g. ``eye on where it stands, no word input, the
+    paper's sequences``."""
+    eye = {"desk": "where it stands", "centroid": "its centre", "base": "its lowest row"}[reading.fixation]
+    word = "no word input" if reading.noling_word == "zero" else "its own word fed back"
+    words = [f"eye on {eye}", word]
+    words.append("+ word-less copies" if reading.wordless_training else "the paper's sequences")
+    if reading.input_noise:
+        words.append(f"+ noise {reading.input_noise:g}")
+    if reading.variant:
+        words.append(f"+ {reading.variant}")
+    return ", ".join(words)
+
+
+def sweep_text(run: CourseRun, short: bool = False) -> str:
     """The sweep of readings stored beside the run (``sweep/sweep.json``): every reading's scores, closest
-    to the paper first, and the rule's choice; or how to make it."""
+    to the paper first, and the rule's choice; or how to make it. ``short``: only the default, the
+    runner-up and the closest overall, each named in plain words (:func:`reading_in_words`)."""
     path = run.folder / "sweep" / "sweep.json"
     if not path.is_file():
         return f"no sweep in {path.parent}; make it with: python -m icubwords_lib sweep --out {path.parent}"
@@ -179,6 +195,9 @@ def sweep_text(run: CourseRun) -> str:
     titles = ("Ling", "NoLg", "touch", "named", "switch", "probes", "dip")
     head = f"{'reading':<34} " + " ".join(f"{t:>6}" for t in titles) + "  distance [95 % interval]"
     lines = [head]
+    if short:
+        wanted = [choice.get(k) for k in ("default", "runner_up", "closest_overall")]
+        cells = [c for c in cells if c.reading.cell_id in wanted]
     for c in sorted(cells, key=lambda c: c.distance.value):
         v = {**c.scores.values(), "probe_agreement": c.scores.probe_agreement}
         mark = " *" if c.reading.beyond_paper else ""
@@ -187,6 +206,8 @@ def sweep_text(run: CourseRun) -> str:
         lines.append(
             f"{c.reading.cell_id + mark:<34} " + " ".join(f"{v[k]:6.2f}" for k in SWEEP_KEYS) + f"  {dist}"
         )
+        if short:
+            lines.append(f"  ({reading_in_words(c.reading)})")
     tied = choice.get("tied", [])
     lines += [
         "(* goes past the paper; the paper's values: 1, 1, 1, 0.33, 0.67, 1, 1, distance 0)",
