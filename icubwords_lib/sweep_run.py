@@ -397,13 +397,26 @@ def run_sweep(
             )
         )
     where = f"Dask scheduler {scheduler}" if scheduler else f"{check_workers(workers)} local worker(s)"
-    result = SweepResult(
-        settings=settings, cells=tuple(cells), wall_seconds=time.perf_counter() - t_start, workers=where
-    )
-    save_json(out / "sweep.json", result.to_json())
-    save_text(out / "sweep.md", sweep_table(result))
-    draw_sweep_map(result, out / "sweep_map.png")
+    wall = time.perf_counter() - t_start
+    computed = bool(todo or to_train or jobs.n_runs)
+    stored = _stored_run(out / "sweep.json") if not computed else None
+    if stored is not None:  # nothing ran: the finished sweep keeps the wall time and workers it took
+        wall, where = stored
+    result = SweepResult(settings=settings, cells=tuple(cells), wall_seconds=wall, workers=where)
+    save_json(out / "sweep.json", result.to_json(), keep_same=True)
+    save_text(out / "sweep.md", sweep_table(result), keep_same=True)
+    if computed or not (out / "sweep_map.png").is_file():
+        draw_sweep_map(result, out / "sweep_map.png")
     return result
+
+
+def _stored_run(path: Path) -> tuple[float, str] | None:
+    """The wall time (s) and the workers a finished ``sweep.json`` records; None if it has none."""
+    try:
+        doc = load_sweep(path)
+        return float(doc["wall_seconds"]), str(doc["workers"])
+    except (InputError, KeyError, TypeError, ValueError):
+        return None
 
 
 def _refuse_other_sweep(

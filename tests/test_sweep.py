@@ -217,3 +217,14 @@ def test_the_report_is_rewritten_from_the_stored_runs_without_running_them(local
     (copy / "sweep.json").write_text(json.dumps(doc))
     with pytest.raises(InputError, match="do not give its scores"):
         rewrite_sweep_report(copy)
+
+
+def test_a_finished_sweep_run_again_leaves_its_files_as_they_are(tmp_path):
+    out = tmp_path / "sweep"
+    run_sweep(out, CELLS[:1], TINY, workers=1, progress=False, log=lambda s: None)
+    written = {name: (out / name).read_bytes() for name in ("sweep.json", "sweep.md", "sweep_map.png")}
+    mtimes = {name: (out / name).stat().st_mtime_ns for name in written}
+    again = run_sweep(out, CELLS[:1], TINY, workers=1, progress=False, log=lambda s: None)
+    assert {name: (out / name).read_bytes() for name in written} == written  # nothing ran: the same bytes
+    assert {name: (out / name).stat().st_mtime_ns for name in written} == mtimes  # not even rewritten
+    assert again.wall_seconds == json.loads(written["sweep.json"])["wall_seconds"]
