@@ -15,8 +15,8 @@ parameters are compared bit for bit).
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator, Sequence
-from concurrent.futures import Executor, Future
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Executor, Future, as_completed
 
 import numpy as np
 
@@ -70,6 +70,30 @@ class EarlyRuns:
             np.array_equal(kept[k], np.asarray(params[k])) for k in kept
         )
         return futures if same else None
+
+    def outcomes(
+        self, controllers: Sequence[dict[str, np.ndarray]], progress: Callable[[int], None] | None = None
+    ) -> list[TrialOutcome]:
+        """Every battery outcome of ``controllers`` in :func:`battery_tasks` order (condition, then
+        controller, then trial): the trials started here for exactly these parameters are taken, the
+        others run in the pool now. ``progress(1)`` is called as each trial ends."""
+        per_controller = []  # each controller's futures, condition by condition, trial by trial
+        for r, params in enumerate(controllers):
+            got = self.take(r, params)
+            if got is None:
+                tasks = battery_tasks({r: params}, self.test, self.conditions, self.world)
+                got = [self.pool.submit(run_battery_task, t) for t in tasks]
+            per_controller.append(got)
+        if progress is not None:
+            for _ in as_completed([f for got in per_controller for f in got]):
+                progress(1)
+        n = self.test.trials
+        return [
+            got[j * n + i].result()
+            for j in range(len(self.conditions))
+            for got in per_controller
+            for i in range(n)
+        ]
 
     def matches(self, test: BatterySettings, world: WorldSettings, conditions: Sequence[str]) -> bool:
         """Whether trials of these settings are the ones started here."""

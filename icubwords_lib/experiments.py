@@ -47,7 +47,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import as_completed
 from dataclasses import asdict, dataclass, field, fields
 from typing import TYPE_CHECKING
 
@@ -450,41 +449,10 @@ def run_battery(
         tasks = battery_tasks(dict(enumerate(controllers)), test, conditions, settings)
         outcomes = run_tasks(run_battery_task, tasks, workers, progress)
     else:
-        outcomes = _finish_early(controllers, test, conditions, settings, early, progress)
+        outcomes = early.outcomes(controllers, progress)
     return BatteryResult(
         test=test, conditions=tuple(conditions), n_controllers=len(controllers), outcomes=outcomes
     )
-
-
-def _finish_early(
-    controllers: Sequence[dict[str, np.ndarray]],
-    test: BatterySettings,
-    conditions: Sequence[str],
-    settings: WorldSettings,
-    early: EarlyRuns,
-    progress: Callable[[int], None] | None,
-) -> list[TrialOutcome]:
-    """The battery's outcomes in :func:`battery_tasks` order, taking the trials ``early`` started
-    and running the others in its pool."""
-    futures = {}
-    for r, params in enumerate(controllers):
-        got = early.take(r, params)
-        if got is None:
-            tasks = battery_tasks({r: params}, test, conditions, settings)
-            got = [early.pool.submit(run_battery_task, t) for t in tasks]
-        per = test.trials
-        for j, c in enumerate(conditions):
-            for i in range(per):
-                futures[(c, r, i)] = got[j * per + i]
-    if progress is not None:
-        for _ in as_completed(set(futures.values())):
-            progress(1)
-    return [
-        futures[(c, r, i)].result()
-        for c in conditions
-        for r in range(len(controllers))
-        for i in range(test.trials)
-    ]
 
 
 def battery_summary(battery: BatteryResult) -> dict:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
-from typing import Any, TypeVar
+from typing import Any
 
 from .checks import (
     check_choice,
@@ -20,17 +20,10 @@ from .checks import (
 )
 from .experiments import BatterySettings
 from .readings import DEFAULT_READING, NOLING_WORDS, PaperReading, grid
+from .settings_json import settings_from_json as settings_from_json  # re-exported (results)
 from .training import TrainingSettings
 from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
 from .world import WorldSettings
-
-S = TypeVar("S")
-
-
-def settings_from_json(cls: type[S], data: Mapping[str, Any]) -> S:
-    """A settings dataclass from its ``asdict`` JSON: unknown keys dropped, lists back to tuples."""
-    known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items() if k in known})
 
 
 @dataclass(frozen=True)

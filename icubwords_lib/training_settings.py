@@ -9,7 +9,9 @@ itself, which reads these settings, is :mod:`icubwords_lib.training`.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from typing import Any
 
 from .bptt import DEFAULT_LOOP, LOSSES, NORMALISATIONS, WORD_MODES, ClosedLoopSpec
 from .checks import (
@@ -22,6 +24,7 @@ from .checks import (
     check_type,
 )
 from .network import N_HIDDEN, check_hidden
+from .settings_json import settings_from_json
 from .stop_rules import WORDLESS_STOPS
 
 #: Epochs to threshold reported by the paper (fastest, slowest, "most below by").
@@ -124,13 +127,11 @@ class TrainingSettings:
         return cls(**{**base, **overrides})
 
     @classmethod
-    def from_json(cls, data: dict) -> TrainingSettings:
+    def from_json(cls, data: Mapping[str, Any]) -> TrainingSettings:
         """The recipe from its ``asdict`` JSON: unknown keys dropped, and a field of
         :data:`POST_02_DEFAULTS` that is missing (a file written before it existed) read as the value
         that recipe trained with, not as today's default."""
-        known = {f.name for f in fields(cls)}
-        values = {k: v for k, v in data.items() if k in known}
-        return cls(**{**POST_02_DEFAULTS, **values})
+        return settings_from_json(cls, data, POST_02_DEFAULTS)
 
     def key(self) -> dict[str, object]:
         """The recipe as a stage key: :func:`dataclasses.asdict` without the fields of

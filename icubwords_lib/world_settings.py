@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -20,6 +20,7 @@ from . import vision
 from .checks import check_float, check_int
 from .errors import InputError
 from .objects import ObjectSpec
+from .settings_json import settings_from_json
 
 DESK_RGBA = (0.72, 0.6, 0.45, 1.0)
 
@@ -100,9 +101,7 @@ class WorldSettings:
     def from_json(cls, data: Mapping[str, Any]) -> WorldSettings:
         """Inverse of :meth:`to_json`: unknown keys dropped, lists back to tuples, a field of
         :data:`BEFORE_THE_FIELD` that is missing read as the value it stands for."""
-        known = {f.name for f in fields(cls)}
-        values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items() if k in known}
-        return cls(**{**BEFORE_THE_FIELD, **values})
+        return settings_from_json(cls, data, BEFORE_THE_FIELD)
 
 
 #: Fields added after results were stored, with the value every world had before:
