@@ -9,10 +9,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+from .figure_backend import use_file_backend
 
-if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-    matplotlib.use("Agg")
+use_file_backend()  # before pyplot: no display, draw to files (a notebook keeps its inline backend)
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch  # noqa: E402
 

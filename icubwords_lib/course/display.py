@@ -11,10 +11,9 @@ import base64
 import io
 from collections.abc import Callable, Sequence
 
-import matplotlib
+from ..figure_backend import use_file_backend
 
-if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-    matplotlib.use("Agg")
+use_file_backend()  # before pyplot: no display, draw to files (a notebook keeps its inline backend)
 import ipywidgets as widgets  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
