@@ -5,20 +5,23 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import analysis, experiments, pipeline
+from . import analysis, experiments
 from .checks import check_seed, check_trials, check_workers
 from .cli_args import checked_int, nonneg_int, path_text
 from .errors import InputError
 from .fileio import ensure_writable_dir, save_json
+from .meaning_stage import meaning_stage
 from .plots_experiments import battery_table, figure6_of, probe_table_text
 from .progress import progress_bar
 from .results import Generalization
+from .run_folder import guard_run_files
+from .run_stages import STAGE_OUTPUTS
 from .training_files import load_controller_list
 
 
 def cmd_test(args: argparse.Namespace) -> int:
     """Run the four conditions (Ling, NoLing, position, size) for every controller; draw Figure 6."""
-    pipeline.guard_run_files(args.out, list(pipeline.STAGE_OUTPUTS["test"]), "test", args.force)
+    guard_run_files(args.out, list(STAGE_OUTPUTS["test"]), "test", args.force)
     out = ensure_writable_dir(args.out)
     workers = check_workers(args.workers)
     controllers, training = load_controller_list(args.controllers)
@@ -38,7 +41,7 @@ def cmd_test(args: argparse.Namespace) -> int:
 
 def cmd_probe(args: argparse.Namespace) -> int:
     """Figures 7 and 8 for one controller, the probe table for all, the meaning map and hidden states."""
-    pipeline.guard_run_files(args.out, list(pipeline.STAGE_OUTPUTS["meaning"]), "probe", args.force)
+    guard_run_files(args.out, list(STAGE_OUTPUTS["meaning"]), "probe", args.force)
     out = ensure_writable_dir(args.out)
     workers = check_workers(args.workers)
     controllers, _ = load_controller_list(args.controllers)
@@ -55,7 +58,7 @@ def cmd_probe(args: argparse.Namespace) -> int:
     else:
         raise InputError("say which controller to analyse: --controller I, or --battery FILE from 'test'")
     test = experiments.BatterySettings(seed=args.seed)
-    result = pipeline.meaning_stage(
+    result = meaning_stage(
         controllers,
         analysis_controller,
         out,

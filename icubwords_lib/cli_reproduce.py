@@ -17,8 +17,9 @@ from .checks import check_replications, check_workers
 from .cli_args import checked_int, path_text
 from .compare import compare_runs, reference_for
 from .errors import InputError
-from .pipeline import ReproduceSettings, reproduce, results_settings, rewrite_report
-from .readings import PaperReading, grid
+from .pipeline import reproduce, rewrite_report
+from .readings import PaperReading, reading_ids
+from .run_settings import ReproduceSettings, results_settings
 from .vision import FIXATION_MODES
 from .world import DEFAULT_SETTINGS
 
@@ -48,7 +49,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         settings = ReproduceSettings.of_reading(PaperReading.from_id(args.reading))
     elif args.fixation is not None:
         base = results_settings(out, if_damaged=ReproduceSettings())
-        settings = dataclasses.replace(base, world=dataclasses.replace(base.world, fixation=args.fixation))
+        settings = base.in_world(dataclasses.replace(base.world, fixation=args.fixation))
     else:
         settings = results_settings(out)  # the settings the folder was made with, else the default run
     if args.replications is not None:
@@ -120,12 +121,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     world.add_argument(
         "--reading",
-        choices=[r.cell_id for r in grid()],
+        choices=reading_ids(),
         default=None,
         metavar="ID",
         help="run in one reading of the protocol, e.g. desk-given-noise0-zero: its fixation, eye camera, "
-        "word input of no-word runs, word-less copies and noise (docs/sweep.md; ids: python -m "
-        "icubwords_lib sweep --help); not with --fixation, since a reading has its own",
+        "word input of no-word runs, word-less copies, noise and variant (docs/sweep.md, "
+        "docs/eyes_open.md; ids: python -m icubwords_lib sweep --help); not with --fixation, since a "
+        "reading has its own",
     )
     r.add_argument(
         "--replications",

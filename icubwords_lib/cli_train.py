@@ -126,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
     from .plots_training import plot_figure5  # matplotlib only when needed
 
     s_star = load_training_set(args.data)
-    from .pipeline import STAGE_OUTPUTS, guard_run_files
+    from .run_folder import guard_run_files
+    from .run_stages import STAGE_OUTPUTS
 
     guard_run_files(args.out, list(STAGE_OUTPUTS["train"]), "train", args.force)
     out = ensure_writable_dir(args.out)

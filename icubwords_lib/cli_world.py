@@ -29,7 +29,8 @@ CYCLES_RANGE = f"{MIN_CYCLES} to {MAX_CYCLES:,}"
 def cmd_record(args: argparse.Namespace) -> int:
     """Record the training set (6, 30, 8) and draw Figures 3 and 4 into --out."""
     check_cycles(args.cycles)
-    from .pipeline import STAGE_OUTPUTS, guard_run_files  # matplotlib only when needed
+    from .run_folder import guard_run_files
+    from .run_stages import STAGE_OUTPUTS  # matplotlib only when needed
 
     guard_run_files(args.out, list(STAGE_OUTPUTS["record"]), "record", args.force)
     out = ensure_writable_dir(args.out)

@@ -27,6 +27,7 @@ from .errors import InputError
 from .fileio import read_json
 from .intervals import Interval
 from .results import ReproduceSettings, Results, read_results_file
+from .run_settings import results_settings
 
 #: The folder of this project (the parent of the package).
 PROJECT = Path(__file__).resolve().parents[1]
@@ -44,10 +45,11 @@ def reference_runs() -> list[Path]:
 
 def run_settings(folder: Path) -> ReproduceSettings | None:
     """The settings (as a full run) a run folder was made with; None when its results.json is unreadable."""
+    if not (Path(folder) / "results.json").is_file():
+        return None
     try:
-        data = read_json(Path(folder) / "results.json", "results")
-        return ReproduceSettings.from_json(data["settings"]).full()
-    except (InputError, KeyError, TypeError, AttributeError):
+        return results_settings(Path(folder))
+    except InputError:
         return None
 
 

@@ -2,8 +2,8 @@
 
 A :class:`PaperReading` fixes one way of reading the protocol of Marocco et al. (2010):
 
-* ``fixation``: the point the eye fixates (``"centroid"``, ``"base"``, ``"desk"``;
-  :mod:`icubwords_lib.vision`), with the whole-view eye camera
+* ``fixation``: the point the eye fixates (one of
+  :data:`icubwords_lib.vision.FIXATION_MODES`), with the whole-view eye camera
   (:data:`icubwords_lib.world.WHOLE_VIEW_EYE`);
 * ``noling_word``: the word input of the runs without a word (NoLing and the probes):
   ``"feedback"`` (0 at t = 0, then the net's own word output of the previous cycle) or
@@ -16,7 +16,11 @@ A :class:`PaperReading` fixes one way of reading the protocol of Marocco et al. 
 
 :func:`grid` is the sweep's 24 readings and :func:`eyes_open_readings` the readings of the
 variants; a reading is named by its :attr:`PaperReading.cell_id` (e.g. ``desk-given-noise0-zero``)
-and can be made back from it (:meth:`PaperReading.from_id`).
+and can be made back from it (:meth:`PaperReading.from_id`). A reproduction run holds its
+reading (:class:`icubwords_lib.run_settings.ReproduceSettings`), and the sweep runs each cell in
+its reading: :meth:`PaperReading.training` and :meth:`PaperReading.battery` are the one builder of
+the training recipe and of the open-loop settings of a reading. Each field is checked here, when
+the reading is made, by the library's one check of that value.
 """
 
 from __future__ import annotations
@@ -24,12 +28,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 
+from .checks import check_choice, check_input_noise, check_type
 from .errors import InputError
 from .experiments import BatterySettings
 from .training import TrainingSettings, recipe
+from .vision import FIXATION_MODES, check_fixation
 from .world import WHOLE_VIEW_EYE, WorldSettings
 
-FIXATIONS: tuple[str, ...] = ("centroid", "base", "desk")
 NOLING_WORDS: tuple[str, ...] = ("feedback", "zero")
 WORDLESS: tuple[bool, ...] = (False, True)
 NOISES: tuple[float, ...] = (0.0, 0.1)
@@ -61,19 +66,10 @@ class PaperReading:
     variant: str = ""
 
     def __post_init__(self) -> None:
-        if self.fixation not in FIXATIONS:
-            raise InputError(f"fixation {self.fixation!r} is not allowed; allowed: {', '.join(FIXATIONS)}")
-        if self.noling_word not in NOLING_WORDS:
-            raise InputError(
-                f"noling_word {self.noling_word!r} is not allowed; allowed: {', '.join(NOLING_WORDS)}"
-            )
-        if not isinstance(self.wordless_training, bool):
-            raise InputError(
-                f"wordless_training {self.wordless_training!r} is not allowed; give true or false"
-            )
-        noise = self.input_noise
-        if isinstance(noise, bool) or not isinstance(noise, int | float) or not (0 <= noise <= 1):
-            raise InputError(f"input_noise {noise!r} is not allowed; give a number in [0, 1]")
+        check_fixation(self.fixation)
+        check_choice(self.noling_word, "noling_word", NOLING_WORDS)
+        check_type(self.wordless_training, "wordless_training", bool, "true or false")
+        check_input_noise(self.input_noise)
         if self.variant and self.variant not in VARIANTS:
             raise InputError(f"variant {self.variant!r} is not allowed; allowed: none, {', '.join(VARIANTS)}")
         if self.variant == "nolook" and not self.wordless_training:
@@ -146,7 +142,7 @@ DEFAULT_READING = PaperReading()
 
 
 def grid(
-    fixations: Sequence[str] = FIXATIONS,
+    fixations: Sequence[str] = FIXATION_MODES,
     noling_words: Sequence[str] = NOLING_WORDS,
     wordless: Sequence[bool] = WORDLESS,
     noises: Sequence[float] = NOISES,

@@ -337,17 +337,13 @@ def interval_lines(r: Results) -> list[str]:
 def run_reading_id(r: Results) -> str | None:
     """The id of the sweep's reading this run was made in (e.g. ``centroid-given-noise0-feedback``),
     or None when its settings are not one of the sweep's readings."""
-    s = r.settings
-    wanted = (s.world.fixation, s.noling_word, s.wordless_training, float(s.input_noise))
-    for reading in grid():
-        if (reading.fixation, reading.noling_word, reading.wordless_training, reading.input_noise) == wanted:
-            return reading.cell_id
-    return None
+    reading = r.settings.reading
+    return reading.cell_id if reading in grid() else None
 
 
 def reading_lines(r: Results, sweep: dict | None = None) -> list[str]:
     """The reading of the protocol the run was made in, and (when given) the sweep's choice."""
-    s, w = r.settings, r.settings.world
+    s, w = r.settings.reading, r.settings.world
     lines = [
         "## The reading of the protocol",
         "",

@@ -1,35 +1,25 @@
 """A run folder: its stage markers, whether it holds a run, and the guards against replacing one.
 
-Every stage of :mod:`icubwords_lib.pipeline` writes its outputs into the run folder and then a
-marker ``.stage-NAME.json`` holding the key of its settings and inputs (:class:`Stages`). A stage
-is reused when its marker holds the same key and its outputs pass their loaders (:func:`damage`);
-a damaged or missing one is redone; one made with another key (other settings, or another version
-of the code) is refused without ``force``, so a committed run is never recomputed over by accident.
+Every stage of :mod:`icubwords_lib.pipeline` writes its outputs into the run folder and then its
+marker (:mod:`icubwords_lib.stage_cache`; :class:`Stages`). A stage is reused when its marker
+holds the same key and its outputs pass their loaders (:func:`damage`); a damaged or missing one
+is redone; one made with another key (other settings, or another version of the code) is refused
+without ``force``, so a committed run is never recomputed over by accident.
 :func:`guard_run_files` keeps the single-stage commands from mixing their files into a run folder.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 from . import experiments
 from .errors import InputError
-from .fileio import read_json, save_json
+from .fileio import read_json
 from .results import Meaning, read_results_file
+from .stage_cache import Marker, finished, marker_path, stage_key, write_marker
 from .training_files import load_controller_list, load_training_set
-
-
-def _key(obj: object) -> str:
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
-
-
-def _file_digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-
 
 #: The first bytes of every PNG file, and the last: a picture cut short lacks its IEND chunk.
 PNG_START, PNG_END = b"\x89PNG\r\n\x1a\n", b"IEND\xaeB`\x82"
@@ -63,38 +53,6 @@ def damage(path: Path) -> str | None:
     return None
 
 
-#: Longest a stage may have taken by its marker: 10,000,000 s (16 weeks); the full run's slowest
-#: stage takes minutes. A marker beyond that (``1e308``) is damaged, not a time to add up.
-MAX_STAGE_SECONDS = 1e7
-
-
-def marker_problem(stored: object) -> str | None:
-    """What is wrong with a stage marker's content, or None: an object with ``key`` a text,
-    ``seconds`` a number in [0, :data:`MAX_STAGE_SECONDS`] and ``quick`` (if there) true or false."""
-    if not isinstance(stored, dict):
-        return "it is not an object"
-    if not isinstance(stored.get("key"), str):
-        return "its key is not a text"
-    seconds = stored.get("seconds")
-    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)):
-        return f"its seconds {seconds!r} is not a number"
-    if not 0 <= seconds <= MAX_STAGE_SECONDS:
-        return f"its seconds {seconds!r} is not in [0, {MAX_STAGE_SECONDS:g}]"
-    if "quick" in stored and not isinstance(stored["quick"], bool):
-        return f"its quick {stored['quick']!r} is not true or false"
-    return None
-
-
-def _read_marker(marker: Path) -> dict | None:
-    """A stage marker's content, or None if it is missing or damaged, its fields of the wrong type
-    included (:func:`marker_problem`): then the stage is redone."""
-    try:
-        stored = read_json(marker, "stage marker")
-    except InputError:
-        return None
-    return stored if marker_problem(stored) is None else None
-
-
 class Stages:
     """Run-or-reuse bookkeeping for the stages in one output folder.
 
@@ -111,29 +69,22 @@ class Stages:
 
     def run(self, name: str, key: object, outputs: list[str], fn: Callable[[], None]) -> bool:
         """Run ``fn`` unless stage ``name`` is complete with the same key; return True if it ran."""
-        marker = self.out / f".stage-{name}.json"
-        k = _key(key)
-        stored = None if self.force else _read_marker(marker)
-        if stored is not None and stored.get("key") != k:
-            raise InputError(
-                f"stage {name!r} of {str(self.out)!r} was made with other settings, or by another version "
-                "of the code (its key differs); recomputing it would replace the folder's files: give "
-                "--force to recompute, or --out another folder"
-            )
+        k = stage_key(key)
+        stored = finished(self.out, name, k, self.force, f"stage {name!r} of {str(self.out)!r}")
         if stored is not None:
             problems = [d for d in (damage(self.out / o) for o in outputs) if d]
             if not problems:
                 self.log(f"[{name}] up to date, reused")
-                self.timings[name] = float(stored["seconds"])  # checked by _read_marker
+                self.timings[name] = stored.seconds
                 return False
             self.log(f"[{name}] {problems[0]}; redoing the stage")
-        marker.unlink(missing_ok=True)
+        marker_path(self.out, name).unlink(missing_ok=True)
         self.log(f"[{name}] running ...")
         t0 = time.perf_counter()
         fn()
         seconds = time.perf_counter() - t0
         self.timings[name] = round(seconds, 2)
-        save_json(marker, {"key": k, "seconds": round(seconds, 2), "quick": self.quick})
+        write_marker(self.out, name, Marker(k, round(seconds, 2), self.quick))
         self.log(f"[{name}] done in {seconds:.1f} s")
         return True
 

@@ -1,34 +1,38 @@
 """What a reproduction run is asked to do: :class:`ReproduceSettings` (the ``settings`` of
-``results.json``), its world and its reading of the protocol.
+``results.json``), its world and its reading of the protocol, and the settings a results folder
+was made with (:func:`results_settings`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
-from .checks import (
-    check_choice,
-    check_float,
-    check_max_epochs,
-    check_replications,
-    check_seed,
-    check_trials,
-    check_type,
-)
+from .checks import check_max_epochs, check_replications, check_seed, check_trials, check_type
+from .errors import InputError
 from .experiments import BatterySettings
-from .readings import DEFAULT_READING, NOLING_WORDS, PaperReading, grid
+from .fileio import read_json
+from .readings import DEFAULT_READING, PaperReading, reading_ids
 from .settings_json import settings_from_json as settings_from_json  # re-exported (results)
 from .training import TrainingSettings
-from .world import DEFAULT_SETTINGS as DEFAULT_WORLD
 from .world import WorldSettings
+
+#: The sizes of a run: every field of :class:`ReproduceSettings` but its reading and world.
+SIZES = ("replications", "seed", "trials", "probe_trials", "max_epochs", "quick")
 
 
 @dataclass(frozen=True)
 class ReproduceSettings:
-    """What a reproduction run does (the full run: the paper's sizes)."""
+    """What a reproduction run does (the full run: the paper's sizes), in which reading of the
+    protocol and in which world.
+
+    The training recipe (:attr:`training`) and the battery (:attr:`battery`) are the reading's
+    (:meth:`PaperReading.training`, :meth:`PaperReading.battery`) at this run's sizes.
+    """
 
     replications: int = 10
     seed: int = 0
@@ -36,60 +40,12 @@ class ReproduceSettings:
     probe_trials: int = 10
     max_epochs: int | None = None  # None: the training recipe's own cap
     quick: bool = False
-    #: The simulated world of every stage (the default: the default reading's, the library's default world).
-    world: WorldSettings = DEFAULT_READING.world()
-    #: The word input of every run without a word (NoLing, the variations, Figures 7 and 8, the
-    #: probes): "feedback" or "zero" (:data:`icubwords_lib.readings.NOLING_WORDS`).
-    noling_word: str = DEFAULT_READING.noling_word
-    #: Train also on word-less copies of the sequences (goes past the paper; docs/sweep.md).
-    wordless_training: bool = False
-    #: sd of the noise on the sensory inputs in training (0: the paper).
-    input_noise: float = 0.0
-
-    @classmethod
-    def of_reading(cls, reading: PaperReading, **overrides: Any) -> ReproduceSettings:
-        """A full run in ``reading``'s world and protocol (``overrides`` replace other fields)."""
-        return cls(
-            world=reading.world(),
-            noling_word=reading.noling_word,
-            wordless_training=reading.wordless_training,
-            input_noise=reading.input_noise,
-            **overrides,
-        )
-
-    def describe(self) -> str:
-        """These settings in a few words, e.g. ``reading desk-given-noise0-zero, 10 controllers, 100
-        trials`` (the reading's fixation and protocol, or the fields when they are no reading of the
-        sweep; the eye camera when it is not the reading's)."""
-        w = self.world
-        wanted = (w.fixation, self.noling_word, self.wordless_training, float(self.input_noise))
-        matches = [
-            r for r in grid() if (r.fixation, r.noling_word, r.wordless_training, r.input_noise) == wanted
-        ]
-        if matches and matches[0].world() == w:
-            what = f"reading {matches[0].cell_id}"
-        else:
-            what = (
-                f"fixation {w.fixation}, {w.eye_fov_deg:g}-degree {w.eye_width} x {w.eye_height} eye, "
-                f"word input {self.noling_word}, word-less copies {str(self.wordless_training).lower()}, "
-                f"noise {self.input_noise:g}"
-            )
-        return (
-            f"{what}, {self.replications} controllers, {self.trials} trials{' (quick)' if self.quick else ''}"
-        )
-
-    @property
-    def training(self) -> TrainingSettings:
-        """The training recipe: the default one, with this run's epoch cap, copies and noise."""
-        extra = {} if self.max_epochs is None else {"max_epochs": self.max_epochs}
-        return TrainingSettings(wordless_copies=self.wordless_training, input_noise=self.input_noise, **extra)
-
-    @property
-    def battery(self) -> BatterySettings:
-        """The open-loop settings: this run's trials, seed and word input of the no-word runs."""
-        return BatterySettings(
-            trials=self.trials, seed=self.seed, noling_word_feedback=self.noling_word == "feedback"
-        )
+    #: The reading of the protocol: fixation, word input of the runs without a word (NoLing, the
+    #: variations, Figures 7 and 8, the probes), word-less copies, training noise, variant.
+    reading: PaperReading = DEFAULT_READING
+    #: The simulated world of every stage, which fixates as the reading says; None (the default):
+    #: the reading's world (:meth:`PaperReading.world`, the whole-view eye camera).
+    world: WorldSettings = None  # type: ignore[assignment]  # set in __post_init__
 
     def __post_init__(self) -> None:
         check_replications(self.replications)
@@ -99,45 +55,117 @@ class ReproduceSettings:
         if self.max_epochs is not None:
             check_max_epochs(self.max_epochs)
         check_type(self.quick, "quick", bool, "true or false")
+        check_type(self.reading, "reading", PaperReading, "a PaperReading")
+        if self.world is None:
+            object.__setattr__(self, "world", self.reading.world())
         check_type(self.world, "world", WorldSettings, "a WorldSettings")
-        check_choice(self.noling_word, "noling_word", NOLING_WORDS)
-        check_type(self.wordless_training, "wordless_training", bool, "true or false")
-        check_float(self.input_noise, "input_noise", 0, 1, why="the inputs themselves are in [0, 1]")
+        if self.world.fixation != self.reading.fixation:
+            raise InputError(
+                f"the world's fixation {self.world.fixation!r} is not the reading's "
+                f"{self.reading.fixation!r}; give a world with the reading's fixation (in_world)"
+            )
 
-    @staticmethod
-    def quick_settings(world: WorldSettings = DEFAULT_WORLD) -> ReproduceSettings:
-        """The reduced run of ``--quick``: 3 trials per condition, 2,000 epochs at most, 1 probe trial."""
-        return ReproduceSettings(world=world).reduced()
+    @classmethod
+    def of_reading(cls, reading: PaperReading, **overrides: Any) -> ReproduceSettings:
+        """A full run in ``reading``'s world and protocol (``overrides`` replace other fields)."""
+        return cls(reading=reading, **overrides)
+
+    def in_world(self, world: WorldSettings) -> ReproduceSettings:
+        """These settings in ``world``: the reading's fixation becomes the world's."""
+        reading = dataclasses.replace(self.reading, fixation=world.fixation)
+        return dataclasses.replace(self, reading=reading, world=world)
+
+    def describe(self) -> str:
+        """These settings in a few words, e.g. ``reading desk-given-noise0-zero, 10 controllers, 100
+        trials`` (the reading's id, or its fields when it is no reading of the sweep or the world
+        is not the reading's, e.g. another eye camera)."""
+        r, w = self.reading, self.world
+        if w == r.world() and r.cell_id in reading_ids():
+            what = f"reading {r.cell_id}"
+        else:
+            what = (
+                f"fixation {w.fixation}, {w.eye_fov_deg:g}-degree {w.eye_width} x {w.eye_height} eye, "
+                f"word input {r.noling_word}, word-less copies {str(r.wordless_training).lower()}, "
+                f"noise {r.input_noise:g}{f', variant {r.variant}' if r.variant else ''}"
+            )
+        return (
+            f"{what}, {self.replications} controllers, {self.trials} trials{' (quick)' if self.quick else ''}"
+        )
+
+    @property
+    def training(self) -> TrainingSettings:
+        """The training recipe: the reading's (:meth:`PaperReading.training`), with this run's epoch cap."""
+        return self.reading.training(self.max_epochs)
+
+    @property
+    def battery(self) -> BatterySettings:
+        """The open-loop settings: the reading's (:meth:`PaperReading.battery`), this run's trials
+        and seed."""
+        return self.reading.battery(self.trials, self.seed)
 
     def reduced(self) -> ReproduceSettings:
-        """These settings as a quick run (the world and protocol kept; see :meth:`quick_settings`)."""
+        """These settings as the quick run of ``--quick`` (the reading and world kept): 3 trials per
+        condition, 2,000 epochs at most, 1 probe trial."""
         return dataclasses.replace(self, trials=3, probe_trials=1, max_epochs=2000, quick=True)
 
     def full(self) -> ReproduceSettings:
         """These settings as a full run: the paper's trials, the world and protocol kept, and the
         number of controllers kept too unless this is a quick run (whose reduced number becomes the
         paper's 10): a full run of 30 controllers stays one."""
-        return dataclasses.replace(
-            ReproduceSettings(),
-            replications=ReproduceSettings().replications if self.quick else self.replications,
-            world=self.world,
-            noling_word=self.noling_word,
-            wordless_training=self.wordless_training,
-            input_noise=self.input_noise,
-        )
+        replications = ReproduceSettings().replications if self.quick else self.replications
+        return ReproduceSettings(replications=replications, reading=self.reading, world=self.world)
 
-    def protocol(self) -> tuple[WorldSettings, str, bool, float]:
-        """The world and the protocol, without the sizes (controllers, trials): two runs with the same
+    def protocol(self) -> tuple[WorldSettings, PaperReading]:
+        """The world and the reading, without the sizes (controllers, trials): two runs with the same
         protocol can be compared score by score whatever their sizes."""
-        return (self.world, self.noling_word, self.wordless_training, float(self.input_noise))
+        return (self.world, self.reading)
 
     def to_json(self) -> dict:
-        """Plain JSON (the world's tuples become lists; the world as :meth:`WorldSettings.to_json`)."""
-        return {**asdict(self), "world": self.world.to_json()}
+        """Plain JSON: the sizes, the world (:meth:`WorldSettings.to_json`) and, beside them, the
+        reading's fields but its fixation (the world's): ``noling_word``, ``wordless_training``,
+        ``input_noise`` and, when there is one, ``variant``."""
+        protocol = {k: v for k, v in self.reading.to_json().items() if k != "fixation"}
+        return {**{k: getattr(self, k) for k in SIZES}, "world": self.world.to_json(), **protocol}
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> ReproduceSettings:
-        """Inverse of :meth:`to_json`; a missing world is the default world."""
-        fields = {k: v for k, v in data.items() if k != "world"}
-        world = WorldSettings.from_json(data["world"]) if data.get("world") else DEFAULT_WORLD
-        return dataclasses.replace(settings_from_json(cls, fields), world=world)
+        """Inverse of :meth:`to_json`; a missing world is the default reading's, a missing field of
+        the reading its default."""
+        world = WorldSettings.from_json(data["world"]) if data.get("world") else DEFAULT_READING.world()
+        reading = settings_from_json(PaperReading, {**data, "fixation": world.fixation})
+        sizes = {k: v for k, v in data.items() if k in SIZES}
+        return settings_from_json(cls, {**sizes, "reading": reading, "world": world})
+
+
+def results_settings(folder: Path, if_damaged: ReproduceSettings | None = None) -> ReproduceSettings:
+    """The settings a results folder was made with (its ``results.json``), as a full run; the default
+    full run when the folder has none.
+
+    So that a folder made in another world or protocol (``reproduce --fixation base``,
+    ``--reading ID``) is reused as it is, not recomputed in the default one. A damaged
+    ``results.json`` raises :class:`InputError` naming it (its run could be replaced by one in
+    another world), unless ``if_damaged`` gives the settings to use then.
+    """
+    if not isinstance(folder, (str, os.PathLike)) or not str(folder).strip():
+        raise InputError(f"results folder {folder!r} is not a folder name; give a path")
+    path = Path(folder) / "results.json"
+    if not path.exists():
+        return ReproduceSettings()
+    try:
+        data = read_json(path, "results")
+        if not isinstance(data, dict) or not isinstance(data.get("settings"), dict):
+            raise InputError(f"results file {str(path)!r} has no object 'settings'")
+        return ReproduceSettings.from_json(data["settings"]).full()
+    except (InputError, KeyError, TypeError, AttributeError) as exc:
+        if if_damaged is not None:
+            return if_damaged
+        raise InputError(
+            f"{exc if isinstance(exc, InputError) else f'results file {str(path)!r} is damaged ({exc})'}; "
+            "it names the world of that folder's run: repair or delete it, or give --fixation or --reading"
+        ) from None
+
+
+def results_world(folder: Path, if_damaged: WorldSettings | None = None) -> WorldSettings:
+    """The world of :func:`results_settings` (``if_damaged``: the world to use for a damaged file)."""
+    fallback = None if if_damaged is None else ReproduceSettings().in_world(if_damaged)
+    return results_settings(folder, fallback).world

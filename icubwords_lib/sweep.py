@@ -7,8 +7,10 @@ the report; :mod:`icubwords_lib.sweep_run` runs it.
 
 Every cell uses the same eye camera, :data:`icubwords_lib.world.WHOLE_VIEW_EYE`, which
 keeps every object and probe whole in the image. A sweep has three stages, each
-restartable on its own (a finished file is reused when it was made with the same
-settings, and redone when it is damaged or was made otherwise):
+restartable on its own: each file is followed by its stage marker ``.stage-<name>.json``
+beside it (:mod:`icubwords_lib.stage_cache`, :mod:`icubwords_lib.sweep_files`), and a finished
+file is reused when its marker holds the key of the same settings, redone when it is damaged,
+and refused without ``--force`` when it was made otherwise:
 
 1. ``record/<fixation>.npz``: the scripted reach for each fixation (the training set);
 2. ``train/<training id>.npz``: ten controllers per (fixation, word-less training,

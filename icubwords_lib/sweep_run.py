@@ -9,7 +9,6 @@ stage file is written atomically and reused on a restart when it matches (see
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, as_completed, wait
@@ -25,9 +24,10 @@ from .fileio import ensure_writable_dir, read_npz, save_json, save_npz, save_tex
 from .objects import PROBE_OBJECTS, get_object
 from .plots_sweep import draw_sweep_map
 from .progress import progress_bar
-from .readings import FIXATIONS, PaperReading, grid
+from .readings import PaperReading, grid
 from .recording import record_training_set
 from .scores import RunRecord, score_intervals, score_runs
+from .stage_cache import stage_key
 from .sweep import (
     CELL_FORMAT,
     ROUNDNESS,
@@ -37,15 +37,19 @@ from .sweep import (
     load_sweep,
     sweep_table,
 )
+from .sweep_files import load_cell_runs, load_matching, save_cell_runs, save_marked
 from .training import TrainingResult, train_replications
 from .training_files import load_controllers, save_controllers
+from .vision import FIXATION_MODES
 from .workers import executor
 from .world import WorldSettings
 
 
 # --------------------------------------------------------------------------- tasks
-def _record_task(world: WorldSettings) -> np.ndarray:
-    return record_training_set(world)[0]
+def _record_task(world: WorldSettings) -> tuple[np.ndarray, float]:
+    t0 = time.perf_counter()
+    training_set = record_training_set(world)[0]
+    return training_set, time.perf_counter() - t0
 
 
 def _train_task(task: tuple) -> tuple[TrainingResult, float]:
@@ -123,74 +127,6 @@ def unit_tasks(
 def cell_units(reading: PaperReading) -> tuple[tuple[str, str], tuple[str, str]]:
     """The two stored parts of a cell: (file id, part) for its Ling runs and its no-word runs."""
     return (f"{reading.training_id}-ling", "ling"), (reading.cell_id, "noword")
-
-
-# --------------------------------------------------------------------------- files
-def _key(obj: object) -> str:
-    return json.dumps(obj, sort_keys=True, default=str)
-
-
-def _load_matching(path: Path, key: str, force: bool = False) -> dict[str, np.ndarray] | None:
-    """The arrays of ``path`` if it exists, is readable and was made with ``key``; else None.
-
-    A readable file made with another key (other settings or another version of the code) is not
-    replaced without ``force``: InputError, one line. A damaged file is redone.
-    """
-    if not path.is_file():
-        return None
-    try:
-        data = read_npz(path, "sweep")
-    except InputError:
-        return None
-    if "sweep_key" not in data:
-        return None
-    if str(data["sweep_key"]) != key:
-        if force:
-            return None
-        raise InputError(
-            f"{str(path)!r} was made with other settings, or by another version of the code; the sweep "
-            "would replace it: give --force to recompute, or --out another folder"
-        )
-    return data
-
-
-def save_cell_runs(path: Path, key: str, runs: Sequence[RunRecord], seconds: float) -> None:
-    """Write a cell's runs (arrays, no pickles) atomically."""
-    t = len(runs[0].labels)
-    save_npz(
-        path,
-        sweep_key=np.array(key),
-        format_version=np.array(CELL_FORMAT),
-        kind=np.array([r.kind for r in runs]),
-        controller=np.array([r.controller for r in runs], dtype=np.int64),
-        index=np.array([r.index for r in runs], dtype=np.int64),
-        object_name=np.array([r.object_name for r in runs]),
-        word=np.array([-1 if r.word is None else r.word for r in runs], dtype=np.int64),
-        labels=np.array([r.labels for r in runs], dtype=np.int8).reshape(len(runs), t),
-        first_contact=np.array([-1 if r.first_contact is None else r.first_contact for r in runs]),
-        success=np.array([r.success for r in runs], dtype=bool),
-        roundness_prediction=np.array([r.roundness_prediction for r in runs], dtype=np.float64),
-        seconds=np.array(seconds),
-    )
-
-
-def load_cell_runs(data: dict[str, np.ndarray]) -> tuple[list[RunRecord], float]:
-    """The runs and CPU seconds stored by :func:`save_cell_runs`."""
-    runs = [
-        RunRecord(
-            kind=str(data["kind"][j]),
-            controller=int(data["controller"][j]),
-            index=int(data["index"][j]),
-            object_name=str(data["object_name"][j]),
-            word=None if data["word"][j] < 0 else int(data["word"][j]),
-            labels=tuple(int(v) for v in data["labels"][j]),
-            first_contact=None if data["first_contact"][j] < 0 else int(data["first_contact"][j]),
-            success=bool(data["success"][j]),
-            roundness_prediction=tuple(float(v) for v in data["roundness_prediction"][j]),
-        )
-        for j in range(len(data["kind"]))
-    ]
-    return runs, float(data["seconds"])
 
 
 # --------------------------------------------------------------------------- running
@@ -286,20 +222,22 @@ def run_sweep(
     t_start = time.perf_counter()
     with executor(workers, scheduler) as pool:
         # 1. the training set of each fixation
-        fixations = sorted({r.fixation for r in readings}, key=FIXATIONS.index)
+        fixations = sorted({r.fixation for r in readings}, key=FIXATION_MODES.index)
         sets: dict[str, np.ndarray] = {}
         todo = []
         for fix in fixations:
             world = PaperReading(fixation=fix).world()
-            data = _load_matching(out / "record" / f"{fix}.npz", _key(world.to_json()), force)
-            if data is not None and "training_set" in data:
-                sets[fix] = data["training_set"]
+            found = load_matching(out / "record" / f"{fix}.npz", stage_key(world.to_json()), force)
+            if found is not None and "training_set" in found[0]:
+                sets[fix] = found[0]["training_set"]
             else:
                 todo.append((fix, world))
-        for i, ts in _each(pool, _record_task, [w for _, w in todo]):
+        for i, (ts, seconds) in _each(pool, _record_task, [w for _, w in todo]):
             fix, world = todo[i]
-            sweep_key = np.array(_key(world.to_json()))
-            save_npz(out / "record" / f"{fix}.npz", training_set=ts, sweep_key=sweep_key)
+            key = stage_key(world.to_json())
+            save_marked(
+                out / "record" / f"{fix}.npz", key, seconds, lambda p, ts=ts: save_npz(p, training_set=ts)
+            )
             sets[fix] = ts
             log(f"recorded the training set with {fix} fixation")
         # 2. the controllers of each training, and 3. the open-loop runs of each cell: a training's
@@ -320,13 +258,13 @@ def run_sweep(
                 for uid, part in cell_units(r):
                     if uid in units or jobs.has_unit(uid):
                         continue
-                    key = _key(
+                    key = stage_key(
                         [r.to_json() if part == "noword" else r.training_id, settings.key(), CELL_FORMAT]
                     )
-                    data = _load_matching(out / "cells" / f"{uid}.npz", key, force)
-                    if data is not None:
+                    found = load_matching(out / "cells" / f"{uid}.npz", key, force)
+                    if found is not None:
                         try:
-                            units[uid] = load_cell_runs(data)
+                            units[uid] = (load_cell_runs(found[0]), found[1])
                             continue
                         except (KeyError, ValueError, IndexError):
                             pass
@@ -335,13 +273,13 @@ def run_sweep(
         to_train = []
         for tid, r in trainings.items():
             tsettings = r.training(settings.max_epochs, settings.recipe)
-            key = _key([tsettings.key(), settings.replications, settings.seed, r.fixation])
+            key = stage_key([tsettings.key(), settings.replications, settings.seed, r.fixation])
             path = out / "train" / f"{tid}.npz"
-            data = _load_matching(path, key, force)
-            if data is not None:
+            found = load_matching(path, key, force)
+            if found is not None:
                 try:
-                    controllers[tid] = (load_controllers(path), float(data["train_seconds"]))
-                except (InputError, KeyError):  # damaged: trained again
+                    controllers[tid] = (load_controllers(path), found[1])
+                except InputError:  # damaged: trained again
                     pass
                 else:
                     submit_units(tid)  # outside the try: a refused cell file must not retrain
@@ -363,8 +301,7 @@ def run_sweep(
                     _, tid, key = tag
                     result, seconds = value
                     path = out / "train" / f"{tid}.npz"
-                    save_controllers(path, result)
-                    _add_key(path, key, seconds)
+                    save_marked(path, key, seconds, lambda p, result=result: save_controllers(p, result))
                     controllers[tid] = (result, seconds)
                     t_bar.update(1)
                     fit = f"{int(result.converged.sum())}/{len(result.converged)}"
@@ -451,7 +388,8 @@ def start_from_training_set(out: str | Path, fixation: str, training_set: np.nda
     check_training_set(a)
     world = PaperReading(fixation=fixation).world()
     folder = ensure_writable_dir(Path(out) / "record")
-    save_npz(folder / f"{fixation}.npz", training_set=a, sweep_key=np.array(_key(world.to_json())))
+    key = stage_key(world.to_json())  # nothing was recorded: 0 s
+    save_marked(folder / f"{fixation}.npz", key, 0.0, lambda p: save_npz(p, training_set=a))
 
 
 def rewrite_sweep_report(out: str | Path) -> SweepResult:
@@ -477,7 +415,7 @@ def rewrite_sweep_report(out: str | Path) -> SweepResult:
         for uid, _part in cell_units(cell.reading):
             path = out / "cells" / f"{uid}.npz"
             try:
-                runs += load_cell_runs(read_npz(path, "sweep cell"))[0]
+                runs += load_cell_runs(read_npz(path, "sweep cell"))
             except (KeyError, ValueError, IndexError) as exc:
                 raise InputError(f"sweep cell file {str(path)!r} cannot be read ({exc})") from None
         scores = score_runs(runs)
@@ -489,9 +427,3 @@ def rewrite_sweep_report(out: str | Path) -> SweepResult:
     save_text(out / "sweep.md", sweep_table(result))
     draw_sweep_map(result, out / "sweep_map.png")
     return result
-
-
-def _add_key(path: Path, key: str, seconds: float) -> None:
-    """Add the sweep key and the training time to a controllers file (rewritten atomically)."""
-    data = read_npz(path, "controllers")
-    save_npz(path, **data, sweep_key=np.array(key), train_seconds=np.array(seconds))

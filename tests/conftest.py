@@ -14,6 +14,7 @@ from icubwords_lib import pipeline  # noqa: E402
 from icubwords_lib.cli import main  # noqa: E402
 from icubwords_lib.objects import OBJECT_NAMES  # noqa: E402
 from icubwords_lib.recording import run_trial  # noqa: E402
+from icubwords_lib.run_settings import ReproduceSettings  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -58,7 +59,7 @@ def run_main(capsys, args: list[str]) -> tuple[int, list[str]]:
 
 
 #: A tiny reproduction: 2 controllers of 30 epochs, 1 trial per condition, 1 probe trial.
-TINY = pipeline.ReproduceSettings(replications=2, trials=1, probe_trials=1, max_epochs=30, quick=True)
+TINY = ReproduceSettings(replications=2, trials=1, probe_trials=1, max_epochs=30, quick=True)
 
 
 @pytest.fixture(scope="session")

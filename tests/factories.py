@@ -126,7 +126,7 @@ def make_results(
     )
     roundness = (0.87, 0.74, 0.41)
     return Results(
-        settings=ReproduceSettings(quick=quick, world=WorldSettings(fixation=fixation)),
+        settings=ReproduceSettings(quick=quick).in_world(WorldSettings(fixation=fixation)),
         version="test",
         training=TrainingSummary(TrainingSettings(), reps),
         generalization=gen,

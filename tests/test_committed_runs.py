@@ -11,12 +11,19 @@ reads it.
 from __future__ import annotations
 
 import hashlib
+import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from conftest import run_main
+from icubwords_lib import sweep_run
+from icubwords_lib.readings import PaperReading
+from icubwords_lib.stage_cache import canonical_json, stage_key
+from icubwords_lib.sweep import SweepSettings
+from icubwords_lib.sweep_files import stored_marker
 
 FIGURES = Path(__file__).resolve().parents[1] / "figures"
 
@@ -100,3 +107,28 @@ def test_reproducing_the_committed_run_only_reads_it(copy, capsys):
     code, _ = run_main(capsys, ["reproduce", "--out", str(folder), "--no-progress"])
     assert code == 0
     assert digests(folder) == before
+
+
+@pytest.mark.parametrize("name", ["sweep", "eyes_open"])
+def test_a_committed_sweep_run_again_with_its_settings_computes_nothing(name, copy, monkeypatch):
+    """The committed sweeps' files (written before the sweep wrote stage markers: each holds its
+    key's canonical JSON) are read as finished stages; nothing is recorded, trained or run."""
+    folder, before = copy
+    doc = json.loads((folder / name / "sweep.json").read_text())
+    readings = [PaperReading.from_json(c["reading"]) for c in doc["cells"]]
+
+    def ran(task):
+        raise AssertionError(f"the sweep computed {task!r}")
+
+    for task in ("_record_task", "_train_task", "_run_task"):
+        monkeypatch.setattr(sweep_run, task, ran)
+    result = sweep_run.run_sweep(
+        folder / name, readings, SweepSettings(**doc["settings"]), progress=False, log=lambda s: None
+    )
+    assert [c.reading for c in result.cells] == readings
+    assert digests(folder) == before
+    for stored in sorted((folder / name).glob("*/*.npz")):  # no marker: the file's key is read
+        with np.load(stored, allow_pickle=False) as data:
+            raw = str(data["sweep_key"])
+        assert canonical_json(json.loads(raw)) == raw  # the text the one key function hashes
+        assert stored_marker(stored).key == stage_key(json.loads(raw)), stored

@@ -87,6 +87,7 @@ def test_the_committed_reference_runs_exist_and_are_found_by_their_settings():
 
 
 def test_a_run_of_any_size_is_compared_with_the_committed_run_of_its_protocol():
+    from icubwords_lib.readings import PaperReading
     from icubwords_lib.run_settings import ReproduceSettings
 
     committed = run_settings(reference_runs()[0])
@@ -96,5 +97,5 @@ def test_a_run_of_any_size_is_compared_with_the_committed_run_of_its_protocol():
     assert quick.full() == ReproduceSettings() and reference_for(quick) == reference_runs()[0]
     big = ReproduceSettings(replications=30)
     assert big.full() == big and big.protocol() == ReproduceSettings().protocol()
-    other = ReproduceSettings(noling_word="feedback")
+    other = ReproduceSettings(reading=PaperReading(noling_word="feedback"))
     assert other.protocol() != big.protocol() and reference_for(other) is None

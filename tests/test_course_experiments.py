@@ -21,6 +21,7 @@ from icubwords_lib.experiments import word_success
 from icubwords_lib.network import init_params, unstack_params
 from icubwords_lib.objects import PROBE_OBJECTS, get_object
 from icubwords_lib.readings import PaperReading
+from icubwords_lib.run_settings import ReproduceSettings, results_world
 from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
 from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
 
@@ -226,16 +227,16 @@ def test_the_quick_environment_variable_chooses_the_quick_settings(env, flag, tm
 
 
 def test_results_world_reads_the_world_a_folder_was_made_in(tmp_path):
-    assert pipeline.results_world(tmp_path) == DEFAULT_SETTINGS  # nothing there yet
+    assert results_world(tmp_path) == DEFAULT_SETTINGS  # nothing there yet
     base = WorldSettings(fixation="base")
-    settings = pipeline.ReproduceSettings(world=base)
-    (tmp_path / "results.json").write_text(json.dumps({"settings": dataclasses.asdict(settings)}))
-    assert pipeline.results_world(tmp_path) == base  # lists from JSON become the tuples again
+    settings = ReproduceSettings().in_world(base)
+    (tmp_path / "results.json").write_text(json.dumps({"settings": settings.to_json()}))
+    assert results_world(tmp_path) == base  # lists from JSON become the tuples again
     (tmp_path / "results.json").write_text(json.dumps({"settings": {}}))  # results of version 0.1.0
-    assert pipeline.results_world(tmp_path) == DEFAULT_SETTINGS
+    assert results_world(tmp_path) == DEFAULT_SETTINGS
     (tmp_path / "results.json").write_text("{not json")  # damaged: named, not taken for the default
     with pytest.raises(InputError, match="not valid JSON"):
-        pipeline.results_world(tmp_path)
+        results_world(tmp_path)
 
 
 def test_banner_training_set_and_image(run, tmp_path):

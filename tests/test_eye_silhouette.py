@@ -10,11 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from icubwords_lib import eye_silhouette, pipeline, vision
+from icubwords_lib import eye_silhouette, run_stages, vision
 from icubwords_lib.errors import InputError
 from icubwords_lib.objects import OBJECT_NAMES, get_object
 from icubwords_lib.recording import run_trial, scripted_targets
-from icubwords_lib.run_settings import ReproduceSettings
+from icubwords_lib.run_settings import ReproduceSettings, results_settings
+from icubwords_lib.stage_cache import stage_key
 from icubwords_lib.world import DEFAULT_SETTINGS, World, WorldSettings, p
 
 FIGURES = Path(__file__).resolve().parents[1] / "figures"
@@ -177,9 +178,9 @@ def test_a_world_from_before_the_eye_renderer_keeps_its_json_and_stage_keys():
     assert DEFAULT_SETTINGS.to_json()["eye_renderer"] == "analytic"
     assert WorldSettings.from_json(DEFAULT_SETTINGS.to_json()) == DEFAULT_SETTINGS
     drawn = dataclasses.replace(DEFAULT_SETTINGS, eye_renderer="tinyrenderer")
-    run = pipeline.Run(Path("x"), ReproduceSettings(), 1, False)
-    drawn_run = pipeline.Run(Path("x"), ReproduceSettings(world=drawn), 1, False)
-    assert pipeline._key(pipeline.record_key(run)) != pipeline._key(pipeline.record_key(drawn_run))
+    run = run_stages.Run(Path("x"), ReproduceSettings(), 1, False)
+    drawn_run = run_stages.Run(Path("x"), ReproduceSettings(world=drawn), 1, False)
+    assert stage_key(run_stages.record_key(run)) != stage_key(run_stages.record_key(drawn_run))
     back = ReproduceSettings.from_json(json.loads(json.dumps(ReproduceSettings(world=drawn).to_json())))
     assert back.world == drawn and "eye_renderer" not in ReproduceSettings(world=drawn).to_json()["world"]
 
@@ -187,7 +188,7 @@ def test_a_world_from_before_the_eye_renderer_keeps_its_json_and_stage_keys():
 @pytest.mark.parametrize("folder", [FIGURES, FIGURES / "desk-wordless-noise0.1-feedback"])
 def test_every_stage_of_the_committed_runs_is_up_to_date(folder):
     """What ``reproduce --out figures`` checks before reusing a stage: its key equals its marker's."""
-    run = pipeline.Run(folder, pipeline.results_settings(folder), 1, False)
-    for stage in pipeline.STAGES:
+    run = run_stages.Run(folder, results_settings(folder), 1, False)
+    for stage in run_stages.STAGES:
         marker = json.loads((folder / f".stage-{stage.name}.json").read_text())
-        assert pipeline._key(stage.key(run)) == marker["key"], stage.name
+        assert stage_key(stage.key(run)) == marker["key"], stage.name

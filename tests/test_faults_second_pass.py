@@ -25,6 +25,9 @@ from conftest import popen_with_ctrl_c
 from icubwords_lib import fileio, pipeline
 from icubwords_lib.errors import InputError
 from icubwords_lib.readings import reading_ids
+from icubwords_lib.run_folder import Stages
+from icubwords_lib.run_settings import results_settings
+from icubwords_lib.stage_cache import marker_problem, stage_key
 from icubwords_lib.training import synthetic_training_set, train_replications
 from icubwords_lib.training_files import save_controllers
 
@@ -132,7 +135,7 @@ def nothing_runs(monkeypatch):
         "icubwords_lib.cli_train.train_replications",
         "icubwords_lib.grading.grade_notebook",
         "icubwords_lib.grading.solved_notebook",
-        "icubwords_lib.pipeline.meaning_stage",
+        "icubwords_lib.cli_experiments.meaning_stage",
         "icubwords_lib.experiments.run_battery",
     ):
         monkeypatch.setattr(target, ran)
@@ -293,8 +296,8 @@ def test_non_finite_numbers_are_never_written(value, tmp_path):
 )
 def test_a_marker_with_fields_of_the_wrong_type_is_redone(marker, tmp_path):
     ran = []
-    stages = pipeline.Stages(tmp_path, force=False, log=lambda s: None)
-    k = pipeline._key({"stage": 1})
+    stages = Stages(tmp_path, force=False, log=lambda s: None)
+    k = stage_key({"stage": 1})
     (tmp_path / ".stage-x.json").write_text(json.dumps(_with_key(marker, k)))
     assert stages.run("x", {"stage": 1}, [], lambda: ran.append(1)) is True and ran == [1]
     assert stages.timings["x"] < 60  # the time measured now, not the marker's
@@ -303,13 +306,13 @@ def test_a_marker_with_fields_of_the_wrong_type_is_redone(marker, tmp_path):
 
 
 def test_a_sound_marker_is_reused(tmp_path):
-    stages = pipeline.Stages(tmp_path, force=False, log=lambda s: None)
-    k = pipeline._key({"stage": 1})
+    stages = Stages(tmp_path, force=False, log=lambda s: None)
+    k = stage_key({"stage": 1})
     (tmp_path / ".stage-x.json").write_text(json.dumps({"key": k, "seconds": 12.5, "quick": False}))
     assert stages.run("x", {"stage": 1}, [], lambda: pytest.fail("redone")) is False
     assert stages.timings["x"] == 12.5
     for path in ROOT.glob("figures/**/.stage-*.json"):  # every committed marker is sound
-        assert pipeline.marker_problem(json.loads(path.read_text())) is None, path
+        assert marker_problem(json.loads(path.read_text())) is None, path
 
 
 def _with_key(marker: object, k: str) -> object:
@@ -382,7 +385,7 @@ def _calls():
     quick = experiments.BatterySettings(trials=1, cycles=2)
     return [
         (lambda: pipeline.reproduce("unused", settings="quick"), "settings must be a ReproduceSettings"),
-        (lambda: pipeline.results_settings(None), "results folder None is not a folder name"),
+        (lambda: results_settings(None), "results folder None is not a folder name"),
         (lambda: experiments.run_battery(None), "controllers must be a non-empty list"),
         (lambda: experiments.run_battery([], quick), "controllers must be a non-empty list"),
         (lambda: experiments.run_battery([{}], quick), "controller 0 lacks"),

@@ -17,12 +17,14 @@ import pytest
 from factories import make_results
 
 from conftest import TINY
-from icubwords_lib import analysis, pipeline, report
+from icubwords_lib import analysis, pipeline, report, run_stages
 from icubwords_lib.errors import InputError
 from icubwords_lib.objects import PROBE_OBJECTS
-from icubwords_lib.pipeline import Stages
 from icubwords_lib.plots_experiments import figure6
 from icubwords_lib.results import Meaning, Results
+from icubwords_lib.run_folder import Stages, holds_full_run
+from icubwords_lib.run_settings import results_world
+from icubwords_lib.world import DEFAULT_SETTINGS
 
 
 def strip_timings(path) -> dict:
@@ -76,7 +78,7 @@ def test_second_run_reuses_and_gives_identical_results(tiny_run):
     written = [(out / name).stat().st_mtime_ns for name in ("results.json", "REPRODUCTION.md")]
     messages = []
     pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=messages.append)
-    assert sum("reused" in m for m in messages) == len(pipeline.STAGES) == 5
+    assert sum("reused" in m for m in messages) == len(run_stages.STAGES) == 5
     assert strip_timings(out / "results.json") == before
     # the report was up to date: not even rewritten (the notebooks do this over the committed figures/)
     assert [(out / name).stat().st_mtime_ns for name in ("results.json", "REPRODUCTION.md")] == written
@@ -87,7 +89,7 @@ def _copy_without_meaning(tiny_run, folder: Path) -> Path:
     shutil.copytree(tiny_run[0], folder)
     for name in ("results.json", "REPRODUCTION.md", "probes.json", ".stage-meaning.json"):
         (folder / name).unlink()
-    for name in (*pipeline.STAGE_OUTPUTS["cue"], ".stage-cue.json"):  # the stage after it
+    for name in (*run_stages.STAGE_OUTPUTS["cue"], ".stage-cue.json"):  # the stage after it
         (folder / name).unlink()
     return folder
 
@@ -95,7 +97,7 @@ def _copy_without_meaning(tiny_run, folder: Path) -> Path:
 KILLABLE_RUN = """
 import sys
 from icubwords_lib import pipeline
-from icubwords_lib.results import ReproduceSettings
+from icubwords_lib.run_settings import ReproduceSettings
 tiny = ReproduceSettings(replications=2, trials=1, probe_trials=1, max_epochs=30, quick=True)
 pipeline.reproduce(sys.argv[1], tiny, workers=2, show_progress=False)
 """
@@ -114,7 +116,7 @@ def test_an_interrupted_or_killed_stage_is_redone_with_the_same_results_and_leav
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(pipeline, "meaning_stage", interrupted)
+    monkeypatch.setattr(run_stages, "meaning_stage", interrupted)
     with pytest.raises(KeyboardInterrupt):
         pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=lambda s: None)
     monkeypatch.undo()
@@ -188,8 +190,8 @@ def test_a_quick_run_never_replaces_a_full_one(tiny_run, tmp_path):
     started = tmp_path / "started"  # a full run killed before its report: its markers say so
     started.mkdir()
     (started / ".stage-record.json").write_text(json.dumps({"key": "x", "seconds": 1, "quick": False}))
-    assert pipeline.holds_full_run(started) and not pipeline.holds_full_run(tiny_run[0])
-    assert pipeline.holds_full_run(Path(__file__).resolve().parents[1] / "figures")
+    assert holds_full_run(started) and not holds_full_run(tiny_run[0])
+    assert holds_full_run(Path(__file__).resolve().parents[1] / "figures")
 
 
 @pytest.mark.parametrize(
@@ -204,8 +206,8 @@ def test_a_quick_run_never_replaces_a_full_one(tiny_run, tmp_path):
 def test_a_damaged_results_json_names_itself(content, fragment, tmp_path):
     (tmp_path / "results.json").write_bytes(content)
     with pytest.raises(InputError, match=fragment):
-        pipeline.results_world(tmp_path)
-    assert pipeline.results_world(tmp_path, if_damaged=pipeline.DEFAULT_WORLD) == pipeline.DEFAULT_WORLD
+        results_world(tmp_path)
+    assert results_world(tmp_path, if_damaged=DEFAULT_SETTINGS) == DEFAULT_SETTINGS
 
 
 def test_stage_key_change_and_force(tmp_path):
@@ -302,7 +304,7 @@ def test_the_report_of_the_committed_run_is_the_committed_report():
         results = Results.from_json(data)
         assert json.loads(json.dumps(results.to_json())) == data
         assert Results.from_json(results.to_json()) == results
-        text = report.reproduction_report(results, pipeline._sweep_of(folder))
+        text = report.reproduction_report(results, pipeline.sweep_of(folder))
         committed = (folder / "REPRODUCTION.md").read_text()
         table = committed.split("## Stage times")[0]
         assert text.split("## Stage times")[0] == table

@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import json
+import shutil
 
+import numpy as np
 import pytest
 
+from conftest import TINY as TINY_RUN
+from icubwords_lib import run_stages
 from icubwords_lib.cli import main
 from icubwords_lib.errors import InputError
+from icubwords_lib.fileio import save_npz
 from icubwords_lib.intervals import Interval
 from icubwords_lib.readings import PaperReading, grid, reading_ids
 from icubwords_lib.scores import Scores, overall_distance
+from icubwords_lib.stage_cache import canonical_json, marker_problem, read_marker, stage_key
 from icubwords_lib.sweep import Cell, SweepSettings, choose_default, load_sweep, rank
 from icubwords_lib.sweep_run import run_sweep
 
@@ -59,8 +65,11 @@ def test_sweep_writes_the_documented_json(local_run):
         "| `desk-given-noise0-"
     ) == 4  # two readings in each of the two tables
     assert (out / "sweep_map.png").stat().st_size > 1000
-    # the two cells share their training and their Ling runs
-    assert sorted(p.name for p in (out / "train").iterdir()) == ["desk-given-noise0.npz"]
+    # the two cells share their training and their Ling runs; each stored file has its stage marker
+    assert sorted(p.name for p in (out / "train").iterdir()) == [
+        ".stage-desk-given-noise0.json",
+        "desk-given-noise0.npz",
+    ]
     assert (out / "cells" / "desk-given-noise0-ling.npz").is_file()
     assert Cell.from_json(data["cells"][0]).scores == result.cells[0].scores
 
@@ -194,7 +203,6 @@ def test_bad_sweep_command_lines_exit_2(argv, tmp_path, capsys, monkeypatch):
 
 
 def test_the_report_is_rewritten_from_the_stored_runs_without_running_them(local_run, tmp_path):
-    import shutil
 
     from icubwords_lib.sweep_run import rewrite_sweep_report
 
@@ -228,3 +236,41 @@ def test_a_finished_sweep_run_again_leaves_its_files_as_they_are(tmp_path):
     assert {name: (out / name).read_bytes() for name in written} == written  # nothing ran: the same bytes
     assert {name: (out / name).stat().st_mtime_ns for name in written} == mtimes  # not even rewritten
     assert again.wall_seconds == json.loads(written["sweep.json"])["wall_seconds"]
+
+
+def test_the_sweep_and_reproduce_mark_their_stages_with_the_one_key_function(local_run, tiny_run):
+    """A stored file of the sweep and a stage of ``reproduce`` each leave a marker
+    (:mod:`icubwords_lib.stage_cache`) whose key is :func:`stage_key` of the stage's settings."""
+    out, *_ = local_run
+    world = PaperReading(fixation="desk").world()
+    assert read_marker(out / "record", "desk").key == stage_key(world.to_json())
+    for uid in ("desk-given-noise0", "desk-given-noise0-ling"):
+        folder = out / ("train" if uid.count("-") == 2 else "cells")
+        marker = json.loads((folder / f".stage-{uid}.json").read_text())
+        assert marker_problem(marker) is None and set(marker) == {"key", "seconds"}
+        with np.load(folder / f"{uid}.npz", allow_pickle=False) as data:
+            assert "sweep_key" not in data  # the key is in the marker only
+    folder, _ = tiny_run
+    run = run_stages.Run(folder, TINY_RUN, 1, False)
+    assert read_marker(folder, "record").key == stage_key(run_stages.record_key(run))
+
+
+def test_a_stored_file_from_before_the_markers_is_reused(tmp_path):
+    """A sweep file holding its key's canonical JSON (``sweep_key``, as the committed sweeps'
+    files do) and no marker is a finished stage: reused, not made again."""
+    out = tmp_path / "old"
+    run_sweep(out, CELLS[:1], TINY, workers=1, progress=False, log=lambda s: None)
+    world = PaperReading(fixation="desk").world()
+    record = out / "record" / "desk.npz"
+    (out / "record" / ".stage-desk.json").unlink()
+    with np.load(record, allow_pickle=False) as data:
+        training_set = data["training_set"]
+    save_npz(record, training_set=training_set, sweep_key=np.array(canonical_json(world.to_json())))
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    run_sweep(out, CELLS[:1], TINY, workers=1, progress=False, log=lambda s: None)
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    # another key in such a file is refused as a marker's would be
+    save_npz(record, training_set=training_set, sweep_key=np.array(canonical_json({"other": 1})))
+    (out / "sweep.json").unlink()
+    with pytest.raises(InputError, match="desk.npz' was made with other settings.*give --force"):
+        run_sweep(out, CELLS[:1], TINY, workers=1, progress=False, log=lambda s: None)

@@ -119,7 +119,7 @@ def runs_comparison_text(runs: list[Results]) -> str:
         return [
             w.fixation,
             f"{w.eye_fov_deg:g} deg, {w.eye_width}x{w.eye_height}",
-            r.settings.noling_word,
+            r.settings.reading.noling_word,
             f"{r.static_cues.tilt_spread:.3f}",
             f"{int(conv.sum())}/{len(eps)}, {eps.min()}-{eps.max()}",
             *(iv[c].text(0, percent=True) for c in CONDITIONS),

@@ -22,10 +22,10 @@ from pathlib import Path
 import numpy as np
 from IPython import display as ipython_display
 
-from .. import pipeline
+from .. import pipeline, run_stages
 from ..errors import InputError
 from ..results import Results, read_results_file
-from ..run_settings import ReproduceSettings
+from ..run_settings import ReproduceSettings, results_settings
 from ..training import TrainingResult
 from ..training_files import load_controller_list, load_training_set
 from ..world import WorldSettings
@@ -105,7 +105,7 @@ class CourseRun:
     @property
     def word_feedback(self) -> bool:
         """The word input of the run's no-word runs: the net's own word fed back (else 0 every cycle)."""
-        return self.results.settings.noling_word == "feedback"
+        return self.results.settings.reading.noling_word == "feedback"
 
     @property
     def analysis_params(self) -> dict[str, np.ndarray]:
@@ -182,7 +182,7 @@ def seed_from_committed(folder: Path, settings: ReproduceSettings, log=print) ->
     ours = {s.name: s for s in pipeline.stage_states(folder, settings)}
     folder.mkdir(parents=True, exist_ok=True)
     copied: list[str] = []
-    for state, stage in zip(theirs, pipeline.STAGES, strict=True):
+    for state, stage in zip(theirs, run_stages.STAGES, strict=True):
         if state.problem is not None:
             break
         if ours[stage.name].problem is None:
@@ -233,7 +233,7 @@ def load_results(
     out = results_dir()
     if settings is None:
         known = out if (out / "results.json").exists() else committed_dir()
-        full = pipeline.results_settings(known if (known / "results.json").exists() else out)
+        full = results_settings(known if (known / "results.json").exists() else out)
         settings = full.reduced() if quick else full
     quick = bool(settings.quick)
     states = pipeline.stage_states(out, settings)
