@@ -58,7 +58,8 @@ class Run:
     show_progress: bool
     #: the battery trials started while the controllers train (train and test stages, > 1 worker)
     early: EarlyRuns | None = None
-    #: what holds the pool of ``early`` open until the test stage has ended (:func:`reproduce`)
+    #: what holds the pool of ``early`` open until the test stage has ended
+    #: (:func:`icubwords_lib.pipeline.reproduce`)
     pools: contextlib.ExitStack | None = None
 
     @property

@@ -10,6 +10,7 @@ import pytest
 
 from conftest import run_main
 from icubwords_lib import cli_reproduce, readings, vision
+from icubwords_lib.compare import reference_runs
 from icubwords_lib.errors import InputError
 from icubwords_lib.readings import DEFAULT_READING, PaperReading, eyes_open_readings, grid, reading_ids
 from icubwords_lib.run_settings import ReproduceSettings, results_settings
@@ -148,3 +149,16 @@ def test_each_bad_value_is_refused_with_one_message(what, makers, message):
 def test_a_bad_value_on_the_command_line_exits_2_with_one_line(argv, message, tmp_path, capsys):
     code, err = run_main(capsys, [*argv, "--out", str(tmp_path / "x")])
     assert code == 2 and len(err) == 1 and message in err[0], err
+
+
+@pytest.mark.parametrize("folder", reference_runs(), ids=lambda p: p.name)
+def test_the_stored_settings_of_the_committed_runs_read_back_as_they_were_written(folder):
+    stored = json.loads((folder / "results.json").read_text())["settings"]
+    s = ReproduceSettings.from_json(stored)
+    assert json.loads(json.dumps(s.to_json())) == stored
+    assert s.world.fixation == s.reading.fixation == stored["world"]["fixation"]
+    assert (s.reading.noling_word, s.reading.input_noise) == (stored["noling_word"], stored["input_noise"])
+
+
+def test_settings_stored_before_the_reading_fields_read_as_the_default_reading():
+    assert ReproduceSettings.from_json({"replications": 3}) == ReproduceSettings(replications=3)
