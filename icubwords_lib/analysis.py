@@ -2,7 +2,9 @@
 the meaning map and the hidden-state trajectories.
 
 All runs are open loop without word input (the paper's "no linguistic input"),
-through :func:`icubwords_lib.experiments.open_loop_trial`.
+through :func:`icubwords_lib.open_loop.open_loop_trial`; those run in worker processes (the
+probes, the map) are :class:`~icubwords_lib.open_loop.RunTask` objects of the one worker entry
+point :func:`~icubwords_lib.open_loop.run_open_loop`, which returns their records.
 
 * :func:`choose_analysis_controller`: the paper used "the controller of
   replication 2 ... the best one in the previous generalisation tests"; here the
@@ -28,14 +30,11 @@ import numpy as np
 
 from .checks import check_float
 from .errors import InputError
-from .experiments import (
-    BatteryResult,
-    BatterySettings,
-    OpenLoopTrial,
-    open_loop_trial,
-)
+from .experiments import BatteryResult, BatterySettings
+from .findings import roundness_around_contact
 from .network import N_WORDS
 from .objects import PROBE_OBJECTS, ROLLING_CYLINDER, TRAINING_OBJECTS, ObjectSpec
+from .open_loop import OpenLoopTrial, RunRecord, RunTask, open_loop_trial, run_open_loop
 from .results import HiddenStates, LabelRun, ProbeRun, StaticCues
 from .workers import run_tasks
 from .world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSettings
@@ -99,21 +98,28 @@ def static_cues(training_set: np.ndarray) -> StaticCues:
 
 
 def label_run(run: OpenLoopTrial) -> LabelRun:
-    """The labels of one no-word run: over time, around contact, and the roundness prediction."""
-    track = run.label_track
-    k = run.trial.first_contact
-    pred = run.outputs[:, SENSOR_NAMES.index("roundness")]
+    """The labels of one no-word run: over time, around contact, and the roundness prediction around
+    contact (:func:`label_run_of` of its record)."""
+    return label_run_of(RunRecord.of_trial(run, "figure7", 0, 0, None), run.trial.first_contact_s)
+
+
+def label_run_of(record: RunRecord, first_contact_s: float | None) -> LabelRun:
+    """The :class:`LabelRun` of a run's record (first touch at ``first_contact_s`` s): its labels, the
+    five from contact on, and the roundness prediction around contact as the findings judge it
+    (:func:`icubwords_lib.findings.roundness_around_contact`)."""
+    track, k = record.labels, record.first_contact
     contact: dict = {}
     if k is not None:
+        around = roundness_around_contact(record.roundness_prediction, k)
         contact = {
             "labels_after_contact": tuple(track[k : min(len(track), k + 5)]),
-            "roundness_prediction_before_contact": float(np.mean(pred[max(0, k - 3) : k])) if k else None,
-            "roundness_prediction_min_after_contact": float(np.min(pred[k : k + 6])),
+            "roundness_prediction_before_contact": None if around is None else around[0],
+            "roundness_prediction_min_after_contact": None if around is None else around[1],
         }
     return LabelRun(
         label_track=tuple(track),
-        first_contact_s=run.trial.first_contact_s,
-        final_label=run.label,
+        first_contact_s=first_contact_s,
+        final_label=record.final_label,
         start_label=track[0],
         **contact,
     )
@@ -173,20 +179,6 @@ def probe_offset(test: BatterySettings, name: str, controller: int, index: int) 
     return float(offset[0]), float(offset[1])
 
 
-def _probe_task(task: tuple) -> tuple[int, str, int, int]:
-    controller, name, index, params, test, settings, roundness_input = task
-    trial = open_loop_trial(
-        params,
-        name,
-        word=None,
-        offset=probe_offset(test, name, controller, index),
-        settings=settings,
-        roundness_input=roundness_input,
-        word_feedback=test.noling_word_feedback,
-    )
-    return controller, name, index, trial.label
-
-
 def probe_statistics(
     controllers: Sequence[dict[str, np.ndarray]],
     trials: int = 10,
@@ -204,18 +196,28 @@ def probe_statistics(
     """
     test = test or BatterySettings()
     tasks = [
-        (r, name, i, controllers[r], test, settings, roundness_input)
+        RunTask(
+            kind="probe" if roundness_input else "probe-noround",
+            controller=r,
+            index=i,
+            params=controllers[r],
+            obj=name,
+            offset=probe_offset(test, name, r, i),
+            roundness_input=roundness_input,
+            world=settings,
+            word_feedback=test.noling_word_feedback,
+        )
         for name in PROBE_OBJECTS
         for r in range(len(controllers))
         for i in range(trials)
     ]
-    results = run_tasks(_probe_task, tasks, workers, progress)
+    records: list[RunRecord] = run_tasks(run_open_loop, tasks, workers, progress)
     out = {}
     for name in PROBE_OBJECTS:
         per = np.zeros((len(controllers), N_WORDS), dtype=int)
-        for r, n, _, label in results:
-            if n == name:
-                per[r, label - 1] += 1
+        for rec in records:
+            if rec.object_name == name:
+                per[rec.controller, rec.final_label - 1] += 1
         counts = per.sum(axis=0)
         out[name] = {
             "counts": counts.tolist(),
@@ -240,14 +242,6 @@ def map_object(angle_deg: float, mass: float) -> ObjectSpec:
     )
 
 
-def _map_task(task: tuple) -> tuple[int, int, int, float]:
-    i, j, angle, mass, params, settings, word_feedback = task
-    trial = open_loop_trial(
-        params, map_object(angle, mass), word=None, settings=settings, word_feedback=word_feedback
-    )
-    return i, j, trial.label, float(trial.trial.displacement[-1])
-
-
 def meaning_map(
     params: dict[str, np.ndarray],
     angles_deg: Sequence[float] = MAP_ANGLES_DEG,
@@ -265,16 +259,18 @@ def meaning_map(
             raise InputError(f"{name} {values!r} is not allowed; give at least one number")
         for v in values:
             check_float(v, f"a value of {name}", 0 if name == "masses_kg" else None, lo_open=True)
+    n = len(angles_deg)
     tasks = [
-        (i, j, a, m, params, settings, word_feedback)
+        RunTask("map", 0, i * n + j, params, map_object(a, m), world=settings, word_feedback=word_feedback)
         for i, m in enumerate(masses_kg)
         for j, a in enumerate(angles_deg)
     ]
-    labels = np.zeros((len(masses_kg), len(angles_deg)), dtype=int)
+    labels = np.zeros((len(masses_kg), n), dtype=int)
     moved = np.zeros_like(labels, dtype=float)
-    for i, j, label, dist in run_tasks(_map_task, tasks, workers, progress):
-        labels[i, j] = label
-        moved[i, j] = dist
+    for rec in run_tasks(run_open_loop, tasks, workers, progress):
+        i, j = divmod(rec.index, n)
+        labels[i, j] = rec.final_label
+        moved[i, j] = rec.moved
     return {
         "angles_deg": [float(a) for a in angles_deg],
         "masses_kg": [float(m) for m in masses_kg],

@@ -21,7 +21,8 @@ from concurrent.futures import Executor, Future, as_completed
 import numpy as np
 
 from .checks import check_workers
-from .experiments import CONDITIONS, BatterySettings, TrialOutcome, battery_tasks, run_battery_task
+from .experiments import CONDITIONS, BatterySettings, battery_tasks
+from .open_loop import RunRecord, run_open_loop
 from .workers import process_pool
 from .world_settings import WorldSettings
 
@@ -52,7 +53,7 @@ class EarlyRuns:
         """Start every battery trial of controller ``r`` with parameters ``params``."""
         kept = {name: np.array(a) for name, a in params.items()}
         tasks = battery_tasks({r: kept}, self.test, self.conditions, self.world)
-        self._runs[r] = (kept, [self.pool.submit(run_battery_task, t) for t in tasks])
+        self._runs[r] = (kept, [self.pool.submit(run_open_loop, t) for t in tasks])
 
     @property
     def started(self) -> int:
@@ -73,7 +74,7 @@ class EarlyRuns:
 
     def outcomes(
         self, controllers: Sequence[dict[str, np.ndarray]], progress: Callable[[int], None] | None = None
-    ) -> list[TrialOutcome]:
+    ) -> list[RunRecord]:
         """Every battery outcome of ``controllers`` in :func:`battery_tasks` order (condition, then
         controller, then trial): the trials started here for exactly these parameters are taken, the
         others run in the pool now. ``progress(1)`` is called as each trial ends."""
@@ -82,7 +83,7 @@ class EarlyRuns:
             got = self.take(r, params)
             if got is None:
                 tasks = battery_tasks({r: params}, self.test, self.conditions, self.world)
-                got = [self.pool.submit(run_battery_task, t) for t in tasks]
+                got = [self.pool.submit(run_open_loop, t) for t in tasks]
             per_controller.append(got)
         if progress is not None:
             for _ in as_completed([f for got in per_controller for f in got]):
@@ -116,4 +117,4 @@ def early_runs(
         yield EarlyRuns(pool, test, world, conditions)
 
 
-__all__ = ["EarlyRuns", "TrialOutcome", "early_runs"]
+__all__ = ["EarlyRuns", "early_runs"]

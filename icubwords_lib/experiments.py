@@ -1,25 +1,9 @@
-"""Open-loop tests: the trained network drives the simulated robot (the paper's Figure 2B).
+"""The open-loop battery: the paper's generalisation tests (Ling, NoLing, position, size; Figure 6).
 
-Each cycle the network reads the real sensors and a word input; its shoulder
-output becomes the shoulder's target angle for the next cycle, the neck stays
-with the fixation routine, and all eight outputs (the predicted next input:
-the word outputs and the roundness prediction among them) and the hidden
-activations are recorded.
-
-Word input (decided and measured; ``docs/training_decisions.md``, section "Open-loop
-tests: Ling vs NoLing"). The paper gives the word "explicitly only at the beginning
-of the sequence" in training, with m = 0.1 m* + 0.9 m+; "Ling" is "identical to the
-training process", and in "NoLing" "the linguistic input is set to zero". Read
-together with the training decision (the word enters at t = 0 as 0.1 m*, and after
-that only the network's own word output m+ is fed back):
-
-* ``ling``: the word unit's input at t = 0 is 0.1 (:attr:`BatterySettings.ling_start_word`,
-  as in training), after that the network's own word output of the previous cycle;
-* ``noling`` and the variation conditions: the external word is 0; the network's own
-  word output of the previous cycle still flows back (0 at t = 0)
-  (:attr:`BatterySettings.noling_word_feedback`). With ``noling_word_feedback=False``
-  (word input 0 at every cycle) NoLing fails in most trials (measured in the docs
-  section above).
+Every trial is one open-loop run of a trained controller (:mod:`icubwords_lib.open_loop`: the
+policy, the word input and the success test), made by the one worker entry point
+:func:`~icubwords_lib.open_loop.run_open_loop` and kept as its
+:class:`~icubwords_lib.open_loop.RunRecord` (``kind`` is the condition).
 
 Trial-to-trial variation (the paper: "given the variation of the initial
 condition"): every trial displaces the object by a uniform random offset of at
@@ -32,14 +16,8 @@ can succeed); ``size`` scales the object uniformly in 0.8 to 1.2. Trial i of
 a condition uses object i mod 3 (sphere, box, cylinder): 100 trials are 34
 spheres, 33 boxes, 33 cylinders. Roundness is available in all conditions.
 
-Success (the paper: "at the end of 30 sensorimotor cycles ... the activation
-of the output units were the same as the desired output ... a deviation of
-+-0.1 was allowed for every output unit"): the three word outputs at the last
-cycle are each within :attr:`BatterySettings.tolerance` of the object's one-hot
-word. Only the word units are checked: the desired value of the sensory
-outputs depends on the varied world (where the arm stops, where the object
-rolls), so there is no fixed "desired output" for them; their prediction error
-at the last cycle is recorded beside (``final_prediction_error``).
+The names a notebook or the course imports from here (``open_loop_trial``, ``OpenLoopTrial``,
+``NetworkPolicy``, ``word_success``) live in :mod:`icubwords_lib.open_loop`.
 """
 
 from __future__ import annotations
@@ -55,29 +33,22 @@ import numpy as np
 from .checks import check_cycles, check_float, check_seed, check_trials, check_type
 from .errors import InputError
 from .fileio import read_json
-from .network import (
-    N_SENSORS,
-    SENSORY_UNITS,
-    WORD_UNITS,
-    check_params,
-    hidden_size,
-    initial_hidden,
-    step,
-    word_count,
-)
-from .objects import MAX_SCALE, MIN_SCALE, TRAINING_OBJECTS, ObjectSpec, get_object
-from .recording import N_CYCLES, Trial, run_trial
+from .network import check_params
+from .objects import MAX_SCALE, MIN_SCALE, TRAINING_OBJECTS, get_object
+from .open_loop import NetworkPolicy as NetworkPolicy
+from .open_loop import OpenLoopTrial as OpenLoopTrial
+from .open_loop import RunRecord, RunTask, run_open_loop
+from .open_loop import open_loop_trial as open_loop_trial
+from .open_loop import word_success as word_success
+from .recording import N_CYCLES
 from .workers import run_tasks
+from .world import DEFAULT_SETTINGS, MAX_OFFSET, WorldSettings, path_direction
 
 if TYPE_CHECKING:
     from .early_runs import EarlyRuns
-from .world import DEFAULT_SETTINGS, MAX_OFFSET, SENSOR_NAMES, Reading, WorldSettings, path_direction
 
 CONDITIONS: tuple[str, ...] = ("ling", "noling", "position", "size")
 _OFFSET_WHY = "with the jitter, offsets stay within the desk and the hand's reach"
-
-ROUNDNESS = SENSOR_NAMES.index("roundness")
-WORD_SLICE = WORD_UNITS  # the word units (network.UNIT_NAMES): every unit after the sensory ones
 
 
 @dataclass(frozen=True)
@@ -118,158 +89,6 @@ class BatterySettings:
         check_type(self.noling_word_feedback, "noling_word_feedback", bool, "true or false")
 
 
-def word_success(final_words: Sequence[float], correct_word: int, tolerance: float = 0.1) -> bool:
-    """The paper's success test: each of the word outputs (activations in [0, 1]; the paper has
-    three, :data:`~icubwords_lib.network.N_WORDS`) within ``tolerance`` of the one-hot word of
-    ``correct_word`` (0, 1 or 2)."""
-    final = np.asarray(final_words, dtype=float)
-    desired = np.eye(final.shape[-1])[int(correct_word)]
-    return bool(np.all(np.abs(final - desired) <= tolerance))
-
-
-@dataclass
-class OpenLoopTrial:
-    """One open-loop trial: the world's record plus the network's side.
-
-    ``inputs`` (T, 8) what the network read; ``outputs`` (T, 8) what it produced
-    (output k predicts reading k + 1; output k's shoulder unit was the target
-    after reading k); ``hidden`` (T, 10).
-    """
-
-    trial: Trial
-    word: int | None
-    roundness_input: bool
-    inputs: np.ndarray
-    outputs: np.ndarray
-    hidden: np.ndarray
-
-    @classmethod
-    def of_policy(
-        cls, trial: Trial, word: int | None, roundness_input: bool, policy: NetworkPolicy
-    ) -> OpenLoopTrial:
-        """The trial with what ``policy`` read, produced and held at every cycle (copied)."""
-        return cls(
-            trial=trial,
-            word=word,
-            roundness_input=roundness_input,
-            inputs=np.array(policy.inputs),
-            outputs=np.array(policy.outputs),
-            hidden=np.array(policy.hidden),
-        )
-
-    @property
-    def word_outputs(self) -> np.ndarray:
-        """The word outputs over the cycles, shape (T, number of words): (T, 3) in the paper's layout."""
-        return self.outputs[:, WORD_SLICE]
-
-    @property
-    def label(self) -> int:
-        """The label (1, 2 or 3) the network gives at the last cycle: its largest word output."""
-        return int(np.argmax(self.outputs[-1, WORD_SLICE])) + 1
-
-    @property
-    def label_track(self) -> list[int]:
-        """The label (1-3, the largest word output) at every cycle: length T."""
-        return [int(v) + 1 for v in np.argmax(self.word_outputs, axis=1)]
-
-    def success(self, correct_word: int, tolerance: float = 0.1) -> bool:
-        """True when every word output at the last cycle is within ``tolerance`` of the one-hot word."""
-        return word_success(self.outputs[-1, WORD_SLICE], correct_word, tolerance)
-
-    @property
-    def final_prediction_error(self) -> float:
-        """Largest |predicted - actual| of the five sensory units over the last predicted cycle."""
-        return float(np.max(np.abs(self.outputs[-2, SENSORY_UNITS] - self.inputs[-1, SENSORY_UNITS])))
-
-
-class NetworkPolicy:
-    """A trained controller as a world policy (see the module docstring for the word input).
-
-    Call it with (cycle index, reading); it returns the next shoulder target, scaled
-    to [0, 1], and records what the network read and produced.
-    """
-
-    def __init__(
-        self,
-        params: dict[str, np.ndarray],
-        word: int | None,
-        roundness_input: bool = True,
-        word_feedback: bool = True,
-        start_word: float = 0.1,
-    ):
-        self.params = check_params(params)
-        self.start_word = check_float(start_word, "start_word", 0.0, 1.0)
-        n_words = word_count(self.params)
-        whole = isinstance(word, int | np.integer) and not isinstance(word, bool)
-        if word is not None and not (whole and 0 <= word < n_words):
-            named = f" ({', '.join(TRAINING_OBJECTS)})" if n_words == len(TRAINING_OBJECTS) else ""
-            choices = ", ".join(str(i) for i in range(n_words))
-            raise InputError(f"word {word!r} is not allowed; give {choices}{named} or None")
-        for name, flag in (("roundness_input", roundness_input), ("word_feedback", word_feedback)):
-            check_type(flag, name, bool, "True or False")
-        self.word = word
-        self.word_feedback = word_feedback
-        self.roundness_input = roundness_input
-        self.h = initial_hidden(n_hidden=hidden_size(params))
-        self.n_units = N_SENSORS + n_words  # inputs and outputs
-        self.inputs: list[np.ndarray] = []
-        self.outputs: list[np.ndarray] = []
-        self.hidden: list[np.ndarray] = []
-
-    def __call__(self, k: int, reading: Reading) -> float:
-        x = np.zeros(self.n_units)
-        x[SENSORY_UNITS] = reading.sensors
-        if not self.roundness_input:
-            x[ROUNDNESS] = 0.0
-        if self.word is not None:
-            if k == 0:
-                x[N_SENSORS + self.word] = self.start_word
-            else:
-                x[WORD_SLICE] = self.outputs[-1][WORD_SLICE]
-        elif self.word_feedback and k > 0:
-            x[WORD_SLICE] = self.outputs[-1][WORD_SLICE]
-        y, self.h = step(self.params, x, self.h)
-        self.inputs.append(x)
-        self.outputs.append(y)
-        self.hidden.append(self.h)
-        return float(y[0])
-
-
-def open_loop_trial(
-    params: dict[str, np.ndarray],
-    obj: str | ObjectSpec,
-    word: int | None = None,
-    offset: tuple[float, float] = (0.0, 0.0),
-    scale: float = 1.0,
-    roundness_input: bool = True,
-    cycles: int = N_CYCLES,
-    settings: WorldSettings = DEFAULT_SETTINGS,
-    frames: bool = False,
-    frame_size: tuple[int, int] = (320, 240),
-    word_feedback: bool = True,
-    start_word: float = 0.1,
-) -> OpenLoopTrial:
-    """Run one controller on the robot for ``cycles`` cycles (fresh pybullet client).
-
-    ``word`` is the index 0, 1, 2 given at t = 0 (``ling``), or None (no word input).
-    ``word_feedback`` (only with ``word=None``): word input 0 at t = 0, then the
-    network's own word output of the previous cycle (the default; False: 0 at every cycle).
-    ``start_word``: the value of the word unit at t = 0 when ``word`` is given (default 0.1, as in training).
-    """
-    policy = NetworkPolicy(params, word, roundness_input, word_feedback=word_feedback, start_word=start_word)
-    trial = run_trial(
-        obj,
-        offset=offset,
-        scale=scale,
-        cycles=cycles,
-        policy=policy,
-        settings=settings,
-        frames=frames,
-        frame_size=frame_size,
-    )
-    return OpenLoopTrial.of_policy(trial, word, roundness_input, policy)
-
-
 def trial_conditions(
     condition: str,
     controller: int,
@@ -296,69 +115,49 @@ def trial_conditions(
     return name, (float(offset[0]), float(offset[1])), scale
 
 
-@dataclass
-class TrialOutcome:
-    """What the battery keeps of one trial."""
-
-    condition: str
-    controller: int
-    index: int
-    object_name: str
-    offset: tuple[float, float]
-    scale: float
-    success: bool
-    label: int
-    final_words: tuple[float, float, float]
-    final_prediction_error: float
-    first_contact: int | None
-
-
-def run_battery_task(task: tuple) -> TrialOutcome:
-    """Worker entry point: one battery trial, a task of :func:`battery_tasks` (module level so that
-    it pickles)."""
-    condition, controller, index, params, test, settings = task
+def battery_task(
+    condition: str,
+    controller: int,
+    index: int,
+    params: dict[str, np.ndarray],
+    test: BatterySettings,
+    settings: WorldSettings = DEFAULT_SETTINGS,
+) -> RunTask:
+    """Trial ``index`` of ``condition`` for ``controller`` (:func:`trial_conditions`) as a task of
+    :func:`~icubwords_lib.open_loop.run_open_loop`: the word at t = 0 in ``ling``, none otherwise."""
     name, offset, scale = trial_conditions(condition, controller, index, test, settings)
-    word = get_object(name).word
-    result = open_loop_trial(
-        params,
-        name,
-        word=word if condition == "ling" else None,
+    return RunTask(
+        kind=condition,
+        controller=controller,
+        index=index,
+        params=params,
+        obj=name,
+        word=get_object(name).word if condition == "ling" else None,
         offset=offset,
         scale=scale,
         cycles=test.cycles,
-        settings=settings,
+        world=settings,
         word_feedback=test.noling_word_feedback,
         start_word=test.ling_start_word,
-    )
-    return TrialOutcome(
-        condition=condition,
-        controller=controller,
-        index=index,
-        object_name=name,
-        offset=offset,
-        scale=scale,
-        success=result.success(word, test.tolerance),
-        label=result.label,
-        final_words=tuple(float(v) for v in result.word_outputs[-1]),
-        final_prediction_error=result.final_prediction_error,
-        first_contact=result.trial.first_contact,
+        tolerance=test.tolerance,
     )
 
 
 @dataclass
 class BatteryResult:
-    """The generalisation battery: ``success[condition]`` is an (R, trials) bool array."""
+    """The generalisation battery: every trial's record (``kind`` is its condition);
+    ``success(condition)`` is an (R, trials) bool array."""
 
     test: BatterySettings
     conditions: tuple[str, ...]
     n_controllers: int
-    outcomes: list[TrialOutcome] = field(default_factory=list)
+    outcomes: list[RunRecord] = field(default_factory=list)
 
-    def _trial_matrix(self, condition: str, value: Callable[[TrialOutcome], bool]) -> np.ndarray:
+    def _trial_matrix(self, condition: str, value: Callable[[RunRecord], bool]) -> np.ndarray:
         """(R, trials) bool array of ``value(outcome)`` for one condition."""
         out = np.zeros((self.n_controllers, self.test.trials), dtype=bool)
         for o in self.outcomes:
-            if o.condition == condition:
+            if o.kind == condition:
                 out[o.controller, o.index] = value(o)
         return out
 
@@ -381,7 +180,7 @@ class BatteryResult:
 
     def touched(self, condition: str) -> np.ndarray:
         """(R, trials) bool array: did the hand touch the object at any cycle of the trial?"""
-        return self._trial_matrix(condition, lambda o: o.first_contact is not None)
+        return self._trial_matrix(condition, lambda o: o.touched)
 
     def touch_by_object(self, condition: str) -> dict[str, np.ndarray]:
         """Fraction of trials (0 to 1) in which the hand touched the object, per controller, per object."""
@@ -409,11 +208,11 @@ def battery_tasks(
     test: BatterySettings,
     conditions: Sequence[str],
     settings: WorldSettings,
-) -> list[tuple]:
-    """The tasks of :func:`run_battery_task` for the controllers ``{index: params}``: condition by
+) -> list[RunTask]:
+    """The tasks (:func:`battery_task`) for the controllers ``{index: params}``: condition by
     condition, controller by controller, trial by trial."""
     return [
-        (c, r, i, params, test, settings)
+        battery_task(c, r, i, params, test, settings)
         for c in conditions
         for r, params in controllers.items()
         for i in range(test.trials)
@@ -447,7 +246,7 @@ def run_battery(
             raise InputError(f"unknown condition {c!r}; allowed: {', '.join(CONDITIONS)}")
     if early is None or not early.matches(test, settings, conditions):
         tasks = battery_tasks(dict(enumerate(controllers)), test, conditions, settings)
-        outcomes = run_tasks(run_battery_task, tasks, workers, progress)
+        outcomes = run_tasks(run_open_loop, tasks, workers, progress)
     else:
         outcomes = early.outcomes(controllers, progress)
     return BatteryResult(

@@ -4,7 +4,9 @@ One function per finding of the paper (``finding_*``), each taking the typed
 :class:`~icubwords_lib.results.Results` and returning a :class:`Finding`: what the
 paper says, what we measured, a verdict ("reproduced", "partly", "not reproduced")
 and the measured reason when it is not reproduced. :func:`compare_with_paper` runs
-them all; :func:`reproduction_report` writes them as a Markdown table.
+them all; :func:`reproduction_report` writes them as a Markdown table. The rules a run is
+judged by (the roundness dip, named before contact) are the sweep's, in
+:mod:`icubwords_lib.findings`.
 """
 
 from __future__ import annotations
@@ -15,9 +17,10 @@ import numpy as np
 
 from .analysis import spearman
 from .cue_conflict import CUE_UNITS as CUE_ORDER
+from .findings import is_dip, label_before_contact
 from .objects import PAPER_PROBE_LABELS, TRAINING_OBJECTS
 from .readings import grid
-from .results import Generalization, ProbeRun, Results
+from .results import Generalization, LabelRun, ProbeRun, Results
 from .training import PAPER_EPOCHS_FASTEST, PAPER_EPOCHS_SLOWEST
 
 
@@ -151,16 +154,23 @@ def finding_speed_and_position(r: Results) -> Finding:
     )
 
 
+def first_contact_cycle(run: LabelRun, r: Results) -> int | None:
+    """The index of the run's first reading with touch (from its time and the world's cycle), or None."""
+    return None if run.first_contact_s is None else round(run.first_contact_s / r.settings.world.cycle)
+
+
 def named_before_contact(r: Results) -> str:
     """Why the objects cannot be named by their dynamics, if the analysis controller names every
-    training object from t = 0 without word and roundness (else "")."""
+    training object before contact without word and roundness (:func:`icubwords_lib.findings.
+    named_before_contact`, on its Figure 7 runs), else ""."""
     no_r = r.meaning.figure7.without_roundness
-    from_start = [
+    named = [
         n
         for n, e in no_r.items()
-        if e.label_track and len(set(e.label_track)) == 1 and e.final_label == TRAINING_OBJECTS.index(n) + 1
+        if e.label_track
+        and label_before_contact(e.label_track, first_contact_cycle(e, r)) == TRAINING_OBJECTS.index(n) + 1
     ]
-    if len(from_start) != len(TRAINING_OBJECTS):
+    if len(named) != len(TRAINING_OBJECTS):
         return ""
     cues = r.static_cues
     cue_text = (
@@ -171,8 +181,9 @@ def named_before_contact(r: Results) -> str:
         + ")"
     )
     return (
-        "without word or roundness the analysis controller gives each training object its label from "
-        "t = 0, before any contact: the inputs at t = 0 already tell them apart" + cue_text + ", so "
+        "without word or roundness the analysis controller names each training object before any contact "
+        "(its label just before the first touch, or at the end if it never touches, is the object's own): "
+        "the inputs before contact already tell them apart" + cue_text + ", so "
         "objects are named by how they look, not by how they move (docs/meaning.md)"
     )
 
@@ -201,18 +212,22 @@ def finding_roundness_dip(r: Results) -> Finding:
     """Figure 7, sphere: the roundness prediction dips from ~0.87 towards ~0.71 after contact."""
     sph = r.meaning.figure7.with_roundness["sphere"]
     before, dip = sph.roundness_prediction_before_contact, sph.roundness_prediction_min_after_contact
+    paper = "Figure 7, sphere: roundness prediction dips from ~0.87 towards ~0.71 after contact"
     if before is None or dip is None:
+        touched = sph.first_contact_s is not None
         return Finding(
-            "Figure 7, sphere: roundness prediction dips from ~0.87 towards ~0.71 after contact",
-            "no contact",
+            paper,
+            "contact at the first reading" if touched else "no contact",
             verdict(False),
-            "in this run the analysis controller's arm does not reach the sphere (no touch reading), "
+            "the hand touches the sphere at the first reading: no prediction was made before contact"
+            if touched
+            else "in this run the analysis controller's arm does not reach the sphere (no touch reading), "
             "so there is no contact to react to",
         )
     return Finding(
-        "Figure 7, sphere: roundness prediction dips from ~0.87 towards ~0.71 after contact",
+        paper,
         f"before contact {before:.2f}, lowest after contact {dip:.2f}",
-        verdict(before - dip > 0.05),
+        verdict(is_dip(before, dip)),
     )
 
 

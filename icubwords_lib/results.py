@@ -165,9 +165,11 @@ class LabelRun:
     final_label: int
     start_label: int
     labels_after_contact: tuple[int, ...] | None = None  #: the labels of the 5 cycles from contact on
-    #: mean roundness prediction of the 3 cycles before contact (None if contact at t = 0)
+    #: mean roundness prediction of the 3 cycles before contact (:data:`~icubwords_lib.findings.
+    #: DIP_BEFORE`; None if contact at t = 0)
     roundness_prediction_before_contact: float | None = None
-    roundness_prediction_min_after_contact: float | None = None  #: lowest of the 6 cycles from contact
+    #: lowest of the 6 cycles from contact (:data:`~icubwords_lib.findings.DIP_AFTER`; None if at t = 0)
+    roundness_prediction_min_after_contact: float | None = None
 
     def to_json(self) -> dict:
         """Plain JSON; the contact fields only when there was a contact."""

@@ -13,8 +13,8 @@ settings, and redone when it is damaged or was made otherwise):
 1. ``record/<fixation>.npz``: the scripted reach for each fixation (the training set);
 2. ``train/<training id>.npz``: ten controllers per (fixation, word-less training,
    noise); cells that differ only in the test protocol share them;
-3. ``cells/<cell id>.npz``: the open-loop runs of one cell (:class:`~icubwords_lib.scores.RunRecord`
-   fields as arrays), and its scores (:mod:`icubwords_lib.scores`).
+3. ``cells/<cell id>.npz``: the open-loop runs of one cell (:class:`~icubwords_lib.open_loop.RunRecord`
+   fields as arrays), and its scores (:mod:`icubwords_lib.findings`).
 
 The runs of one cell, per controller, with ``trials`` = n: n Ling runs, n NoLing runs,
 n runs without word and roundness at the NoLing positions, and n // 3 runs of each probe
@@ -45,17 +45,16 @@ from .checks import (
 )
 from .errors import InputError
 from .fileio import read_json
+from .findings import FINDINGS, Scores, distances, overall_distance, paper_label_share
 from .intervals import Interval
 from .objects import PAPER_PROBE_LABELS, TRAINING_OBJECTS
 from .readings import PaperReading
 from .recording import N_CYCLES
-from .scores import Scores, distances, overall_distance, paper_label_share
 from .training import RECIPES
-from .world import SENSOR_NAMES, WHOLE_VIEW_EYE
+from .world import WHOLE_VIEW_EYE
 
 #: Format version of the cell files.
 CELL_FORMAT = 1
-ROUNDNESS = SENSOR_NAMES.index("roundness")
 
 
 #: Upper bound of the runs per condition per controller of a sweep cell (10 times the default).
@@ -112,7 +111,7 @@ class Cell:
     converged: tuple[bool, ...]
     train_seconds: float
     test_seconds: float
-    #: every score (and ``distance``) with its 95 % interval over controllers (scores.score_intervals)
+    #: every score (and ``distance``) with its 95 % interval over controllers (findings.score_intervals)
     intervals: dict[str, Interval] = field(default_factory=dict)
 
     @property
@@ -247,19 +246,12 @@ def read_sweep_cells(path: str | Path) -> tuple[list[Cell], dict]:
 
 
 # --------------------------------------------------------------------------- report
-FINDING_TITLES: dict[str, str] = {
-    "ling": "Ling",
-    "noling": "NoLing",
-    "ling_noling_difference": "abs(Ling-NoLing)",
-    "touch_noling": "touch",
-    "named_before_contact": "named before contact",
-    "switch_after_contact": "switch after contact",
-    "probes": "probes as paper",
-    "roundness_dip": "roundness dip",
-}
 
 
-def _with_interval(cell: Cell, name: str, value: float) -> str:
+def _with_interval(cell: Cell, name: str, value: float | None) -> str:
+    """The value with its interval; "-" for a finding the stored sweep was scored without."""
+    if value is None:
+        return "-"
     iv = cell.intervals.get(name)
     return f"{value:.2f}" if iv is None else iv.text(2)
 
@@ -290,9 +282,9 @@ def sweep_table(result: SweepResult) -> str:
         f"{len(result.cells)} readings, {result.settings.replications} controllers each, "
         f"{result.settings.trials} runs per condition per controller and {result.settings.probe_trials} per "
         f"probe; wall time {result.wall_seconds / 60:.1f} min on {result.workers}. Scores are fractions of "
-        "runs (see `icubwords_lib/scores.py`). Distance: the mean over the eight findings of the distance "
-        "from the paper's value (0 = as in the paper; rule in `docs/sweep.md`). **Every value carries its "
-        "95 % interval over the controllers** in brackets (a percentile bootstrap that resamples "
+        f"runs (see `icubwords_lib/findings.py`). Distance: the mean over the {len(FINDINGS)} findings of "
+        "the distance from the paper's value (0 = as in the paper; rule in `docs/sweep.md`). **Every value "
+        "carries its 95 % interval over the controllers** in brackets (a percentile bootstrap that resamples "
         "controllers with all their runs, `icubwords_lib/intervals.py`): two values whose intervals "
         "overlap are not different.",
         "",
@@ -320,20 +312,21 @@ def sweep_table(result: SweepResult) -> str:
             ),
         ]
         lines.append("| " + " | ".join(row) + " |")
-    head2 = ["reading", *FINDING_TITLES.values()]
+    head2 = ["reading", *(f.title for f in FINDINGS)]
     lines += [
         "",
-        "## The eight scored findings",
+        f"## The {len(FINDINGS)} scored findings",
+        "",
+        "What each column counts, and the paper's value: "
+        + "; ".join(f"*{f.title}*: {f.counted} (paper {f.paper:.2f})" for f in FINDINGS)
+        + ".",
         "",
         *_table_head(head2),
     ]
     for c in ordered:
         v = c.scores.values()
-        lines.append(
-            "| "
-            + " | ".join([f"`{c.reading.cell_id}`", *(_with_interval(c, k, v[k]) for k in FINDING_TITLES)])
-            + " |"
-        )
+        cells = [_with_interval(c, f.name, v[f.name]) for f in FINDINGS]
+        lines.append("| " + " | ".join([f"`{c.reading.cell_id}`", *cells]) + " |")
     tied = ", ".join(f"`{t}`" for t in choice.get("tied", []))
     lines += [
         "",

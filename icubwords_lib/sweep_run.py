@@ -20,17 +20,17 @@ import numpy as np
 from .analysis import probe_offset
 from .checks import check_workers
 from .errors import InputError
-from .experiments import open_loop_trial, trial_conditions
+from .experiments import trial_conditions
 from .fileio import ensure_writable_dir, read_npz, save_json, save_npz, save_text
+from .findings import score_intervals, score_runs
 from .objects import PROBE_OBJECTS, get_object
+from .open_loop import RunRecord, RunTask, run_open_loop
 from .plots_sweep import draw_sweep_map
 from .progress import progress_bar
 from .readings import FIXATIONS, PaperReading, grid
 from .recording import record_training_set
-from .scores import RunRecord, score_intervals, score_runs
 from .sweep import (
     CELL_FORMAT,
-    ROUNDNESS,
     Cell,
     SweepResult,
     SweepSettings,
@@ -39,7 +39,7 @@ from .sweep import (
 )
 from .training import TrainingResult, train_replications
 from .training_files import load_controllers, save_controllers
-from .workers import executor
+from .workers import executor, timed
 from .world import WorldSettings
 
 
@@ -55,39 +55,10 @@ def _train_task(task: tuple) -> tuple[TrainingResult, float]:
     return result, time.perf_counter() - t0
 
 
-def _run_task(task: tuple) -> tuple[RunRecord, float]:
-    """Worker entry point: one open-loop run of a sweep cell."""
-    kind, controller, index, name, offset, word, roundness_input, params, world, feedback, cycles = task
-    t0 = time.perf_counter()
-    run = open_loop_trial(
-        params,
-        name,
-        word=word,
-        offset=offset,
-        roundness_input=roundness_input,
-        cycles=cycles,
-        settings=world,
-        word_feedback=feedback,
-    )
-    words = run.word_outputs
-    record = RunRecord(
-        kind=kind,
-        controller=controller,
-        index=index,
-        object_name=run.trial.object_name,
-        word=get_object(name).word,
-        labels=tuple(int(v) + 1 for v in np.argmax(words, axis=1)),
-        first_contact=run.trial.first_contact,
-        success=run.success(get_object(name).word) if get_object(name).word is not None else False,
-        roundness_prediction=tuple(float(v) for v in run.outputs[:, ROUNDNESS]),
-    )
-    return record, time.perf_counter() - t0
-
-
 def unit_tasks(
     reading: PaperReading, part: str, controllers: Sequence[dict[str, np.ndarray]], settings: SweepSettings
-) -> list[tuple]:
-    """The open-loop runs of one part of a cell, as task tuples for :func:`_run_task`.
+) -> list[RunTask]:
+    """The open-loop runs of one part of a cell, as tasks of :func:`~icubwords_lib.open_loop.run_open_loop`.
 
     ``part="ling"``: the Ling runs (the same for both ``noling_word`` values, so shared by the two
     cells of a training); ``part="noword"``: the NoLing runs, the runs without word and roundness,
@@ -98,9 +69,21 @@ def unit_tasks(
     tasks = []
 
     def add(kind: str, r: int, i: int, name: str, offset: tuple[float, float], roundness: bool) -> None:
-        word = get_object(name).word if kind == "ling" else None
-        fb = test.noling_word_feedback
-        tasks.append((kind, r, i, name, offset, word, roundness, controllers[r], world, fb, settings.cycles))
+        tasks.append(
+            RunTask(
+                kind=kind,
+                controller=r,
+                index=i,
+                params=controllers[r],
+                obj=name,
+                word=get_object(name).word if kind == "ling" else None,
+                offset=offset,
+                roundness_input=roundness,
+                cycles=settings.cycles,
+                world=world,
+                word_feedback=test.noling_word_feedback,
+            )
+        )
 
     for r in range(len(controllers)):
         if part == "ling":
@@ -128,6 +111,12 @@ def cell_units(reading: PaperReading) -> tuple[tuple[str, str], tuple[str, str]]
 # --------------------------------------------------------------------------- files
 def _key(obj: object) -> str:
     return json.dumps(obj, sort_keys=True, default=str)
+
+
+def cell_key(reading: PaperReading, part: str, settings: SweepSettings) -> str:
+    """The key a stored part of a cell (:func:`cell_units`) is made with: the reading (the training
+    alone for the Ling runs, which do not depend on the test protocol), the settings, the format."""
+    return _key([reading.to_json() if part == "noword" else reading.training_id, settings.key(), CELL_FORMAT])
 
 
 def _load_matching(path: Path, key: str, force: bool = False) -> dict[str, np.ndarray] | None:
@@ -217,11 +206,11 @@ class _Jobs:
     def has_unit(self, uid: str) -> bool:
         return uid in self.units
 
-    def add_unit(self, uid: str, key: str, tasks: list[tuple]) -> None:
+    def add_unit(self, uid: str, key: str, tasks: list[RunTask]) -> None:
         self.units[uid] = [key, [None] * len(tasks), len(tasks), 0.0]
         self.n_runs += len(tasks)
         for j, t in enumerate(tasks):
-            self.submit(_run_task, t, ("run", uid, j))
+            self.submit(timed, (run_open_loop, t), ("run", uid, j))
 
     def record_run(self, tag: tuple, value: tuple[RunRecord, float]) -> tuple | None:
         _, uid, j = tag
@@ -320,9 +309,7 @@ def run_sweep(
                 for uid, part in cell_units(r):
                     if uid in units or jobs.has_unit(uid):
                         continue
-                    key = _key(
-                        [r.to_json() if part == "noword" else r.training_id, settings.key(), CELL_FORMAT]
-                    )
+                    key = cell_key(r, part, settings)
                     data = _load_matching(out / "cells" / f"{uid}.npz", key, force)
                     if data is not None:
                         try:
@@ -457,10 +444,11 @@ def start_from_training_set(out: str | Path, fixation: str, training_set: np.nda
 def rewrite_sweep_report(out: str | Path) -> SweepResult:
     """Rewrite ``sweep.json``, ``sweep.md`` and the map of a finished sweep from its stored runs.
 
-    Nothing is run again: every cell's scores and intervals are computed from its stored runs
-    (``cells/<unit>.npz``), the settings, trainings, times and workers are kept from
-    ``sweep.json``, and the current rule picks the default. Raises :class:`InputError` naming
-    the file when a cell's runs are missing or damaged.
+    Nothing is run again: every cell's scores and intervals are judged again by the current
+    findings (:mod:`icubwords_lib.findings`) from its stored runs (``cells/<unit>.npz``), the
+    settings, trainings, times and workers are kept from ``sweep.json``, and the current rule picks
+    the default. Raises :class:`InputError` naming the file when a cell's runs are missing, damaged
+    or made with other settings than the sweep's.
     """
     out = Path(out)
     doc = load_sweep(out / "sweep.json")
@@ -474,16 +462,16 @@ def rewrite_sweep_report(out: str | Path) -> SweepResult:
     cells = []
     for cell in old:
         runs: list[RunRecord] = []
-        for uid, _part in cell_units(cell.reading):
+        for uid, part in cell_units(cell.reading):
             path = out / "cells" / f"{uid}.npz"
+            data = _load_matching(path, cell_key(cell.reading, part, settings))
             try:
-                runs += load_cell_runs(read_npz(path, "sweep cell"))[0]
+                if data is None:
+                    raise ValueError("missing or not a cell file")
+                runs += load_cell_runs(data)[0]
             except (KeyError, ValueError, IndexError) as exc:
                 raise InputError(f"sweep cell file {str(path)!r} cannot be read ({exc})") from None
-        scores = score_runs(runs)
-        if scores != cell.scores:
-            raise InputError(f"the stored runs of {cell.reading.cell_id} do not give its scores in the file")
-        cells.append(dataclasses.replace(cell, intervals=score_intervals(runs)))
+        cells.append(dataclasses.replace(cell, scores=score_runs(runs), intervals=score_intervals(runs)))
     result = SweepResult(settings=settings, cells=tuple(cells), wall_seconds=wall, workers=workers)
     save_json(out / "sweep.json", result.to_json())
     save_text(out / "sweep.md", sweep_table(result))

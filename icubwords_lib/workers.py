@@ -76,6 +76,15 @@ def _signals_held() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
+def timed(call: tuple[Callable, object]) -> tuple[object, float]:
+    """Worker side of a timed task: ``call`` is (function, task); returns (function(task), the
+    seconds it took in the worker). Module level, so that it pickles."""
+    fn, task = call
+    t0 = time.perf_counter()
+    result = fn(task)
+    return result, time.perf_counter() - t0
+
+
 def run_tasks(
     fn: Callable, tasks: Sequence, workers: int = 1, progress: Callable[[int], None] | None = None
 ) -> list:

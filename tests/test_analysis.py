@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from icubwords_lib import analysis as A
-from icubwords_lib.experiments import BatteryResult, BatterySettings, TrialOutcome
+from icubwords_lib.experiments import BatteryResult, BatterySettings
+from icubwords_lib.open_loop import RunRecord
 
 
 def battery_with(rates: dict[str, list[float]], trials: int = 10) -> BatteryResult:
@@ -16,9 +17,7 @@ def battery_with(rates: dict[str, list[float]], trials: int = 10) -> BatteryResu
         for r, rate in enumerate(rs):
             for i in range(trials):
                 b.outcomes.append(
-                    TrialOutcome(
-                        c, r, i, "sphere", (0, 0), 1.0, i < round(rate * trials), 1, (1, 0, 0), 0.0, None
-                    )
+                    RunRecord(c, r, i, "sphere", 0, (1,), None, i < round(rate * trials), (0.8,))
                 )
     return b
 

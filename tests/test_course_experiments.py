@@ -494,11 +494,13 @@ def test_static_cues_touch_and_variant_comparison(tmp_path):
 def test_sweep_text(tmp_path):
     run = _course_run(tmp_path)
     assert "python -m icubwords_lib sweep --out" in course.sweep_text(run)
-    from icubwords_lib.scores import Scores
+    from icubwords_lib.findings import RATES, Scores
     from icubwords_lib.sweep import Cell, SweepResult, SweepSettings
 
     def cell(reading_id, ling, probes):
-        s = Scores(ling, ling, 1.0, 1 / 3, 2 / 3, probes, {}, 1.0)
+        s = Scores(
+            dict(zip([f.name for f in RATES], (ling, ling, 1.0, 1 / 3, 2 / 3, 1.0), strict=True)), probes, {}
+        )
         return Cell(PaperReading.from_id(reading_id), s, (1,), (True,), 0.0, 0.0)
 
     right = {"rolling-cylinder": (1, 0, 0), "sliding-cylinder": (0, 1, 0), "fixed-box": (0, 0, 1)}
@@ -694,13 +696,14 @@ def test_widgets_carry_a_picture_of_their_default_view(controllers, displays):
 def test_eyes_open_text_marks_the_readings_that_meet_the_target(tmp_path):
     run = _course_run(tmp_path)
     assert "docs/eyes_open.md" in course.eyes_open_text(run)
+    from icubwords_lib.findings import RATES, Scores
     from icubwords_lib.intervals import Interval
     from icubwords_lib.readings import eyes_open_readings
-    from icubwords_lib.scores import Scores
     from icubwords_lib.sweep import Cell, SweepResult, SweepSettings
 
     def cell(reading, low):
-        s = Scores(1.0, 1.0, 1.0, 1 / 3, 2 / 3, {p: (0, 0, 1) for p in PROBE_OBJECTS}, {}, 1.0)
+        rates = dict(zip([f.name for f in RATES], (1.0, 1.0, 1.0, 1 / 3, 2 / 3, 1.0), strict=True))
+        s = Scores(rates, {p: (0, 0, 1) for p in PROBE_OBJECTS}, {})
         iv = {f"probe.{p}": Interval(0.5, low, 0.7, 20) for p in PROBE_OBJECTS}
         iv |= {f"probe_no_roundness.{p}": Interval(0.9, 0.8, 1.0, 20) for p in PROBE_OBJECTS}
         return Cell(reading, s, (1,), (True,), 0.0, 0.0, intervals=iv)

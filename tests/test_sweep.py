@@ -8,9 +8,9 @@ import pytest
 
 from icubwords_lib.cli import main
 from icubwords_lib.errors import InputError
+from icubwords_lib.findings import Scores, overall_distance
 from icubwords_lib.intervals import Interval
 from icubwords_lib.readings import PaperReading, grid, reading_ids
-from icubwords_lib.scores import Scores, overall_distance
 from icubwords_lib.sweep import Cell, SweepSettings, choose_default, load_sweep, rank
 from icubwords_lib.sweep_run import run_sweep
 
@@ -120,15 +120,11 @@ def test_a_dask_cluster_gives_the_same_cells(local_run, tmp_path):
 def _cell(fixation, word, wordless, noise, distance_scores, spread=0.05):
     """A cell with these scores whose distance interval reaches ``spread`` either side of its value."""
     ling, probes = distance_scores
+    rates = {"ling": ling, "noling": ling, "touch_noling": 1.0, "named_before_contact": 1 / 3}
     s = Scores(
-        ling=ling,
-        noling=ling,
-        touch_noling=1.0,
-        named_before_contact=1 / 3,
-        switch_after_contact=2 / 3,
+        rates={**rates, "switch_after_contact": 2 / 3, "roundness_dip": 1.0},
         probes={"rolling-cylinder": probes, "sliding-cylinder": (0, 1, 0), "fixed-box": (0, 0, 1)},
         probes_no_roundness={},
-        roundness_dip=1.0,
     )
     d = overall_distance(s)
     intervals = {"distance": Interval(d, max(0.0, d - spread), d + spread, 10)}
@@ -212,10 +208,17 @@ def test_the_report_is_rewritten_from_the_stored_runs_without_running_them(local
     assert [c.scores for c in again.cells] == [c.scores for c in before]
     assert [c.intervals for c in again.cells] == [c.intervals for c in before]
     assert "distance" in json.loads((copy / "sweep.json").read_text())["cells"][0]["intervals"]
-    # a cell whose runs do not give the stored scores is refused, naming the cell
+    # the scores are judged again from the runs, not read: a stored score that is not the runs' is
+    # replaced, and a score missing from the file (a finding scored since) comes back
     doc["cells"][0]["scores"]["ling"] = 0.123
+    del doc["cells"][0]["scores"]["roundness_dip"]
     (copy / "sweep.json").write_text(json.dumps(doc))
-    with pytest.raises(InputError, match="do not give its scores"):
+    assert [c.scores for c in rewrite_sweep_report(copy).cells] == [c.scores for c in before]
+    # runs stored for other settings are refused, naming the file
+    other = json.loads((copy / "sweep.json").read_text())
+    other["settings"]["seed"] = 7
+    (copy / "sweep.json").write_text(json.dumps(other))
+    with pytest.raises(InputError, match="made with other settings"):
         rewrite_sweep_report(copy)
 
 
