@@ -196,7 +196,7 @@ def finding_sphere_labels(r: Results) -> Finding:
     touched = sph.first_contact_s is not None
     why = named_before_contact(r)
     if why and not switched:
-        reason = "the label is right from t = 0 and never switches: " + why
+        reason = "the label does not switch to 2 around contact: " + why
     else:
         reason = "" if touched else "the arm does not touch the sphere"
     return Finding(

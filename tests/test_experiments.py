@@ -113,6 +113,38 @@ def test_battery_identical_for_one_and_two_workers():
     assert set(s["conditions"]) == {"ling", "position"}
 
 
+def test_one_worker_entry_point_runs_the_battery_the_probes_and_the_sweep():
+    """Every experiment's run is a RunTask of run_open_loop: the battery's NoLing trials are the sweep's
+    NoLing runs of the same reading, and the probes' label counts are those of the sweep's probe runs."""
+    import dataclasses
+
+    from icubwords_lib.analysis import probe_statistics
+    from icubwords_lib.findings import label_counts
+    from icubwords_lib.open_loop import RunRecord, run_open_loop
+    from icubwords_lib.readings import PaperReading
+    from icubwords_lib.sweep import SweepSettings
+    from icubwords_lib.sweep_run import unit_tasks
+
+    from icubwords_lib.compare import REFERENCE_ROOT
+    from icubwords_lib.training_files import load_controller_list
+
+    params = load_controller_list(REFERENCE_ROOT / "controllers.npz")[0][0]  # a trained controller
+    reading = PaperReading("desk", "zero", False, 0.0)
+    settings = SweepSettings(trials=3, replications=1)  # the probes run the full 30 cycles
+    test = dataclasses.replace(reading.battery(settings.trials, settings.seed), cycles=settings.cycles)
+    battery = E.run_battery([params], test, conditions=("noling",), settings=reading.world())
+    for rec in battery.outcomes:
+        assert isinstance(rec, RunRecord) and len(rec.labels) == settings.cycles
+        assert rec == run_open_loop(E.battery_task("noling", 0, rec.index, params, test, reading.world()))
+    sweep_records = [run_open_loop(t) for t in unit_tasks(reading, "noword", [params], settings)]
+    assert [r for r in sweep_records if r.kind == "noling"] == battery.outcomes
+    counts = probe_statistics([params], settings.probe_trials, test, settings=reading.world())
+    for name, stat in counts.items():
+        probes = [r for r in sweep_records if r.kind == "probe" and r.object_name == name]
+        assert tuple(stat["counts"]) == label_counts(probes)
+    assert len({r.final_label for r in sweep_records}) > 1  # the labels differ: the counts can tell
+
+
 def test_battery_counts_the_trials_in_which_the_hand_touched_the_object():
     # Target 0 (scaled): the arm sweeps to the front through every object; 0.5: it stays out at the side.
     reach, stay = constant_controller(0.0), constant_controller(0.5)
