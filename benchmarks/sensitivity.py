@@ -25,8 +25,8 @@ import sys
 from pathlib import Path
 
 from icubwords_lib.fileio import read_npz
-from icubwords_lib.findings import interval_names
 from icubwords_lib.readings import PaperReading, reading_ids
+from icubwords_lib.scores import interval_names
 from icubwords_lib.sweep import SweepSettings
 from icubwords_lib.sweep_run import run_sweep, start_from_training_set
 from icubwords_lib.training import RECIPES

@@ -13,7 +13,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .fileio import atomic_path  # noqa: E402
-from .findings import FINDINGS, distances, overall_distance  # noqa: E402
+from .findings import FINDINGS  # noqa: E402
+from .scores import distances, overall_distance  # noqa: E402
 from .sweep import SweepResult, choose_default  # noqa: E402
 
 

@@ -14,7 +14,7 @@ settings, and redone when it is damaged or was made otherwise):
 2. ``train/<training id>.npz``: ten controllers per (fixation, word-less training,
    noise); cells that differ only in the test protocol share them;
 3. ``cells/<cell id>.npz``: the open-loop runs of one cell (:class:`~icubwords_lib.open_loop.RunRecord`
-   fields as arrays), and its scores (:mod:`icubwords_lib.findings`).
+   fields as arrays), and its scores (:mod:`icubwords_lib.scores` of :mod:`icubwords_lib.findings`).
 
 The runs of one cell, per controller, with ``trials`` = n: n Ling runs, n NoLing runs,
 n runs without word and roundness at the NoLing positions, and n // 3 runs of each probe
@@ -45,11 +45,12 @@ from .checks import (
 )
 from .errors import InputError
 from .fileio import read_json
-from .findings import FINDINGS, Scores, distances, overall_distance, paper_label_share
+from .findings import FINDINGS
 from .intervals import Interval
 from .objects import PAPER_PROBE_LABELS, TRAINING_OBJECTS
 from .readings import PaperReading
 from .recording import N_CYCLES
+from .scores import Scores, distances, overall_distance, paper_label_share
 from .training import RECIPES
 from .world import WHOLE_VIEW_EYE
 
@@ -111,7 +112,7 @@ class Cell:
     converged: tuple[bool, ...]
     train_seconds: float
     test_seconds: float
-    #: every score (and ``distance``) with its 95 % interval over controllers (findings.score_intervals)
+    #: every score (and ``distance``) with its 95 % interval over controllers (scores.score_intervals)
     intervals: dict[str, Interval] = field(default_factory=dict)
 
     @property

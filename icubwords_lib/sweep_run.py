@@ -22,13 +22,13 @@ from .checks import check_workers
 from .errors import InputError
 from .experiments import trial_conditions
 from .fileio import ensure_writable_dir, read_npz, save_json, save_npz, save_text
-from .findings import score_intervals, score_runs
 from .objects import PROBE_OBJECTS, get_object
 from .open_loop import RunRecord, RunTask, run_open_loop
 from .plots_sweep import draw_sweep_map
 from .progress import progress_bar
 from .readings import FIXATIONS, PaperReading, grid
 from .recording import record_training_set
+from .scores import score_intervals, score_runs
 from .sweep import (
     CELL_FORMAT,
     Cell,

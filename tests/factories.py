@@ -12,6 +12,7 @@ import numpy as np
 
 from icubwords_lib.experiments import BatterySettings
 from icubwords_lib.objects import TRAINING_OBJECTS
+from icubwords_lib.open_loop import RunRecord
 from icubwords_lib.results import (
     Figure7,
     Generalization,
@@ -137,4 +138,25 @@ def make_results(
         ),
         meaning=meaning,
         timings={"record": 1.0, "total": 1.0},
+    )
+
+
+def run_record(
+    labels, first_contact=None, word=0, kind="noround", name=None, success=False, rp=None, controller=0
+) -> RunRecord:
+    """A hand-made record of an open-loop run: ``labels`` a string of labels ("1122"), ``word`` the
+    object's own word (its name from it unless ``name``; None: a probe), ``rp`` the roundness
+    prediction at every cycle (0.8 throughout unless given)."""
+    names = ("sphere", "box", "cylinder")
+    labels = tuple(int(c) for c in labels)
+    return RunRecord(
+        kind=kind,
+        controller=controller,
+        index=0,
+        object_name=name or (names[word] if word is not None else "rolling-cylinder"),
+        word=word,
+        labels=labels,
+        first_contact=first_contact,
+        success=success,
+        roundness_prediction=tuple(rp if rp is not None else [0.8] * len(labels)),
     )

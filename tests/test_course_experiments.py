@@ -494,7 +494,8 @@ def test_static_cues_touch_and_variant_comparison(tmp_path):
 def test_sweep_text(tmp_path):
     run = _course_run(tmp_path)
     assert "python -m icubwords_lib sweep --out" in course.sweep_text(run)
-    from icubwords_lib.findings import RATES, Scores
+    from icubwords_lib.findings import RATES
+    from icubwords_lib.scores import Scores
     from icubwords_lib.sweep import Cell, SweepResult, SweepSettings
 
     def cell(reading_id, ling, probes):
@@ -696,9 +697,10 @@ def test_widgets_carry_a_picture_of_their_default_view(controllers, displays):
 def test_eyes_open_text_marks_the_readings_that_meet_the_target(tmp_path):
     run = _course_run(tmp_path)
     assert "docs/eyes_open.md" in course.eyes_open_text(run)
-    from icubwords_lib.findings import RATES, Scores
+    from icubwords_lib.findings import RATES
     from icubwords_lib.intervals import Interval
     from icubwords_lib.readings import eyes_open_readings
+    from icubwords_lib.scores import Scores
     from icubwords_lib.sweep import Cell, SweepResult, SweepSettings
 
     def cell(reading, low):

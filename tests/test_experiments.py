@@ -120,9 +120,9 @@ def test_one_worker_entry_point_runs_the_battery_the_probes_and_the_sweep():
 
     from icubwords_lib.analysis import probe_statistics
     from icubwords_lib.compare import REFERENCE_ROOT
-    from icubwords_lib.findings import label_counts
     from icubwords_lib.open_loop import RunRecord, run_open_loop
     from icubwords_lib.readings import PaperReading
+    from icubwords_lib.scores import label_counts
     from icubwords_lib.sweep import SweepSettings
     from icubwords_lib.sweep_run import unit_tasks
     from icubwords_lib.training_files import load_controller_list

@@ -17,7 +17,7 @@ import pytest
 from factories import make_results
 
 from conftest import TINY
-from icubwords_lib import analysis, pipeline, report
+from icubwords_lib import analysis, findings, pipeline, report
 from icubwords_lib.errors import InputError
 from icubwords_lib.objects import PROBE_OBJECTS
 from icubwords_lib.pipeline import Stages
@@ -229,7 +229,7 @@ def test_stage_key_change_and_force(tmp_path):
 
 
 def test_compare_with_paper_verdicts():
-    rows = report.compare_with_paper(make_results())
+    rows = findings.compare_with_paper(make_results())
     assert all(r.verdict == "reproduced" for r in rows), [r for r in rows if r.verdict != "reproduced"]
     paper_rates = make_results().generalization.rates
     bad = make_results(
@@ -237,12 +237,12 @@ def test_compare_with_paper_verdicts():
         probe_labels=(1, 2, 1),
         probe_rates=([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]),
     )
-    verdicts = {r.finding: r.verdict for r in report.compare_with_paper(bad)}
+    verdicts = {r.finding: r.verdict for r in findings.compare_with_paper(bad)}
     assert verdicts["Ling and NoLing identical for all 10 replications"] == "not reproduced"
     assert verdicts["Figure 8, fixed-box: label 3"] == "not reproduced"
     # 20 points below NoLing: not "slightly"
     wide = make_results(rates={**paper_rates, "position": [0.8, 0.8, 0.8]})
-    row = report.finding_position_size(wide)
+    row = findings.finding_position_size(wide)
     assert row.verdict == "partly"
     assert (
         row.reason
@@ -262,17 +262,17 @@ def test_compare_with_paper_reports_the_reach_and_when_probes_are_named():
         probe_rates=([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]),
         probe_tracks={"fixed-box": ([2] * 30, 3.0)},
     )
-    reach = report.finding_reach(res)
+    reach = findings.finding_reach(res)
     assert reach.verdict == "partly"
     assert "50 % [0, 100] of NoLing trials (sphere 33 %, box 67 %, cylinder 50 %)" in reach.ours
     assert "analysis controller 1: sphere 0 %, box 100 %, cylinder 50 %" in reach.ours
-    probe = report.finding_probe(res, "fixed-box")
+    probe = findings.finding_probe(res, "fixed-box")
     assert probe.verdict == "not reproduced"
     assert probe.reason.startswith("label 2 from t = 0.0 s, before the first contact at 3.0 s")
     late = res.meaning.probes["fixed-box"].__class__(3, (0.0, 0.0, 1.0), (1,) * 10 + (3,) * 20, 3.0)
-    assert report.probe_reason(late) == "label 3 from t = 5.0 s, after the first contact at 3.0 s"
+    assert findings.probe_reason(late) == "label 3 from t = 5.0 s, after the first contact at 3.0 s"
     never = late.__class__(2, (0.0, 1.0, 0.0), (2,) * 30, None)
-    assert "never touches" in report.probe_reason(never)
+    assert "never touches" in findings.probe_reason(never)
 
 
 def test_compare_with_paper_caveats_a_match_when_every_probe_gets_one_label():
@@ -283,7 +283,7 @@ def test_compare_with_paper_caveats_a_match_when_every_probe_gets_one_label():
         rates={**paper_rates, "noling": [1, 0.5, 1]},
         by_object={"noling": {"sphere": [1, 0.0, 1], "box": [1, 1, 1], "cylinder": [1, 1, 1]}},
     )
-    rows = {r.finding: r for r in report.compare_with_paper(res)}
+    rows = {r.finding: r for r in findings.compare_with_paper(res)}
     sliding = rows["Figure 8, sliding-cylinder: label 2"]
     assert sliding.verdict == "partly"
     assert sliding.reason == "every probe gets label 2, so this match says nothing about meaning"

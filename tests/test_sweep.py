@@ -8,9 +8,9 @@ import pytest
 
 from icubwords_lib.cli import main
 from icubwords_lib.errors import InputError
-from icubwords_lib.findings import Scores, overall_distance
 from icubwords_lib.intervals import Interval
 from icubwords_lib.readings import PaperReading, grid, reading_ids
+from icubwords_lib.scores import Scores, overall_distance
 from icubwords_lib.sweep import Cell, SweepSettings, choose_default, load_sweep, rank
 from icubwords_lib.sweep_run import run_sweep
 
