@@ -4,7 +4,7 @@ For each object (the Figure 8 probes and the training objects) and each controll
 open loop is run as for the probes (no word input; the network's own word output of the
 previous cycle flows back; roundness in the input), once as it is (the *clean* run) and
 once for each swapped unit and donor, and the label at the end is recorded: the largest
-word output at the last cycle (:attr:`icubwords_lib.experiments.OpenLoopTrial.label`).
+word output at the last cycle (:attr:`icubwords_lib.open_loop.OpenLoopTrial.label`).
 
 What "replace a unit's trace" means here (a decision). The open loop is closed through the
 world: the network's shoulder output moves the arm, and the arm moves the object. A run

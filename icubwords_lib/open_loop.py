@@ -1,4 +1,4 @@
-"""Open-loop tests: the trained network drives the simulated robot (the paper's Figure 2B).
+"""One open-loop run: the trained network drives the simulated robot (the paper's Figure 2B).
 
 Each cycle the network reads the real sensors and a word input; its shoulder
 output becomes the shoulder's target angle for the next cycle, the neck stays
@@ -13,13 +13,14 @@ training process", and in "NoLing" "the linguistic input is set to zero". Read
 together with the training decision (the word enters at t = 0 as 0.1 m*, and after
 that only the network's own word output m+ is fed back):
 
-* ``ling``: the word unit's input at t = 0 is 0.1 (:attr:`BatterySettings.ling_start_word`,
-  as in training), after that the network's own word output of the previous cycle;
+* ``ling``: the word unit's input at t = 0 is 0.1
+  (:attr:`~icubwords_lib.experiments.BatterySettings.ling_start_word`, as in training), after that
+  the network's own word output of the previous cycle;
 * ``noling`` and the variation conditions: the external word is 0; the network's own
   word output of the previous cycle still flows back (0 at t = 0)
-  (:attr:`BatterySettings.noling_word_feedback`). With ``noling_word_feedback=False``
-  (word input 0 at every cycle) NoLing fails in most trials (measured in the docs
-  section above).
+  (:attr:`~icubwords_lib.experiments.BatterySettings.noling_word_feedback`). With
+  ``noling_word_feedback=False`` (word input 0 at every cycle) NoLing fails in most trials
+  (measured in the docs section above).
 
 Success (the paper: "at the end of 30 sensorimotor cycles ... the activation
 of the output units were the same as the desired output ... a deviation of

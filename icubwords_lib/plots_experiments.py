@@ -215,7 +215,7 @@ def open_loop_strip(
 ) -> plt.Figure:
     """Figure 3 under the network: viewer and eye frames of one open-loop trial at some cycles.
 
-    ``run`` is an :class:`~icubwords_lib.experiments.OpenLoopTrial` run with ``frames=True``. Each
+    ``run`` is an :class:`~icubwords_lib.open_loop.OpenLoopTrial` run with ``frames=True``. Each
     column is one reading: its time, the network's label (largest word output) there, and, framed
     in red, whether the hand touched the object in that cycle.
     """

@@ -29,7 +29,8 @@ def _mean(flags: Sequence[bool]) -> float:
 
 def rate(finding: ScoredFinding, runs: Sequence[RunRecord]) -> float:
     """The fraction of the runs ``finding`` counts over for which it holds (0.0 for none)."""
-    assert finding.holds is not None
+    if finding.holds is None:
+        raise ValueError(f"{finding.name} is derived, not a rate of runs")
     return _mean([finding.holds(r) for r in runs if finding.counts_run(r)])
 
 
@@ -145,7 +146,6 @@ def _per_controller_counts(runs: Sequence[RunRecord]) -> np.ndarray:
     without roundness."""
     row: list[float] = []
     for f in RATES:
-        assert f.holds is not None
         counted = [r for r in runs if f.counts_run(r)]
         row += [sum(f.holds(r) for r in counted), len(counted)]
     s = score_runs(runs)
