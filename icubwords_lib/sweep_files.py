@@ -15,7 +15,7 @@ import numpy as np
 
 from .errors import InputError
 from .fileio import read_npz, save_npz
-from .scores import RunRecord
+from .open_loop import RunRecord
 from .stage_cache import Marker, marker_path, read_marker, same_key, text_key, write_marker
 from .sweep import CELL_FORMAT
 

@@ -120,7 +120,7 @@ def test_a_committed_sweep_run_again_with_its_settings_computes_nothing(name, co
     def ran(task):
         raise AssertionError(f"the sweep computed {task!r}")
 
-    for task in ("_record_task", "_train_task", "_run_task"):
+    for task in ("_record_task", "_train_task", "run_open_loop"):
         monkeypatch.setattr(sweep_run, task, ran)
     result = sweep_run.run_sweep(
         folder / name, readings, SweepSettings(**doc["settings"]), progress=False, log=lambda s: None

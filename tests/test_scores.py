@@ -1,107 +1,40 @@
-"""The scores of the paper's findings, on hand-made runs whose right answer is known."""
+"""The scores of a reading: the findings counted over many hand-made runs, their distances and
+intervals, and loading a sweep file written before a score existed."""
 
 from __future__ import annotations
 
+import dataclasses
+import json
+from pathlib import Path
+
 import pytest
+from factories import run_record as run
 
+from icubwords_lib.findings import FINDINGS, PAPER_SCORES
+from icubwords_lib.open_loop import RunRecord
 from icubwords_lib.scores import (
-    PAPER_SCORES,
-    RunRecord,
     Scores,
-    dips,
     distances,
-    label_counts,
-    named_before_contact,
+    interval_names,
     overall_distance,
-    probe_agreement,
-    roundness_dip,
+    score_intervals,
     score_runs,
-    success_rate,
-    switch_after_contact,
-    touch_rate,
 )
+from icubwords_lib.sweep import SweepResult, SweepSettings, read_sweep_cells, sweep_table
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
-def run(labels, first_contact=None, word=0, kind="noround", name=None, success=False, rp=None):
-    names = ("sphere", "box", "cylinder")
-    labels = tuple(int(c) for c in labels)
-    return RunRecord(
-        kind=kind,
-        controller=0,
-        index=0,
-        object_name=name or (names[word] if word is not None else "rolling-cylinder"),
-        word=word,
-        labels=labels,
-        first_contact=first_contact,
-        success=success,
-        roundness_prediction=tuple(rp if rp is not None else [0.8] * len(labels)),
-    )
+def test_each_rate_counts_only_its_runs():
+    ling = run("1", word=0, kind="ling", success=True, first_contact=None)
+    noling = run("2", word=0, kind="noling", success=False, first_contact=1)
+    v = score_runs([ling, noling]).values()
+    assert v["ling"] == 1.0 and v["noling"] == 0.0 and v["touch_noling"] == 1.0
+    assert v["ling_noling_difference"] == 1.0
+    assert score_runs([]).values()["ling"] == 0.0
 
 
-def test_label_before_contact_is_the_output_before_the_touch():
-    r = run("111222", first_contact=3, word=1)
-    assert r.label_before_contact == 1  # output 2, made after reading 2, before the touch at reading 3
-    assert r.final_label == 2
-    assert run("1112", first_contact=None).label_before_contact == 2  # never touched: the whole run
-    assert run("3111", first_contact=0).label_before_contact == 3
-
-
-def test_the_paper_figure7_right_scores_as_the_paper():
-    # default label 1 for all objects; the sphere is right by chance, box and cylinder switch after contact
-    runs = [
-        run("1111222111", first_contact=6, word=0),
-        run("1111112222", first_contact=6, word=1),
-        run("1111113333", first_contact=7, word=2),
-    ]
-    assert named_before_contact(runs) == pytest.approx(1 / 3)
-    assert switch_after_contact(runs) == pytest.approx(2 / 3)
-
-
-def test_named_from_the_start_scores_no_switch():
-    runs = [run("1111", first_contact=2, word=0), run("2222", first_contact=2, word=1)]
-    assert named_before_contact(runs) == 1.0
-    assert switch_after_contact(runs) == 0.0
-
-
-def test_a_switch_needs_a_contact_and_the_right_word_at_the_end():
-    assert switch_after_contact([run("1122", first_contact=None, word=1)]) == 0.0  # never touched
-    assert switch_after_contact([run("1133", first_contact=2, word=1)]) == 0.0  # switched, but wrongly
-    assert switch_after_contact([run("1122", first_contact=2, word=1)]) == 1.0
-
-
-def test_rates_and_counts():
-    runs = [run("1", success=True, first_contact=0), run("2"), run("2"), run("3", first_contact=0)]
-    assert success_rate(runs) == 0.25
-    assert touch_rate(runs) == 0.5
-    assert label_counts(runs) == (1, 2, 1)
-    assert success_rate([]) == 0.0
-
-
-def test_probe_agreement_uses_the_paper_labels():
-    assert (
-        probe_agreement(
-            {"rolling-cylinder": (4, 0, 0), "sliding-cylinder": (0, 4, 0), "fixed-box": (0, 0, 4)}
-        )
-        == 1
-    )
-    # everything label 2: only the sliding cylinder agrees
-    all2 = {"rolling-cylinder": (0, 4, 0), "sliding-cylinder": (0, 4, 0), "fixed-box": (0, 4, 0)}
-    assert probe_agreement(all2) == pytest.approx(1 / 3)
-
-
-def test_roundness_dip():
-    flat = run("1111111", first_contact=3, word=0, rp=[0.87] * 7)
-    dip = run("1111111", first_contact=3, word=0, rp=[0.87, 0.87, 0.87, 0.86, 0.75, 0.8, 0.87])
-    late = run("1111111", first_contact=1, word=0, rp=[0.87, 0.87, 0.87, 0.87, 0.87, 0.7, 0.87])
-    assert not dips(flat)
-    assert dips(dip)
-    assert not dips(late)  # 4 cycles after contact at 1 -> cycles 1..4 only
-    assert not dips(run("1111", first_contact=None, word=0, rp=[0.9, 0.1, 0.1, 0.1]))  # no contact
-    box = run("2222222", first_contact=3, word=1, rp=dip.roundness_prediction)
-    assert roundness_dip([flat, dip, box]) == 0.5  # the box does not count
-
-
-def paper_like_runs() -> list[RunRecord]:
+def paper_like_runs(controller: int = 0) -> list[RunRecord]:
     runs = []
     for w in range(3):
         runs.append(run("1111", word=w, kind="ling", success=True, first_contact=2))
@@ -115,26 +48,23 @@ def paper_like_runs() -> list[RunRecord]:
     for name, label in (("rolling-cylinder", "1"), ("sliding-cylinder", "2"), ("fixed-box", "3")):
         runs.append(run("11" + label, word=None, kind="probe", name=name, first_contact=1))
         runs.append(run("111", word=None, kind="probe-noround", name=name, first_contact=1))
-    return runs
+    return [dataclasses.replace(r, controller=controller) for r in runs]
 
 
 def test_a_paper_like_set_of_runs_is_at_distance_zero():
     scores = score_runs(paper_like_runs())
     assert scores.values() == pytest.approx(PAPER_SCORES)
+    assert list(PAPER_SCORES) == [f.name for f in FINDINGS]
     assert overall_distance(scores) == pytest.approx(0.0)
     assert scores.probes_no_roundness["fixed-box"] == (1, 0, 0)
 
 
 def test_distances_are_scaled_to_the_largest_possible():
+    rates = {"ling": 0.0, "noling": 1.0, "touch_noling": 0.5, "named_before_contact": 1.0}
     scores = Scores(
-        ling=0.0,
-        noling=1.0,
-        touch_noling=0.5,
-        named_before_contact=1.0,
-        switch_after_contact=0.0,
+        rates={**rates, "switch_after_contact": 0.0, "roundness_dip": 0.0},
         probes={"rolling-cylinder": (0, 1, 0), "sliding-cylinder": (0, 1, 0), "fixed-box": (0, 1, 0)},
         probes_no_roundness={},
-        roundness_dip=0.0,
     )
     d = distances(scores)
     assert d["ling"] == 1.0 and d["noling"] == 0.0 and d["ling_noling_difference"] == 1.0
@@ -145,15 +75,47 @@ def test_distances_are_scaled_to_the_largest_possible():
     assert 0 < overall_distance(scores) < 1
 
 
+def test_intervals_of_identical_controllers_have_no_width():
+    runs = paper_like_runs(0) + paper_like_runs(1)
+    iv = score_intervals(runs)
+    assert set(iv) == set(interval_names())
+    assert iv["distance"].value == pytest.approx(0.0) and iv["distance"].high == pytest.approx(0.0)
+    assert iv["roundness_dip"].low == iv["roundness_dip"].high == 1.0
+
+
 def test_scores_json_round_trip():
     scores = score_runs(paper_like_runs())
     data = scores.to_json()
-    assert set(data) >= {
-        "ling",
-        "noling",
-        "touch_noling",
-        "named_before_contact",
-        "switch_after_contact",
-        "probes",
-    }
+    assert set(data) >= {*PAPER_SCORES, "probes_no_roundness", "probe_agreement", "distance"}
     assert Scores.from_json(data) == scores
+
+
+def test_a_score_added_after_a_file_was_written_loads_as_missing():
+    data = score_runs(paper_like_runs()).to_json()
+    del data["roundness_dip"]
+    data["a_score_since_removed"] = 0.5
+    scores = Scores.from_json(data)
+    assert scores.rates["roundness_dip"] is None and scores.values()["roundness_dip"] is None
+    assert "roundness_dip" not in distances(scores)
+    assert overall_distance(scores) == pytest.approx(0.0)  # judged on the scores the file has
+    with pytest.raises(KeyError):
+        Scores.from_json({k: v for k, v in data.items() if k != "probes"})  # counts are not optional
+
+
+def test_an_older_sweep_file_loads_and_renders(tmp_path):
+    """A sweep.json written before a score existed (the committed one without that score) loads, and
+    the report shows "-" for it."""
+    doc = json.loads((ROOT / "figures" / "sweep" / "sweep.json").read_text())
+    for cell in doc["cells"]:
+        del cell["scores"]["switch_after_contact"]
+        cell["scores"]["since_removed"] = 1.0
+    (tmp_path / "sweep.json").write_text(json.dumps(doc))
+    cells, choice = read_sweep_cells(tmp_path / "sweep.json")
+    assert len(cells) == len(doc["cells"]) and choice == doc["choice"]
+    assert all(c.scores.rates["switch_after_contact"] is None for c in cells)
+
+    md = sweep_table(SweepResult(SweepSettings(**doc["settings"]), tuple(cells)))
+    rows = [line for line in md.splitlines() if line.startswith(f"| `{cells[0].reading.cell_id}` | ")]
+    findings_row = rows[-1].split(" | ")  # the table of the findings, in the order of FINDINGS
+    assert findings_row[1 + [f.name for f in FINDINGS].index("switch_after_contact")] == "-"
+    assert findings_row[1 + [f.name for f in FINDINGS].index("ling")] != "-"
