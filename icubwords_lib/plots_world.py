@@ -42,7 +42,7 @@ def plot_sensors(trial: Trial, ax: plt.Axes | None = None, title: str | None = N
         ax.plot(trial.t, trial.sensors[:, i], color=SENSOR_COLOURS[i], label=name, lw=1.6)
     k = trial.first_contact
     if k is not None:
-        ax.axvline(trial.t[k], color="grey", ls="--", lw=1)
+        ax.axvline(trial.t[k], color="grey", ls="--", lw=1, label="first contact")
     ax.set_ylim(-0.05, 1.05)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("activation")
@@ -59,10 +59,28 @@ def figure4(trials: Sequence[Trial], path: str | Path | None = None) -> plt.Figu
             f"  (roundness {trial.sensors[0, 4]:.2f}; paper {paper:.2f})" if paper else ""
         )
         plot_sensors(trial, ax, title)
-    axes[0, 0].legend(loc="center left", fontsize=8)
     fig.suptitle("Sensory units during the scripted reach (dashed: first contact)")
-    fig.tight_layout()
+    legend_below(fig, axes[0])
     return save_figure(fig, path)
+
+
+def legend_below(fig: plt.Figure, axes: Sequence[plt.Axes], fontsize: int = 8) -> None:
+    """One legend for the sensor traces of ``axes``, in a row under the panels, off every trace; the
+    figure's layout is made to leave room for it."""
+    entries: dict[str, object] = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            entries.setdefault(label, handle)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.legend(
+        list(entries.values()),
+        list(entries),
+        loc="lower center",
+        ncol=len(entries),
+        fontsize=fontsize,
+        frameon=False,
+        bbox_to_anchor=(0.5, 0.0),
+    )
 
 
 #: The cycles Figure 3 shows by default (a trial for it needs pictures only there: ``frame_cycles``).
@@ -110,8 +128,7 @@ def trial_frame(trial: Trial, k: int) -> plt.Figure:
         x.set_yticks([])
     plot_sensors(trial, c)
     c.axvline(trial.t[k], color="k", lw=0.8)
-    c.legend(fontsize=7, loc="center right")
-    fig.tight_layout()
+    legend_below(fig, [c], fontsize=7)
     return fig
 
 

@@ -9,8 +9,8 @@ file); an exercise is right only when its public check and every hidden case pas
 :data:`HIDDEN_CASES` maps an exercise id to a function of the notebook variables its check reads
 (``Exercise.context``, in that order) that returns the cases
 (:class:`icubwords_lib.course.teacher.HiddenCase`). The inputs differ from the public check's:
-other trials, shapes, seeds, words and objects. The exercises that take a value (0.1, 1.2, 2.1, 3.2,
-4.1) have none: their check computes the value from the notebook's own results.
+other trials, shapes, seeds, words and objects. The exercises that take a value (1.2, 3.2, 4.1) have
+none: their check computes the value from the notebook's own results.
 """
 
 from __future__ import annotations
@@ -36,6 +36,32 @@ def _with_touch(trial: Trial, cycles: Sequence[int]) -> Trial:
     sensors[:, TOUCH] = 0.0
     sensors[list(cycles), TOUCH] = 1.0
     return dataclasses.replace(trial, sensors=sensors)
+
+
+def _distance_cases(trials: Sequence[Trial]) -> list[HiddenCase]:
+    """Objects the public check does not move: one that starts away from the desk's origin and moves
+    diagonally towards negative x, one that slides in a square and ends 0.1 m from its start, and a
+    trial of 4 readings."""
+    base = trials[1]
+    start = np.array([-0.2, 0.35, 0.8])
+    diagonal = np.linspace(start, start + [-0.12, -0.09, 0.0], len(base.t))
+    square = np.repeat(start[None], len(base.t), axis=0)
+    square[5:, 0] += 0.2
+    square[10:, 1] += 0.2
+    square[15:, 0] -= 0.2
+    square[20:, 1] -= 0.1
+    short = np.array([[0.1, 0.1, 0.8], [0.1, 0.1, 0.9], [0.14, 0.13, 0.8], [0.16, 0.18, 0.8]])
+    return [
+        HiddenCase.of("an object moved 0.15 m diagonally", dataclasses.replace(base, object_xyz=diagonal)),
+        HiddenCase.of(
+            "an object slid round a square, ending 0.1 m from its start",
+            dataclasses.replace(base, object_xyz=square),
+        ),
+        HiddenCase.of(
+            "a trial of 4 readings",
+            dataclasses.replace(base, object_xyz=short, t=base.t[:4], sensors=base.sensors[:4]),
+        ),
+    ]
 
 
 def _touch_cases(trials: Sequence[Trial]) -> list[HiddenCase]:
@@ -177,12 +203,17 @@ def _word_cases(training_set: np.ndarray) -> list[HiddenCase]:
 
 #: The hidden cases, by exercise id: a function of the check's context variables.
 HIDDEN_CASES: dict[str, Callable[..., list[HiddenCase]]] = {
+    "0.1": _distance_cases,
     "0.2": _touch_cases,
     "1.1": _touch_cases,
     "1.3": lambda: [HiddenCase.of(name, mask) for name, mask in _masks()],
     "1.4": lambda: [
         HiddenCase.of(f"pan {p:g}, tilt {t:g}, point ({c:g}, {r:g})", p, t, (c, r))
         for p, t, (c, r) in ((0.3, 0.0, (0.0, 0.0)), (-0.5, 0.4, (127.0, 95.0)), (0.0, 0.0, (70.25, 30.5)))
+    ],
+    "2.1": lambda: [
+        HiddenCase.of(f"{i} inputs, {h} hidden, {o} outputs", i, h, o)
+        for i, h, o in ((1, 1, 1), (12, 7, 3), (8, 0, 8), (100, 50, 2))
     ],
     "2.2": _step_cases,
     "2.3": _closed_loop_cases,

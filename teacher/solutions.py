@@ -19,10 +19,10 @@ from icubwords_lib.recording import Trial
 from icubwords_lib.results import Results
 
 
-def ex0_1_farthest(trials: Sequence[Trial]) -> str:
-    """Exercise 0.1: the object that ends farthest from its start (horizontal distance, m)."""
-    moved = {t.object_name: float(np.linalg.norm(t.object_xyz[-1, :2] - t.object_xyz[0, :2])) for t in trials}
-    return max(moved, key=moved.get)
+def ex0_1_distance_moved(trial: Trial) -> float:
+    """Exercise 0.1: how far (m) the object ends from where it started, on the desk (x and y only)."""
+    xy = np.asarray(trial.object_xyz, dtype=float)[:, :2]  # the height z is not a move on the desk
+    return float(np.linalg.norm(xy[-1] - xy[0]))  # end against start, not the path between them
 
 
 def ex0_2_first_contact(trial: Trial) -> float | None:
@@ -70,11 +70,11 @@ def ex1_4_servo_step(pan: float, tilt: float, point_px: tuple[float, float]) -> 
     return pan + vision.FIXATION_GAIN * d_pan, tilt + vision.FIXATION_GAIN * d_tilt
 
 
-def ex2_1_parameter_count() -> int:
-    """Exercise 2.1: weights and biases of one controller, from the parameter shapes."""
-    from icubwords_lib.network import PARAM_SHAPES
-
-    return int(sum(np.prod(shape) for shape in PARAM_SHAPES.values()))
+def ex2_1_count_weights(n_input: int, n_hidden: int, n_output: int) -> int:
+    """Exercise 2.1: weights and biases of the network of Eqs. 1-2 with these sizes."""
+    hidden = n_hidden * n_input + n_hidden * n_hidden + n_hidden  # w_hx, w_hh (the recurrence), k_h
+    output = n_output * n_hidden + n_output  # w_yh, k_y
+    return hidden + output
 
 
 def ex2_2_network_step(

@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from icubwords_lib import course, vision
+from icubwords_lib import course, plots_world, vision
 from icubwords_lib.course import teacher
 from icubwords_lib.objects import TRAINING_OBJECTS
 
@@ -41,12 +41,19 @@ def test_displacement_and_touch(training):
     assert course.touch_cycles(box) == int(box.sensors[:, 3].sum())
 
 
-def test_summarise_and_table(training):
+def test_summarise_and_table(training, trials):
     s = course.summarise(training[0])
     assert set(s) == {"object", "first_contact_s", "touch_readings", "moved_m", "final_shoulder"}
     assert s["object"] == "sphere" and s["first_contact_s"] == pytest.approx(3.0)
     table = course.summary_table(training)
-    assert len(table.splitlines()) == 4 and "cylinder" in table
+    assert len(table.splitlines()) == 4 and "cylinder" in table and "roundness" not in table
+    # with the look: the roundness at t = 0, so that "which object does it look like" has an answer
+    looks = course.summary_table(training, with_roundness=True).splitlines()
+    assert looks[0].endswith("roundness at t = 0")
+    assert [float(row.split()[-1]) for row in looks[1:]] == [round(t.sensors[0, 4], 3) for t in training]
+    # a long name keeps the columns aligned
+    probes = course.summary_table([trials["sphere"], trials["rolling-cylinder"]]).splitlines()
+    assert len({len(row) for row in probes}) == 1
 
 
 def test_summarise_never_touched(trials):
@@ -206,13 +213,29 @@ def test_make_explorer_builds_widgets(monkeypatch, short_frames_trial, displays)
 
 
 # ---------------------------------------------------------------- checks vs solutions and blanks
-def test_check_farthest(training, capsys):
-    assert course.check_farthest(solutions.ex0_1_farthest(training), training) is True
-    assert "right" in capsys.readouterr().out
-    assert course.check_farthest(None, training) is False
-    assert course.check_farthest("cylinder", training) is False
-    assert "not yet" in capsys.readouterr().out
+def test_check_distance_moved(training, capsys):
+    assert solutions.ex0_1_distance_moved(training[0]) == pytest.approx(training[0].displacement[-1])
+    assert course.check_distance_moved(solutions.ex0_1_distance_moved, training) is True
+    right = capsys.readouterr().out
+    assert right.startswith("right: sphere 0.633 m, box 0.256 m, cylinder 0.000 m: the sphere ends farthest")
+    wrong = [
+        None,
+        lambda t: float(np.linalg.norm(t.object_xyz[-1] - t.object_xyz[0])),  # the lift counts
+        lambda t: float(np.linalg.norm(np.diff(t.object_xyz[:, :2], axis=0), axis=1).sum()),  # the path
+        lambda t: float(np.linalg.norm(t.object_xyz[-1, :2])),  # from the origin, not from the start
+        lambda t: t.displacement[-1],  # the library's
+    ]
+    for fn in wrong:
+        assert course.check_distance_moved(fn, training) is False
+    out = capsys.readouterr().out
+    assert out.count("not yet") == len(wrong)
+    assert "case 4 of 5 (the object lifted 5 cm, not moved on the desk): got 0.05, wanted 0" in out
+    assert out.count(": case ") == 3  # each wrong computation is shown the case it gets wrong
+    assert "reads the library's icubwords_lib.recording.Trial.displacement" in out
     assert course.farthest_object(training) == "sphere"
+    cases = course.distance_cases(training)
+    assert [t.displacement[-1] for t in cases[3:]] == [0.0, pytest.approx(0.0, abs=1e-12)]
+    assert cases[4].displacement.max() == pytest.approx(0.3)
 
 
 def test_check_first_contact(training, capsys):
@@ -278,7 +301,34 @@ def test_train_live_shows_the_stop_rule_it_uses(displays):
     assert np.array_equal(live.params["w_hh"], alone.params["w_hh"])  # drawing does not change the training
     fig = displays[0]
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
-    assert "stop rule: 0.1" in labels and "largest |y* - y| (the stop rule's measure)" in labels
-    assert "paper's E threshold 0.001 (not used)" in labels
+    assert labels == ["E (Eq. 3)", "largest |y* - y| (the stop rule's measure)", "stop rule: max |err| < 0.1"]
+    assert not any("0.001" in label for label in labels)  # the paper's E rule is not the one used
+    assert fig.axes[0].get_title().endswith("stop rule max |err| < 0.1 not met")
     shown = fig.axes[0].lines[-2].get_ydata()  # the largest error, drawn from the recorded curve
     assert np.allclose(shown, live.curve_max_abs[:, 0])
+    # the printed recipe stops on E: then E's line is the stop rule
+    printed = course.train_live(synthetic_training_set()[:, :4], TrainingSettings.printed(), max_epochs=20)
+    labels = [t.get_text() for t in displays[-1].axes[0].get_legend().get_texts()]
+    assert "stop rule: E < 0.001 (the paper's)" in labels and printed.n_replications == 1
+
+
+def _inside(box, outer) -> bool:
+    return box.x0 >= outer.x0 and box.x1 <= outer.x1 and box.y0 >= outer.y0 and box.y1 <= outer.y1
+
+
+def _overlaps(a, b) -> bool:
+    return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
+
+
+def test_figure4_and_the_frame_put_their_legend_off_the_traces(training, short_frames_trial):
+    """The sensor legend is one row under the panels, inside the figure, overlapping no panel."""
+    for fig in (plots_world.figure4(training), plots_world.trial_frame(short_frames_trial, 3)):
+        fig.canvas.draw()
+        (legend,) = fig.legends
+        labels = [t.get_text() for t in legend.get_texts()]
+        assert labels == ["shoulder", "neck_pan", "neck_tilt", "touch", "roundness", "first contact"]
+        box = legend.get_window_extent()
+        assert _inside(box, fig.bbox)
+        assert not any(_overlaps(box, ax.get_window_extent()) for ax in fig.axes)
+        assert all(ax.get_legend() is None for ax in fig.axes)
+        plt.close(fig)

@@ -18,7 +18,7 @@ from icubwords_lib.bptt import ClosedLoopSpec, forward_closed_loop
 from icubwords_lib.course import teacher
 from icubwords_lib.errors import InputError
 from icubwords_lib.experiments import word_success
-from icubwords_lib.network import init_params, unstack_params
+from icubwords_lib.network import init_params, param_shapes, unstack_params
 from icubwords_lib.objects import PROBE_OBJECTS, get_object
 from icubwords_lib.readings import PaperReading
 from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
@@ -264,6 +264,10 @@ def test_training_log_and_fit_tables(small_training, results):
     assert [int(r.split()[0]) for r in rows[1:]] == [0, 10, 20, 30]
     fit = course.fit_table(small_training)
     assert len(fit.splitlines()) == 4
+    # the column says which stop rule "yes" met: the recipe's own, not the paper's E < 0.001
+    assert fit.splitlines()[0].split()[2:6] == ["max", "|err|", "<", "0.1"]
+    printed = train_replications(synthetic_training_set(), 1, 0, TrainingSettings.printed(), max_epochs=5)
+    assert "E < 0.001 met" in course.fit_table(printed).splitlines()[0]
     summary = course.replication_summary(results).splitlines()
     assert len(summary) == 4 and summary[1].split()[-1] == "yes" and summary[2].split()[-1] == "no"
 
@@ -276,13 +280,80 @@ def test_saturation_report(controllers):
     assert printed.startswith("outputs: 1392, saturated: ")
 
 
-def test_check_parameter_count(capsys):
-    assert course.check_parameter_count(solutions.ex2_1_parameter_count()) is True
-    assert course.check_parameter_count(None) is False
-    assert course.check_parameter_count(True) is False
-    assert course.check_parameter_count(100) is False
+def test_check_count_weights(capsys):
+    assert course.check_count_weights(solutions.ex2_1_count_weights) is True
+    assert "the paper's network has 278 weights and biases" in capsys.readouterr().out
+    assert (
+        solutions.ex2_1_count_weights(8, 10, 8)
+        == 278
+        == course.count_parameters(init_params(np.random.default_rng(0)))
+    )
+    wrong = [
+        None,
+        lambda i, h, o: h * i + h + o * h + o,  # no recurrence
+        lambda i, h, o: h * i + h * h + o * h,  # no biases
+        lambda i, h, o: h * i + h * h + h + o * h + o + o * i,  # input -> output weights too
+        lambda i, h, o: h * o + h * h + h + i * h + i,  # inputs and outputs swapped
+        lambda i, h, o: sum(int(np.prod(s)) for s in param_shapes(h).values()),  # the library's shapes
+    ]
+    for fn in wrong:
+        assert course.check_count_weights(fn) is False
     out = capsys.readouterr().out
-    assert out.count("not yet") == 3 and out.count("right") == 1
+    assert out.count("not yet") == len(wrong)
+    assert "case 1 of 4 (8 inputs, 10 hidden, 8 outputs: the paper's network): got 178, wanted 278" in out
+    assert (
+        "case 4 of 4 (3 inputs, 2 hidden, 5 outputs: inputs and outputs of different sizes): "
+        "got 25, wanted 27" in out
+    )
+    assert "calls the library's icubwords_lib.network.param_shapes" in out
+
+
+def test_direction_report_measures_the_direction_against_the_gradient():
+    ts = synthetic_training_set()[:, :8]
+    params = [init_params(np.random.default_rng(i), scale=0.5) for i in range(2)]
+    loop = TrainingSettings().closed_loop()
+    lines = course.direction_report(params, ts, loop).splitlines()
+    assert lines[0].endswith("at the 2 trained controllers:") and len(lines) == 3
+    from icubwords_lib import bptt
+
+    _, d = bptt.loss_and_training_direction(params[0], ts, loop)
+    _, g = bptt.loss_and_exact_gradient(params[0], ts, loop)
+    dv, gv = (np.concatenate([a[k].ravel() for k in sorted(a)]) for a in (d, g))
+    assert np.linalg.norm(dv - gv) > 0.01 * np.linalg.norm(gv)  # not the gradient
+    same = course.direction_report(params, ts, loop.with_feedback_gradient()).splitlines()
+    assert same[1].endswith(": 0 to 0 (median 0) %") and same[2].endswith("1.00 to 1.00 (median 1.00)")
+
+
+def test_figure5_is_drawn_against_the_stop_rule_used(small_training):
+    from icubwords_lib import plots_training
+
+    fig = plots_training.figure5(small_training)
+    left, right = fig.axes
+    labels = [t.get_text() for t in left.get_legend().get_texts()]
+    assert (
+        "stop rule used: max |err| < 0.1" in labels and "the paper's stop rule E < 0.001 (not used)" in labels
+    )
+    assert right.get_ylabel() == "epochs until max |err| < 0.1"
+    lines = [t.get_text() for t in right.get_legend().get_texts()]
+    assert lines == [
+        f"paper, epochs to E < 0.001: {x}" for x in ("fastest 22,695", "most by ~28,000", "slowest 42,254")
+    ]
+    assert "not\nmet" in [t.get_text() for t in right.texts]  # 30 epochs: no replication met the rule
+    plt.close(fig)
+    printed = train_replications(synthetic_training_set(), 1, 0, TrainingSettings.printed(), max_epochs=5)
+    fig = plots_training.figure5(printed)
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert (
+        "stop rule used: E < 0.001 (the paper's)" in labels
+        and fig.axes[1].get_ylabel() == "epochs until E < 0.001"
+    )
+    plt.close(fig)
+    assert plots_training.stop_rule_text(TrainingSettings(), long=True).startswith(
+        "max |err| < 0.1: every output, at every step of every sequence, within 0.1"
+    )
+    assert "word-less copies" in plots_training.stop_rule_text(
+        TrainingSettings(wordless_copies=True), long=True
+    )
 
 
 def test_check_closed_loop_input(capsys):

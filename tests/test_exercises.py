@@ -429,15 +429,21 @@ def _library_answers() -> list[tuple[str, str, object]]:
         return policy
 
     return [
+        ("0.1", "property", lambda trial: trial.displacement[-1]),
+        ("0.1", "summary", lambda trial: course.summarise(trial)["moved_m"]),
         ("0.2", "property", lambda trial: trial.first_contact_s),
         ("0.2", "summary", lambda trial: course.summarise(trial)["first_contact_s"]),
         ("1.1", "identity", course.touch_cycles),
         ("1.1", "import inside", imports_inside),
+        ("1.1", "property", lambda trial: trial.contact_cycles),
         ("1.3", "identity", vision.roundness),
         ("1.3", "wrapper", wrapped_roundness),
         ("1.3", "partial", functools.partial(vision.roundness)),
+        ("1.3", "the measures", lambda mask: vision.measure(mask).roundness),
         ("1.4", "wrapper", lambda p, t, c: vision.servo_step(p, t, *vision.angular_error(c))),
         ("1.4", "identity", vision.servo_step),
+        ("2.1", "shapes", lambda i, h, o: sum(int(np.prod(s)) for s in network.param_shapes(h).values())),
+        ("2.1", "parameters", lambda i, h, o: course.count_parameters(network.init_params(None))),
         ("2.2", "identity", network.step),
         ("2.2", "wrapper", lambda params, x, h_prev: network.step(params, x, h_prev)),
         ("2.3", "identity", bptt.recorded_part),
@@ -536,13 +542,15 @@ def test_the_worked_solutions_are_not_refused(notebook_context, capsys):
 def _wrong_answers() -> dict[str, object]:
     """A wrong answer to every exercise (each check must say what differs and point to the hints)."""
     return {
-        "0.1": "cylinder",
+        "0.1": lambda trial: float(np.linalg.norm(trial.object_xyz[-1] - trial.object_xyz[0])),
         "0.2": lambda trial: 3.0,
         "1.1": lambda trial: 0,
         "1.2": np.zeros((96, 128), bool),
         "1.3": lambda mask: 0.5,
         "1.4": lambda pan, tilt, point: (pan, tilt),
-        "2.1": 100,
+        "2.1": lambda n_input, n_hidden, n_output: (
+            n_hidden * n_input + n_hidden + n_output * n_hidden + n_output
+        ),
         "2.2": lambda params, x, h: (np.zeros(8), np.zeros(10)),
         "2.3": lambda s, y: 0.9 * s + 0.1 * y,
         "2.4": lambda y_star, y: y_star - y,
@@ -597,6 +605,17 @@ def test_a_wrong_answer_gets_the_first_stage_only(exercise_id, notebook_context,
             ("for the sphere", "first at cycle 0, output shoulder"),
         ),
         ("0.2", lambda trial: 3.0, ("for the cylinder: got 3, wanted 3.5",)),
+        (
+            "0.1",
+            lambda trial: float(np.linalg.norm(trial.object_xyz[-1] - trial.object_xyz[0])),
+            ("case 4 of 5 (the object lifted 5 cm, not moved on the desk): got 0.05, wanted 0",),
+        ),
+        (
+            "2.1",
+            lambda i, h, o: h * i + h + o * h + o,
+            ("case 1 of 4 (8 inputs, 10 hidden, 8 outputs: the paper's network): got 178, wanted 278",),
+        ),
+        ("2.4", lambda y_star, y: y_star - y, ("for y* = 1 and y = 0.9: got 0.1, wanted 0.009",)),
     ],
 )
 def test_the_first_stage_names_the_case_and_both_values(

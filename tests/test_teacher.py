@@ -44,10 +44,12 @@ def _drive_by_the_library(params, world, word):
 #: The library's own function for each exercise with hidden cases: the worked solution, the reference
 #: of the hidden cases, must agree with it on every case (so a student matching the library is right).
 LIBRARY = {
+    "0.1": lambda trial: float(trial.displacement[-1]),
     "0.2": lambda trial: trial.first_contact_s,
     "1.1": course.touch_cycles,
     "1.3": vision.roundness,
     "1.4": lambda pan, tilt, point: vision.servo_step(pan, tilt, *vision.angular_error(point)),
+    "2.1": course.ch02_network.weight_count,
     "2.2": network.step,
     "2.5": bptt.hidden_net_input_gradient,
     "3.1": word_success,

@@ -11,9 +11,10 @@ from .. import plots_world
 from ..objects import TRAINING_OBJECTS
 from ..recording import N_CYCLES, Trial, run_trial
 from ..world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSettings
-from .display import FRAME_SIZE, call_safely, not_yet, own_work, plt, short, text_table, verdict
+from .display import FRAME_SIZE, call_safely, check_cases, not_yet, own_work, plt, short, text_table, verdict
 
 TOUCH = SENSOR_NAMES.index("touch")
+ROUNDNESS = SENSOR_NAMES.index("roundness")
 
 
 def training_trials(
@@ -58,19 +59,24 @@ def summarise(trial: Trial) -> dict:
     }
 
 
-def summary_table(trials: Sequence[Trial]) -> str:
-    """A plain-text table of :func:`summarise` for each trial (one line per object)."""
+def summary_table(trials: Sequence[Trial], with_roundness: bool = False) -> str:
+    """A plain-text table of :func:`summarise` for each trial (one line per object); with
+    ``with_roundness``, also the roundness the eye measures at t = 0 (what the object looks like)."""
+    width = max([10, *(len(t.object_name) + 1 for t in trials)])  # the longest name, aligned
     columns = [
-        ("object", "<10"),
+        ("object", f"<{width}"),
         ("first contact (s)", ">18"),
         ("touch readings", ">16d"),
         ("moved (m)", ">11.3f"),
         ("shoulder", ">10.3f"),
     ]
+    if with_roundness:
+        columns.append(("roundness at t = 0", ">20.3f"))
     rows = []
-    for s in map(summarise, trials):
+    for trial, s in zip(trials, map(summarise, trials), strict=True):
         fc = "never" if s["first_contact_s"] is None else f"{s['first_contact_s']:.1f}"
-        rows.append([s["object"], fc, s["touch_readings"], s["moved_m"], s["final_shoulder"]])
+        row = [s["object"], fc, s["touch_readings"], s["moved_m"], s["final_shoulder"]]
+        rows.append([*row, float(trial.sensors[0, ROUNDNESS])] if with_roundness else row)
     return text_table(columns, rows)
 
 
@@ -103,15 +109,53 @@ def farthest_object(trials: Sequence[Trial]) -> str:
     return max(trials, key=lambda tr: tr.displacement[-1]).object_name
 
 
-def check_farthest(answer: object, trials: Sequence[Trial]) -> bool:
-    """Exercise 0.1: which object moves farthest? ``answer`` is an object name."""
-    truth = farthest_object(trials)
-    moved = next(t for t in trials if t.object_name == truth).displacement[-1]
-    if not isinstance(answer, str):
-        return verdict(False, "", "set `farthest` to one of the names 'sphere', 'box', 'cylinder'")
-    if answer.strip().lower() != truth:
-        return not_yet("0.1", f"the {answer.strip()!r} is not the object that ends farthest from its start")
-    return verdict(True, f"the {truth} moves farthest ({moved:.2f} m)", "")
+def _moved_trial(trial: Trial, name: str, dx: np.ndarray | float = 0.0, lift: float = 0.0) -> Trial:
+    """A copy of ``trial`` renamed ``name`` whose object stands where it starts, moved by ``dx`` (m,
+    along x; one value per reading, or one for all) and raised by ``lift`` m at the last reading (a
+    test case of exercise 0.1)."""
+    xyz = np.repeat(np.array(trial.object_xyz[:1], dtype=float), len(trial.object_xyz), axis=0)
+    xyz[:, 0] += dx
+    xyz[-1, 2] += lift
+    return dataclasses.replace(trial, object_name=name, object_xyz=xyz)
+
+
+def distance_cases(trials: Sequence[Trial]) -> list[Trial]:
+    """The trials exercise 0.1 is checked on: the recorded ``trials`` and two made from the first: an
+    object lifted 5 cm at the end without moving on the desk, and one pushed 0.3 m away and back."""
+    base = trials[0]
+    n = len(base.t)
+    half = (n - 1) // 2
+    away_and_back = 0.3 * np.concatenate([np.linspace(0, 1, half + 1), np.linspace(1, 0, n - half)[1:]])
+    return [
+        *trials,
+        _moved_trial(base, "object lifted 5 cm, not moved on the desk", lift=0.05),
+        _moved_trial(base, "object pushed 0.3 m away and back", dx=away_and_back),
+    ]
+
+
+#: What answers exercise 0.1 in the library: an answer that uses it is not the student's own work.
+DISTANCE_LIBRARY: tuple[object, ...] = (vars(Trial)["displacement"], summarise, farthest_object)
+
+
+def check_distance_moved(fn: object, trials: Sequence[Trial]) -> bool:
+    """Exercise 0.1 (your task): ``fn(trial)`` must return how far (m) the object ends from where it
+    started, on the desk (the horizontal distance between ``trial.object_xyz`` at the last and at the
+    first reading), for the recorded trials and the made-up ones of :func:`distance_cases`; the
+    verdict says which object moves farthest. ``Trial.displacement`` is not the student's own work."""
+    cases = distance_cases(trials)
+    names = [f"the {t.object_name}" for t in cases]
+    wanted = [float(t.displacement[-1]) for t in cases]
+    moved = ", ".join(f"{t.object_name} {d:.3f} m" for t, d in zip(trials, wanted, strict=False))
+    return check_cases(
+        fn,
+        [(t,) for t in cases],
+        wanted,
+        exercise="0.1",
+        blank="define a function distance_moved(trial) returning metres",
+        library=DISTANCE_LIBRARY,
+        case_names=names,
+        right=f"{moved}: the {farthest_object(trials)} ends farthest from where it started",
+    )
 
 
 def _without_touch(trial: Trial) -> Trial:

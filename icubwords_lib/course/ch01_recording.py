@@ -170,12 +170,16 @@ def make_explorer() -> PicturedVBox:
     return explorer
 
 
+#: What answers exercise 1.1 in the library: an answer that uses it is not the student's own work.
+TOUCH_COUNT_LIBRARY: tuple[object, ...] = (touch_cycles, summarise, vars(Trial)["contact_cycles"])
+
+
 def check_touch_counter(fn: Callable[[Trial], object] | None, trials: Sequence[Trial]) -> bool:
     """Exercise 1.1: ``fn(trial)`` must return the number of readings with touch = 1
-    (``course.touch_cycles`` is not the student's own work)."""
+    (``course.touch_cycles`` and ``Trial.contact_cycles`` are not the student's own work)."""
     if not callable(fn):
         return verdict(False, "", "define a function touch_counter(trial) that returns an int")
-    if not own_work(fn, (touch_cycles, summarise)):
+    if not own_work(fn, TOUCH_COUNT_LIBRARY):
         return False
     for trial in trials:
         ok, got = call_safely(fn, trial)
@@ -225,7 +229,8 @@ def _test_masks() -> list[np.ndarray]:
 
 def check_roundness(fn: object) -> bool:
     """Exercise 1.3 (your task): ``fn(mask)`` must return the circularity 4 pi A / P^2 of a boolean
-    mask, as :func:`icubwords_lib.vision.roundness` measures it (which is refused as the answer),
+    mask, as :func:`icubwords_lib.vision.roundness` measures it (which, like ``vision.measure``, is
+    refused as the answer),
     within 1e-9."""
     masks = _test_masks()
     values = ", ".join(
@@ -238,7 +243,7 @@ def check_roundness(fn: object) -> bool:
         exercise="1.3",
         blank="define a function my_roundness(mask) returning a number",
         right=f"roundness of the test shapes: {values}",
-        library=(vision.roundness,),
+        library=(vision.roundness, vision.measure),
         case_names=[f"the {name}, {int(m.sum())} pixels" for name, m in zip(_MASK_NAMES, masks, strict=True)],
     )
 

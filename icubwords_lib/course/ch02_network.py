@@ -16,7 +16,17 @@ from ..bptt import (
     loss_and_training_direction,
     recorded_part,
 )
-from ..network import N_HIDDEN, N_INPUT, PARAM_SHAPES, UNIT_NAMES, init_params, run_open_loop, step
+from ..network import (
+    N_HIDDEN,
+    N_INPUT,
+    N_OUTPUT,
+    UNIT_NAMES,
+    init_params,
+    param_shapes,
+    run_open_loop,
+    step,
+)
+from ..plots_training import stop_rule_text
 from ..results import Results
 from ..training import Replication, TrainingResult, TrainingSettings, train_replications
 from .display import (
@@ -63,11 +73,12 @@ def training_log(result: TrainingResult, every: int = 2000, replication: int = 0
     return text_table([("epoch", ">7d"), ("E", ">12.3e"), ("SSE", ">10.3f"), ("max err", ">9.3f")], rows)
 
 
-def _fit_rows(rows: Sequence[Replication]) -> str:
+def _fit_rows(rows: Sequence[Replication], settings: TrainingSettings) -> str:
+    rule = stop_rule_text(settings)
     columns = [
         ("rep", ">3d"),
         ("epochs", ">8d"),
-        ("converged", ">11"),
+        (f"{rule} met", f">{len(rule) + 6}"),
         ("E", ">12.3e"),
         ("SSE", ">10.3f"),
         ("max err", ">9.3f"),
@@ -82,13 +93,15 @@ def _fit_rows(rows: Sequence[Replication]) -> str:
 
 
 def fit_table(result: TrainingResult) -> str:
-    """Per-replication epochs, converged, E, SSE, max error and whether every output is within 0.1."""
-    return _fit_rows(result.summary_rows())
+    """Per replication: epochs, whether the recipe's stop rule was met (the column says which rule:
+    ``max |err| < 0.1 met`` or ``E < 0.001 met``), E, SSE, max error, and whether every output is
+    within 0.1 (the values of the controller training ended with)."""
+    return _fit_rows(result.summary_rows(), result.settings)
 
 
 def replication_summary(results: Results) -> str:
     """:func:`fit_table` for the replications of a results folder (from ``results.json``)."""
-    return _fit_rows(results.training.replications)
+    return _fit_rows(results.training.replications, results.training.settings)
 
 
 def saturation_report(params: dict[str, np.ndarray], training_set: np.ndarray, loop: ClosedLoopSpec) -> str:
@@ -105,15 +118,78 @@ def saturation_report(params: dict[str, np.ndarray], training_set: np.ndarray, l
     )
 
 
-def check_parameter_count(answer: object) -> bool:
-    """Exercise 2.1: how many weights and biases does one controller have?"""
+#: The networks exercise 2.1 is checked on: (n_input, n_hidden, n_output, what it is).
+WEIGHT_COUNT_CASES: tuple[tuple[int, int, int, str], ...] = (
+    (N_INPUT, N_HIDDEN, N_OUTPUT, "the paper's network"),
+    (N_INPUT, 4, N_OUTPUT, "as in notebook 05"),
+    (N_INPUT, 20, N_OUTPUT, "as in notebook 05"),
+    (3, 2, 5, "inputs and outputs of different sizes"),
+)
 
-    truth = int(sum(np.prod(s) for s in PARAM_SHAPES.values()))
-    if isinstance(answer, bool) or not isinstance(answer, int | np.integer):
-        return verdict(False, "", "set `n_parameters` to a whole number")
-    if int(answer) != truth:
-        return not_yet("2.1", f"{int(answer)} is not the number of weights and biases")
-    return verdict(True, f"{truth} = 10 x 8 + 10 x 10 + 10 + 8 x 10 + 8", "")
+
+def weight_count(n_input: int, n_hidden: int, n_output: int) -> int:
+    """Weights and biases of a network of this module's kind with these sizes: hidden units fed by
+    the inputs and by every hidden unit of the cycle before, outputs fed by the hidden units, one
+    bias per hidden and output unit (:func:`icubwords_lib.network.param_shapes`)."""
+    shapes = param_shapes(n_hidden, n_words=0)  # the shapes for N_SENSORS inputs and outputs
+    shapes["w_hx"] = (n_hidden, n_input)
+    shapes["w_yh"], shapes["k_y"] = (n_output, n_hidden), (n_output,)
+    return int(sum(np.prod(shape, dtype=np.int64) for shape in shapes.values()))
+
+
+def _flat(arrays: dict[str, np.ndarray]) -> np.ndarray:
+    return np.concatenate([np.ravel(arrays[name]) for name in sorted(arrays)])
+
+
+def direction_report(
+    controllers: Sequence[dict[str, np.ndarray]], training_set: np.ndarray, loop: ClosedLoopSpec
+) -> str:
+    """How far the direction training descends (:func:`~icubwords_lib.bptt.loss_and_training_direction`
+    in ``loop``) is from the exact gradient of L (:func:`~icubwords_lib.bptt.loss_and_exact_gradient`,
+    the one the gradient check verifies), at each of ``controllers``: the range and median over them
+    of the relative difference |d - g| / |g| (in %) and of the cosine of the angle between d and g,
+    all 278 parameters as one vector. Identical (0 %, cosine 1) when ``loop.feedback_gradient``."""
+    rel, cos = [], []
+    for params in controllers:
+        _, d = loss_and_training_direction(params, training_set, loop)
+        _, g = loss_and_exact_gradient(params, training_set, loop)
+        dv, gv = _flat(d), _flat(g)
+        rel.append(100.0 * float(np.linalg.norm(dv - gv) / np.linalg.norm(gv)))
+        cos.append(float(dv @ gv / (np.linalg.norm(dv) * np.linalg.norm(gv))))
+
+    def spread(values: list[float], fmt: str) -> str:
+        lo, mid, hi = np.min(values), np.median(values), np.max(values)
+        return f"{lo:{fmt}} to {hi:{fmt}} (median {mid:{fmt}})"
+
+    return "\n".join(
+        [
+            f"the training direction against the exact gradient of L, at the {len(controllers)} trained "
+            "controllers:",
+            f"  relative difference |d - g| / |g|: {spread(rel, '.0f')} %",
+            f"  cosine of the angle between them:  {spread(cos, '.2f')}",
+        ]
+    )
+
+
+def check_count_weights(fn: object) -> bool:
+    """Exercise 2.1 (your task): ``fn(n_input, n_hidden, n_output)`` must return the number of weights
+    and biases of the network with those sizes (Eqs. 1-2), for the networks of
+    :data:`WEIGHT_COUNT_CASES`; the verdict gives the paper's 278. Counting from the library's
+    parameter shapes or parameters (``network.param_shapes``, ``network.init_params``,
+    ``course.count_parameters``) is not the student's own work."""
+    cases = [case[:3] for case in WEIGHT_COUNT_CASES]
+    return check_cases(
+        fn,
+        cases,
+        weight_count,
+        exercise="2.1",
+        blank="define a function count_weights(n_input, n_hidden, n_output) returning a whole number",
+        library=(param_shapes, init_params, count_parameters, parameter_table),
+        case_names=[f"{i} inputs, {h} hidden, {o} outputs: {name}" for i, h, o, name in WEIGHT_COUNT_CASES],
+        right=f"the paper's network has {weight_count(N_INPUT, N_HIDDEN, N_OUTPUT)} weights and biases; "
+        f"with 4 hidden units {weight_count(N_INPUT, 4, N_OUTPUT)}, "
+        f"with 20 {weight_count(N_INPUT, 20, N_OUTPUT)}",
+    )
 
 
 def check_network_step(fn: object) -> bool:
@@ -252,21 +328,19 @@ def train_live(
     """Train one replication and draw its error curve while it trains (redrawn every ``redraw_every``
     epochs in the notebook's output); return the :class:`TrainingResult`.
 
-    While it trains the curve is E (Eq. 3) against the epoch, log scale. At the end the picture shows
-    what the stop rule really looks at: the largest |y* - y| of any output, with the rule's tolerance
-    (``fit_tolerance``, 0.1: training stops when every output is within it), next to E and the
-    paper's threshold 0.001, which the default recipe does not use. The training is the same as
-    ``train_replications(training_set, 1, seed, settings, max_epochs=...)``.
+    While it trains the curve is E (Eq. 3) against the epoch, log scale (what the training reports
+    as it goes). At the end the picture adds what the recipe's stop rule really looks at
+    (:func:`~icubwords_lib.plots_training.stop_rule_text`): with the default rule the largest
+    |y* - y| of any output and the rule's tolerance (0.1), and the title says whether the rule was
+    met. The paper's E < 0.001 is drawn only when the recipe stops on it. The training is the same
+    as ``train_replications(training_set, 1, seed, settings, max_epochs=...)``.
     """
-    fig, ax = plt.subplots(figsize=(6, 3.2))
+    rule = stop_rule_text(settings)
+    fig, ax = plt.subplots(figsize=(6, 3.4))
     (line,) = ax.semilogy([], [], color="k", label="E (Eq. 3)")
-    ax.axhline(
-        settings.threshold,
-        color="tab:red",
-        lw=1,
-        label=f"paper's E threshold {settings.threshold:g}"
-        + (" (not used)" if settings.stop == "fit" else ""),
-    )
+    floor = settings.threshold if settings.stop == "E" else settings.fit_tolerance
+    if settings.stop == "E":
+        ax.axhline(settings.threshold, color="tab:red", lw=1, label=f"stop rule: {rule} (the paper's)")
     ax.set_xlim(0, max_epochs)
     ax.set_xlabel("epoch")
     ax.set_ylabel("E")
@@ -280,7 +354,7 @@ def train_live(
         errors.append(float(e[0]))
         if len(epochs) == 1 or epoch % redraw_every == 0 or _done.all():
             line.set_data(epochs, errors)
-            ax.set_ylim(min(min(errors), settings.threshold) / 2, max(errors) * 2)
+            ax.set_ylim(min(min(errors), floor) / 2, max(errors) * 2)
             ax.set_title(f"training live: epoch {epoch:,}, E = {errors[-1]:.2e}", fontsize=9)
             if handle is not None:
                 handle.update(fig)
@@ -300,19 +374,14 @@ def train_live(
         ep, result.curve_max_abs[:, 0], color="tab:blue", label="largest |y* - y| (the stop rule's measure)"
     )
     if settings.stop == "fit":
-        ax.axhline(
-            settings.fit_tolerance,
-            color="tab:blue",
-            ls="--",
-            lw=1,
-            label=f"stop rule: {settings.fit_tolerance:g}",
-        )
+        ax.axhline(settings.fit_tolerance, color="tab:blue", ls="--", lw=1, label=f"stop rule: {rule}")
     ax.set_ylim(
-        min(float(np.nanmin(result.curve_E[:, 0])), settings.threshold) / 2,
+        min(float(np.nanmin(result.curve_E[:, 0])), floor) / 2,
         2 * max(1.0, errors[0] if errors else 1.0),
     )
     ax.set_ylabel("E, largest error")
-    ax.set_title(f"after {int(ep[-1]):,} epochs (log scale)", fontsize=9)
+    met = "met" if bool(result.converged[0]) else "not met"
+    ax.set_title(f"after {int(ep[-1]):,} epochs (log scale): stop rule {rule} {met}", fontsize=9)
     ax.legend(fontsize=7)
     if handle is not None:
         handle.update(fig)
@@ -329,7 +398,9 @@ def live_training_claims(result: TrainingResult, replication: int = 0) -> str:
     itself, ``benchmarks/notebook_claims.py``: SSE 1.34 to 1.82, largest error 0.27 to 0.36, E
     0.043 to 0.066). The start is the same everywhere, and each statement below holds in all
     seven with a margin of at least a factor 2.7, or 0.34 in an error (``docs/training_decisions.md``,
-    "What the notebooks show"); ``tests/test_ulp.py`` re-runs the notebook on a moved set.
+    "What the notebooks show"); so does "the stop rule is not met": the largest error at the end,
+    0.27 to 0.36, is at least 2.7 times its 0.1. ``tests/test_ulp.py`` re-runs the notebook on a
+    moved set.
     """
     r = replication
     ep = np.asarray(result.curve_epochs)
@@ -343,6 +414,11 @@ def live_training_claims(result: TrainingResult, replication: int = 0) -> str:
             claim(
                 "E between 0.001 and 0.2: far below the start, yet far above the paper's E < 0.001",
                 bool(1e-3 < e[-1] < 0.2),
+            ),
+            claim(
+                f"the stop rule ({stop_rule_text(result.settings)}) not met yet: capped, it keeps its "
+                "lowest-SSE weights",
+                not bool(result.converged[r]),
             ),
         ]
     )

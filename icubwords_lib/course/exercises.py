@@ -1,8 +1,8 @@
 """The course's checked exercises in one table: what each asks, where its answer lives, how it is checked.
 
 Every checked exercise of the notebooks is one :class:`Exercise`. A student writes the answer into
-a notebook variable (``answer``: ``farthest``, ``my_step``, ...) and runs the check cell,
-``course.check("0.1", farthest, trials)``, which calls the exercise's ``check`` with that variable
+a notebook variable (``answer``: ``distance_moved``, ``my_step``, ...) and runs the check cell,
+``course.check("0.1", distance_moved, trials)``, which calls the exercise's ``check`` with that variable
 and the notebook variables named in ``context``.
 The worked solutions are the teacher's (``teacher/solutions.py``, outside the installed library:
 :mod:`.teacher`): in the teacher's copy :func:`show_solution` prints one (it sets no variable and runs
@@ -25,14 +25,14 @@ from IPython import display as ipython_display
 
 from ..errors import InputError
 from . import teacher
-from .ch00_question import check_farthest, check_first_contact
+from .ch00_question import check_distance_moved, check_first_contact
 from .ch01_recording import check_disc_mask, check_roundness, check_servo_step, check_touch_counter
 from .ch02_network import (
     check_closed_loop_input,
+    check_count_weights,
     check_hidden_gradient,
     check_network_step,
     check_output_delta,
-    check_parameter_count,
 )
 from .ch03_open_loop import check_drive, check_lowest_condition, check_success_fn
 from .ch04_meaning import check_label_track, check_probe_label
@@ -56,7 +56,7 @@ class Exercise:
     #: the name of the worked solution, a function of the teacher's ``solutions.py``
     #: (:mod:`icubwords_lib.course.teacher`; not in the student release)
     solution: str
-    #: the line that sets ``answer`` from the solution, e.g. "farthest = ex0_1_farthest(trials)"
+    #: the line that sets ``answer`` from the solution, e.g. "my_step = ex2_2_network_step"
     use: str
     #: True for a "your task" exercise: the student writes a real piece of the model
     task: bool = False
@@ -73,15 +73,19 @@ class Exercise:
 EXERCISES: tuple[Exercise, ...] = (
     Exercise(
         "0.1",
-        "the object that moves farthest",
-        "farthest",
+        "distance_moved(trial): how far the object ends from its start",
+        "distance_moved",
         ("trials",),
-        check_farthest,
-        "ex0_1_farthest",
-        "farthest = ex0_1_farthest(trials)",
+        check_distance_moved,
+        "ex0_1_distance_moved",
+        "distance_moved = ex0_1_distance_moved",
+        task=True,
         hints=(
-            "Compare how far each object ends from where it started.",
-            "trial.displacement[-1] is that distance (m) at the last reading of each trial.",
+            "trial.object_xyz holds where the object is at every reading; compare the last reading "
+            "with the first, on the desk only (a lift is not a move on the desk).",
+            "xy = trial.object_xyz[:, :2] (x and y, not the height z); return "
+            "float(np.linalg.norm(xy[-1] - xy[0])): the distance between the end and the start, "
+            "not the length of the path between them.",
         ),
     ),
     Exercise(
@@ -138,8 +142,9 @@ EXERCISES: tuple[Exercise, ...] = (
         "my_roundness = ex1_3_roundness",
         task=True,
         hints=(
-            "Roundness (circularity) is 4 pi A / P^2: A the area and P the perimeter of the "
-            "silhouette, in pixels.",
+            "Two numbers of the silhouette, both in pixels: its area (count the object's pixels) "
+            "and the length of its outline; the outline must be closed even where the shape "
+            "touches the image border.",
             "A = number of True pixels; P = total length of the contours that "
             "skimage.measure.find_contours gives for the mask padded by one empty pixel "
             "(np.pad(mask, 1)), at level 0.5; roundness = 4 pi A / P^2.",
@@ -165,15 +170,18 @@ EXERCISES: tuple[Exercise, ...] = (
     ),
     Exercise(
         "2.1",
-        "the number of weights and biases",
-        "n_parameters",
+        "count_weights(n_input, n_hidden, n_output): the weights and biases of a network",
+        "count_weights",
         (),
-        check_parameter_count,
-        "ex2_1_parameter_count",
-        "n_parameters = ex2_1_parameter_count()",
+        check_count_weights,
+        "ex2_1_count_weights",
+        "count_weights = ex2_1_count_weights",
+        task=True,
         hints=(
-            "Count the entries of every array of one controller (the parameter table above lists them).",
-            "w_hx (10 x 8), w_hh (10 x 10), k_h (10), w_yh (8 x 10) and k_y (8).",
+            "Go through Eqs. 1-2 unit by unit: what feeds one hidden unit (this cycle's inputs and "
+            "the hidden units of the cycle before), what feeds one output unit, and one bias k each.",
+            "n_hidden * n_input (w_hx) + n_hidden * n_hidden (w_hh) + n_hidden (k_h) + "
+            "n_output * n_hidden (w_yh) + n_output (k_y).",
         ),
     ),
     Exercise(
@@ -363,7 +371,7 @@ def chapter_exercises(chapter: int) -> list[Exercise]:
 
 
 def check(exercise_id: str, answer: object, *context: object) -> None:
-    """Check a student's answer to an exercise (e.g. ``course.check("0.1", farthest, trials)``).
+    """Check a student's answer to an exercise (e.g. ``course.check("0.1", distance_moved, trials)``).
 
     Prints ``right: ...`` or ``not yet: ...`` with a hint and returns nothing, so a notebook cell
     shows the verdict only (the exercise's own ``check`` function returns True or False; the

@@ -17,13 +17,13 @@ from .exercises import EXERCISES, chapter_exercises
 
 #: Points per exercise id.
 POINTS: dict[str, int] = {
-    "0.1": 1,
+    "0.1": 2,
     "0.2": 2,
     "1.1": 1,
     "1.2": 1,
     "1.3": 3,
     "1.4": 3,
-    "2.1": 1,
+    "2.1": 2,
     "2.2": 3,
     "2.3": 2,
     "2.4": 2,
