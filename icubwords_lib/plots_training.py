@@ -17,6 +17,7 @@ if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.b
     matplotlib.use("Agg")  # no display: draw to files (a notebook keeps its inline backend)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 
 from .fileio import atomic_path  # noqa: E402
 from .training import PAPER_EPOCHS_FASTEST, PAPER_EPOCHS_MOST, PAPER_EPOCHS_SLOWEST, TrainingResult  # noqa: E402
@@ -32,7 +33,9 @@ def stop_rule_text(settings: TrainingSettings, long: bool = False) -> str:
     if settings.stop == "E":
         short = f"E < {settings.threshold:g}"
         return f"{short}: E (Eq. 3) below {settings.threshold:g}, the paper's rule" if long else short
-    short = f"max |err| < {settings.fit_tolerance:g}"
+    short = f"max |err| < {settings.fit_tolerance:g}" + (
+        " (checked outputs)" if settings.wordless_copies else ""
+    )
     if not long:
         return short
     which = (
@@ -98,9 +101,11 @@ def figure5(result: TrainingResult, title: str | None = None) -> plt.Figure:
     reps = np.asarray(result.replication_ids)  # as in the tables and results.json
     colors = np.where(result.converged, "tab:gray", "white")
     ax_r.bar(reps, result.epochs, color=colors, edgecolor="k")
-    for r, conv, ep in zip(reps, result.converged, result.epochs, strict=True):
-        if not conv:
-            ax_r.text(r, ep, "not\nmet", ha="center", va="bottom", fontsize=7)
+    if not np.all(result.converged):  # one legend entry, not a label per bar (30 bars do not fit them)
+        cap = int(np.max(result.epochs[~result.converged]))  # the cap the run trained to
+        ax_r.add_patch(
+            Rectangle((0, 0), 0, 0, facecolor="white", edgecolor="k", label=f"not met within {cap:,} epochs")
+        )
     for value, label, ls in (
         (PAPER_EPOCHS_FASTEST, "fastest 22,695", ":"),
         (PAPER_EPOCHS_MOST, "most by ~28,000", "--"),
@@ -115,7 +120,7 @@ def figure5(result: TrainingResult, title: str | None = None) -> plt.Figure:
     ax_r.set_title(
         f"epochs to {PAPER_STOP} per replication"
         if on_e
-        else f"bars: epochs to our {ours}; lines: the paper's, to {PAPER_STOP}",
+        else f"bars: epochs to our stop rule; lines: the paper's, to {PAPER_STOP}",
         fontsize=10,
     )
     ax_r.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)

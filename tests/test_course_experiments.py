@@ -335,10 +335,10 @@ def test_figure5_is_drawn_against_the_stop_rule_used(small_training):
     )
     assert right.get_ylabel() == "epochs until max |err| < 0.1"
     lines = [t.get_text() for t in right.get_legend().get_texts()]
-    assert lines == [
+    paper = [
         f"paper, epochs to E < 0.001: {x}" for x in ("fastest 22,695", "most by ~28,000", "slowest 42,254")
     ]
-    assert "not\nmet" in [t.get_text() for t in right.texts]  # 30 epochs: no replication met the rule
+    assert lines == ["not met within 30 epochs", *paper]  # no replication met the rule in 30 epochs
     plt.close(fig)
     printed = train_replications(synthetic_training_set(), 1, 0, TrainingSettings.printed(), max_epochs=5)
     fig = plots_training.figure5(printed)
