@@ -112,6 +112,7 @@ def plot_word_outputs(run, ax: plt.Axes, title: str) -> plt.Axes:
     ax.set_ylim(-0.05, 1.05)
     ax.set_title(f"{title}: label {run.label}", fontsize=9)
     ax.set_xlabel("time (s)")
+    ax.set_ylabel("output (activation)")
     return ax
 
 
@@ -241,5 +242,42 @@ def open_loop_strip(
     fig.suptitle(
         title or f"{trial.object_name}: the network drives the arm (red: the hand touches)", fontsize=9
     )
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def arm_stopped_figure(
+    trials: Sequence, fixed: str = "fixed-box", path: str | Path | None = None
+) -> plt.Figure:
+    """The arm stopped short by a fixed object, from real trials (:class:`~icubwords_lib.recording.Trial`,
+    run with ``frames=True``). Left: the shoulder each trial reads over time (0 = the arm at the end
+    of its sweep, dots where the hand touches); right: the viewer's picture of the ``fixed`` object's
+    trial at its last pictured cycle, the hand held against the object. InputError when no trial is
+    of ``fixed`` or it has no picture."""
+    from .errors import InputError
+
+    by_name = {t.object_name: t for t in trials}
+    if fixed not in by_name:
+        raise InputError(f"no trial of {fixed!r} among {sorted(by_name)}")
+    stop = by_name[fixed]
+    pictured = [k for k, f in enumerate(stop.frames) if f is not None]
+    if not pictured:
+        raise InputError(f"the {fixed} trial has no pictures; record it with frames=True")
+    k = pictured[-1]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.4), width_ratios=(1.4, 1))
+    for trial in trials:
+        (line,) = a.plot(trial.t, trial.sensors[:, 0], lw=1.8, label=trial.object_name)
+        touched = trial.sensors[:, 3] > 0.5
+        a.plot(trial.t[touched], trial.sensors[touched, 0], "o", color=line.get_color(), ms=3)
+    a.axvline(stop.t[k], color="grey", ls=":", lw=1)
+    a.set_xlabel("time (s)")
+    a.set_ylabel("shoulder (read, 0-1)")
+    a.set_ylim(-0.05, 1.05)
+    a.set_title(f"the {fixed} stops the arm at shoulder {stop.sensors[-1, 0]:.2f} (dots: touch)", fontsize=9)
+    a.legend(fontsize=7)
+    b.imshow(stop.frames[k][0])
+    b.set_xticks([])
+    b.set_yticks([])
+    b.set_title(f"{fixed} at t = {stop.t[k]:.1f} s (dotted line left): the hand held against it", fontsize=9)
     fig.tight_layout()
     return save_figure(fig, path)

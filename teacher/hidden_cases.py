@@ -9,8 +9,8 @@ file); an exercise is right only when its public check and every hidden case pas
 :data:`HIDDEN_CASES` maps an exercise id to a function of the notebook variables its check reads
 (``Exercise.context``, in that order) that returns the cases
 (:class:`icubwords_lib.course.teacher.HiddenCase`). The inputs differ from the public check's:
-other trials, shapes, seeds, words and objects. The exercises that take a value (0.1, 1.2, 2.1, 3.2,
-4.1) have none: their check computes the value from the notebook's own results.
+other trials, shapes, seeds, words and objects. The exercises that take a value (0.1, 1.2, 2.1) have
+none: their check computes the value from the notebook's own results.
 """
 
 from __future__ import annotations
@@ -130,6 +130,18 @@ def _success_cases() -> list[HiddenCase]:
     return [HiddenCase.of(f"outputs {list(map(float, w))}, correct_word {c}", w, c) for w, c in cases]
 
 
+def _lowest_cases(rates: dict) -> list[HiddenCase]:
+    """Random rates (seed 41) for five conditions and 7 controllers, and the notebook's rates with
+    every condition's order reversed and one controller's rates dropped."""
+    rng = np.random.default_rng(41)
+    random = {f"condition{i}": rng.uniform(size=7).tolist() for i in range(5)}
+    reversed_rates = {c: list(v)[1:] for c, v in reversed(list(rates.items()))}
+    return [
+        HiddenCase.of("random rates of five conditions", random),
+        HiddenCase.of("the notebook's rates in reverse order, less one controller", reversed_rates),
+    ]
+
+
 def _drive_cases(params: dict[str, np.ndarray], world: WorldSettings) -> list[HiddenCase]:
     """The control loop on objects the public check does not drive: the cylinder with its word, and
     the sphere given the cylinder's word."""
@@ -153,6 +165,33 @@ def _label_cases(runs: dict) -> list[HiddenCase]:
     return [
         HiddenCase.of("random word outputs over 30 cycles", dataclasses.replace(run, outputs=outputs)),
         HiddenCase.of("random word outputs over 12 cycles", dataclasses.replace(run, outputs=short)),
+    ]
+
+
+def _share_cases(cue) -> list[HiddenCase]:
+    """Random labels (seed 43) of 50 controllers, one label, and the sphere's labels of the run."""
+    rng = np.random.default_rng(43)
+    sphere = [r.label for r in cue.clean if r.object_name == "sphere"]
+    return [
+        HiddenCase.of("50 random labels", rng.integers(1, 4, size=50).tolist()),
+        HiddenCase.of("the one label 2", [2]),
+        HiddenCase.of("the sphere's labels", sphere),
+    ]
+
+
+def _named_cases(cue) -> list[HiddenCase]:
+    """The sphere's runs with random touch (seed 47), every clean run, and runs touched at cycle 1."""
+    rng = np.random.default_rng(47)
+    spheres = [r for r in cue.clean if r.object_name == "sphere"]
+    n = len(spheres[0].touch)
+    random = [
+        dataclasses.replace(r, touch=tuple(int(v) for v in rng.integers(0, 2, size=n))) for r in spheres
+    ]
+    at_one = [dataclasses.replace(r, touch=tuple(int(k >= 1) for k in range(n))) for r in cue.clean]
+    return [
+        HiddenCase.of("the sphere's runs with random touch", random),
+        HiddenCase.of("every clean run", list(cue.clean)),
+        HiddenCase.of("every clean run touched from cycle 1 on", at_one),
     ]
 
 
@@ -189,8 +228,11 @@ HIDDEN_CASES: dict[str, Callable[..., list[HiddenCase]]] = {
     "2.4": _delta_cases,
     "2.5": _gradient_cases,
     "3.1": _success_cases,
+    "3.2": _lowest_cases,
     "3.3": _drive_cases,
+    "4.1": _share_cases,
     "4.2": _label_cases,
+    "4.3": _named_cases,
     "5.1": _unit_cases,
     "5.2": _word_cases,
 }

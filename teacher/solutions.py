@@ -10,13 +10,12 @@ The grader also uses each solution as the reference of the exercise's hidden cas
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from icubwords_lib.network import N_INPUT, N_SENSORS, N_WORDS, SENSORY_UNITS, WORD_UNITS
 from icubwords_lib.recording import Trial
-from icubwords_lib.results import Results
 
 
 def ex0_1_farthest(trials: Sequence[Trial]) -> str:
@@ -117,9 +116,9 @@ def ex3_1_is_success(final_words: Sequence[float], correct_word: int) -> bool:
     return bool(np.all(np.abs(np.asarray(final_words, dtype=float) - desired) <= 0.1))
 
 
-def ex3_2_lowest_condition(results: Results) -> str:
+def ex3_2_lowest_condition(rates: Mapping[str, Sequence[float]]) -> str:
     """Exercise 3.2: the condition with the lowest mean success rate over the controllers."""
-    means = {c: float(np.mean(rates)) for c, rates in results.generalization.rates.items()}
+    means = {c: float(np.mean(v)) for c, v in rates.items()}  # one mean per condition
     return min(means, key=means.get)
 
 
@@ -128,11 +127,11 @@ def ex3_3_drive(params: dict[str, np.ndarray], world, word: int, cycles: int = 3
     from icubwords_lib.network import initial_hidden, step
 
     h = initial_hidden()  # h(-1) = 0.5
-    reading = world.reset()  # the reading at t = 0
+    sensed = world.reset()  # the sensor values at t = 0
     outputs = []
     for k in range(cycles):
         x = np.zeros(N_INPUT)  # 5 sensory units, then 3 word units
-        x[SENSORY_UNITS] = reading.sensors  # shoulder, neck pan, neck tilt, touch, roundness
+        x[SENSORY_UNITS] = sensed.sensors  # shoulder, neck pan, neck tilt, touch, roundness
         if k == 0:
             x[N_SENSORS + word] = 0.1  # the word, given at the start only (as in training: 0.1 m*)
         else:
@@ -140,18 +139,31 @@ def ex3_3_drive(params: dict[str, np.ndarray], world, word: int, cycles: int = 3
         y, h = step(params, x, h)  # Eqs. 1-2
         outputs.append(y)
         if k < cycles - 1:
-            reading = world.step(y[0])  # the shoulder output is the arm's next target
+            sensed = world.step(y[0])  # the shoulder output is the arm's next target
     return np.array(outputs)
 
 
-def ex4_1_probe_label(results: Results, probe: str = "fixed-box") -> int:
-    """Exercise 4.1: the label the analysis controller gives a probe (from results.json)."""
-    return results.meaning.probes[probe].label
+def ex4_1_label_shares(labels: Sequence[int]) -> np.ndarray:
+    """Exercise 4.1: the share of labels 1, 2 and 3 among ``labels``, shape (3,)."""
+    counts = np.bincount(np.asarray(labels, dtype=int) - 1, minlength=N_WORDS)  # labels 1-3 -> 0-2
+    return counts / len(labels)
 
 
 def ex4_2_labels_over_time(run) -> list[int]:
     """Exercise 4.2: the label (1-3, the largest word output) at every cycle."""
     return [int(k) + 1 for k in np.argmax(run.outputs[:, WORD_UNITS], axis=1)]
+
+
+def ex4_3_count_named_before_contact(runs) -> int:
+    """Exercise 4.3: how many runs give the paper's label with the last output before the first touch."""
+    from icubwords_lib.cue_conflict import expected_label
+
+    count = 0
+    for run in runs:
+        touched = np.flatnonzero(np.asarray(run.touch) > 0)  # the cycles at which the hand touches
+        before = run.cycle_labels[-1] if touched.size == 0 else run.cycle_labels[max(touched[0] - 1, 0)]
+        count += int(before == expected_label(run.object_name))
+    return count
 
 
 def ex5_1_without_unit(training_set: np.ndarray, unit: str) -> np.ndarray:

@@ -138,3 +138,23 @@ def make_results(
         meaning=meaning,
         timings={"record": 1.0, "total": 1.0},
     )
+
+
+def make_cue_runs(n_controllers: int = 4, seed: int = 3, cycles: int = 30):
+    """A cue-conflict result of hand-made clean runs (no swaps): every object of the default test,
+    ``n_controllers`` controllers, random labels at each cycle and the touch from a random cycle on
+    (never for every third run), from ``default_rng(seed)``."""
+    from icubwords_lib.cue_conflict import CueConflictResult, CueConflictRun, CueConflictSettings
+
+    rng = np.random.default_rng(seed)
+    settings = CueConflictSettings()
+    clean = []
+    for name in settings.objects:
+        for c in range(n_controllers):
+            labels = tuple(int(v) for v in rng.integers(1, 4, size=cycles))
+            start = int(rng.integers(0, cycles))
+            touch = tuple(int(k >= start and (c + start) % 3 != 0) for k in range(cycles))
+            words = tuple(float(w) for w in np.eye(3)[labels[-1] - 1])
+            pred = tuple(float(v) for v in rng.uniform(size=cycles))
+            clean.append(CueConflictRun(name, c, 0, None, None, None, labels[-1], words, labels, pred, touch))
+    return CueConflictResult(settings, n_controllers, tuple(clean), ())

@@ -1,4 +1,4 @@
-"""A real browser runs the course: JupyterLab, headless Chromium, notebooks 01 and 03 and their widgets.
+"""A real browser runs the course: JupyterLab, headless Chromium, notebooks 01, 03 and 04 and their widgets.
 
 Each test starts from a temporary copy of ``notebooks/`` (the committed notebooks are never
 touched), opens one notebook in JupyterLab, runs all its cells from the Run menu, waits until
@@ -61,6 +61,13 @@ class WidgetCase:
 CASES = [
     WidgetCase("01_recording.ipynb", "course.make_explorer()", "object", "box"),
     WidgetCase("03_open_loop_tests.ipynb", "course.make_open_loop_widget(", "object", "box"),
+    # notebook 04's demonstration: the cue-conflict test, the roundness input swapped for the twin's
+    WidgetCase(
+        "04_what_the_words_mean.ipynb",
+        "course.make_cue_conflict_widget(",
+        "roundness reads",
+        "the twin's look",
+    ),
 ]
 
 

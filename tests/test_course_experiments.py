@@ -374,8 +374,26 @@ def test_open_loop_view(controllers):
     plt.close(fig)
 
 
+def test_open_loop_widget_runs_in_the_results_world_and_word_input(controllers, displays, monkeypatch):
+    """The widget's trials use the world and the no-word input of the run it is given."""
+    seen = []
+    real = course.ch03_open_loop.open_loop_run
+
+    def spy(*args):
+        seen.append(args)
+        return real(*args)
+
+    monkeypatch.setattr(course.ch03_open_loop, "open_loop_run", spy)
+    desk = WorldSettings(fixation="desk")
+    panel = course.make_open_loop_widget(controllers, desk, False)
+    panel.children[2].value = False  # no word at t = 0
+    assert [a[-2:] for a in seen] == [(desk, False)] * len(seen) and len(seen) >= 2
+    run = real(controllers[0], "sphere", False, True, desk, False)
+    assert np.all(run.inputs[:, 5:8] == 0)  # no word input at any cycle
+
+
 def test_open_loop_callback_shows_one_figure_and_closes_it(controllers, displays):
-    course.ch03_open_loop._open_loop_callback(controllers, 1, "cylinder", False, True)
+    course.ch03_open_loop._open_loop_callback(controllers, DEFAULT_SETTINGS, True, 1, "cylinder", False, True)
     assert len(displays) == 1 and isinstance(displays[0], plt.Figure)
     assert displays[0].axes[0].get_title().startswith("controller 1, cylinder, NoLing")
     assert plt.get_fignums() == []
@@ -388,7 +406,9 @@ def test_open_loop_callback_closes_its_figure_when_display_fails(monkeypatch, co
     monkeypatch.setattr("IPython.display.display", fail)
     plt.close("all")
     with pytest.raises(RuntimeError, match="no display"):
-        course.ch03_open_loop._open_loop_callback(controllers, 0, "sphere", True, True)
+        course.ch03_open_loop._open_loop_callback(
+            controllers, DEFAULT_SETTINGS, True, 0, "sphere", True, True
+        )
     assert plt.get_fignums() == []
 
 
@@ -417,13 +437,20 @@ def test_check_success_fn(capsys):
     assert out.count("not yet") == 3 and "IndexError" in out
 
 
-def test_check_lowest_condition(results, capsys):
-    assert course.lowest_condition(results) == ["position"]
-    assert course.check_lowest_condition(solutions.ex3_2_lowest_condition(results), results) is True
-    assert course.check_lowest_condition(None, results) is False
-    assert course.check_lowest_condition("ling", results) is False
-    assert course.check_lowest_condition("everything", results) is False
-    assert capsys.readouterr().out.count("not yet") == 3
+def test_lowest_condition_and_its_check(results, capsys):
+    rates = results.generalization.rates
+    assert course.lowest_condition(rates) == ["position"]
+    assert course.lowest_condition({"a": [0.5, 0.5], "b": [1.0, 0.0], "c": [0.9]}) == ["a", "b"]  # ties
+    assert course.check_lowest_condition(solutions.ex3_2_lowest_condition, rates) is True
+    assert course.check_lowest_condition(None, rates) is False
+    assert course.check_lowest_condition(lambda r: "position", rates) is False  # hard-coded: case 2 differs
+    assert course.check_lowest_condition(lambda r: min(r), rates) is False  # the first name, not the lowest
+    assert course.check_lowest_condition(course.lowest_condition, rates) is False  # the library's
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "right: position: 73.3 % on average over 3 controllers"
+    assert out[2].startswith("not yet: case 2 of 4 (rates {'ling': [1.0, 1.0], ")
+    assert out[2].endswith("got 'position', wanted 'noling'; for a hint: course.show_hint(\"3.2\")")
+    assert "use your own code" in out[4]
 
 
 # ---------------------------------------------------------------- 04
@@ -509,7 +536,7 @@ def test_sweep_text(tmp_path):
     lines = course.sweep_text(run).splitlines()
     assert lines[1].startswith("desk-wordless-noise0-zero *") and lines[1].split()[-1] == "0.000"
     assert lines[2].startswith("desk-given-noise0-zero ") and lines[2].split()[-3] == "0.33"  # probes
-    assert lines[-1].startswith("default by the rule of docs/sweep.md: desk-given-noise0-zero;")
+    assert lines[-1].startswith("default by the rule fixed before the sweep: desk-given-noise0-zero;")
     short = course.sweep_text(run, short=True).splitlines()  # the default and the closest, in words
     assert short[1].startswith("desk-wordless-noise0-zero *")
     assert short[2] == "  (eye on where it stands, no word input, + word-less copies)"
@@ -568,14 +595,131 @@ def test_map_widget(controllers, displays):
     assert plt.get_fignums() == []
 
 
-def test_check_probe_label(results, capsys):
-    assert course.check_probe_label(solutions.ex4_1_probe_label(results), results) is True
-    assert course.check_probe_label(None, results) is False
-    assert course.check_probe_label(1, results) is False
-    assert course.check_probe_label(7, results) is False
-    assert course.check_probe_label(1, results, "rolling-cylinder") is True
-    out = capsys.readouterr().out
-    assert out.count("not yet") == 3 and out.count("right") == 2
+def test_label_shares_and_their_check(capsys):
+    from factories import make_cue_runs
+
+    assert course.label_shares([1, 1, 2, 3]) == (0.5, 0.25, 0.25)
+    assert course.label_shares(np.array([3])) == (0.0, 0.0, 1.0)
+    for bad in ([], [0, 1], [4]):
+        with pytest.raises(InputError, match="labels must be 1, 2 or 3"):
+            course.label_shares(bad)
+    cue = make_cue_runs()
+    fixed = course.clean_labels(cue, "fixed-box")
+    assert fixed == [r.label for r in cue.clean if r.object_name == "fixed-box"] and len(fixed) == 4
+    assert course.check_label_shares(solutions.ex4_1_label_shares, cue) is True
+    shares = course.label_shares(fixed)
+    assert course.check_label_shares(lambda labels: shares, cue) is False  # hard-coded: case 2 differs
+    assert course.check_label_shares(lambda labels: np.bincount(labels, minlength=3)[:3], cue) is False
+    assert course.check_label_shares(course.label_shares, cue) is False
+    assert course.check_label_shares(solutions.ex4_1_label_shares, None) is False
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("right: with roundness in the input the fixed box gets label 1, 2, 3 from ")
+    assert out[1].startswith("not yet: case 2 of 4 (labels [1, 1, 2, 3]): the share of label 1: got 0.25")
+    assert out[2].startswith("not yet: case 1 of 4 (the fixed box's labels over 4 controllers): the share")
+    assert "use your own code" in out[3] and "cue_runs is None" in out[4]
+
+
+def test_named_before_contact_count_and_its_check(capsys):
+    from factories import make_cue_runs
+
+    from icubwords_lib.cue_conflict import CueConflictRun
+
+    def run(name, labels, touch):
+        return CueConflictRun(name, 0, 0, None, None, None, labels[-1], (0.0, 0.0, 1.0), labels, (), touch)
+
+    hand_made = [
+        run("sphere", (1, 1, 2, 2), (0, 0, 1, 1)),  # label 1 at cycle 1, before the touch at 2: named
+        run("box", (1, 1, 2, 2), (0, 0, 1, 1)),  # label 1 before contact, the box's is 2: not named
+        run("box", (2, 1, 1, 1), (1, 1, 0, 0)),  # touched at cycle 0: its first label, 2: named
+        run("cylinder", (1, 1, 1, 3), (0, 0, 0, 0)),  # never touched: its last label, 3: named
+        run("fixed-box", (3, 3, 1, 1), (0, 1, 0, 0)),  # the probe's paper label 3, before cycle 1: named
+    ]
+    assert course.named_before_contact_count(hand_made) == 4
+    assert course.named_before_contact_count(hand_made[1:2]) == 0
+    cue = make_cue_runs()
+    train = course.training_object_runs(cue)
+    assert len(train) == 12 and {r.object_name for r in train} == {"sphere", "box", "cylinder"}
+    assert course.check_named_before_contact(solutions.ex4_3_count_named_before_contact, cue) is True
+    want = course.named_before_contact_count(train)
+
+    def final_label(runs):  # the label at the end, not before contact
+        from icubwords_lib.cue_conflict import expected_label
+
+        return sum(r.cycle_labels[-1] == expected_label(r.object_name) for r in runs)
+
+    assert course.check_named_before_contact(lambda runs: want, cue) is False
+    assert course.check_named_before_contact(final_label, cue) is False
+    assert course.check_named_before_contact(course.named_before_contact_count, cue) is False
+    assert course.check_named_before_contact(None, cue) is False
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith(f"right: {want} of the 12 runs of the training objects are named before")
+    assert out[1].startswith("not yet: case 2 of 3 (the probes' 12 runs): got ")
+    assert out[2].startswith("not yet: case ") and "wanted" in out[2]
+    assert "use your own code" in out[3] and "define a function count_named_before_contact" in out[4]
+
+
+def test_cue_conflict_runs_are_read_from_the_run_folder(run):
+    from factories import make_cue_runs
+
+    assert course.cue_conflict_runs(run) is None
+    cue = make_cue_runs(n_controllers=2)
+    (run.folder / "cue_conflict.json").write_text(json.dumps({"scores": {}, "result": cue.to_json()}))
+    assert course.cue_conflict_runs(run) == cue
+    (run.folder / "cue_conflict.json").write_text(json.dumps({"scores": {}}))
+    with pytest.raises(InputError, match="holds no cue-conflict runs"):
+        course.cue_conflict_runs(run)
+
+
+def test_closest_weaknesses_text(run):
+    from factories import make_cue_runs
+
+    from icubwords_lib.course.ch04_findings import label_changes
+
+    assert label_changes((1, 2, 2, 1, 3)) == 3 and label_changes((2,)) == 0
+    cue = make_cue_runs(n_controllers=3)
+    lines = course.closest_weaknesses_text(run, cue).splitlines()
+    assert lines[0] == (
+        "training: 2 of 3 controllers meet the stop rule (every output within 0.1); "
+        f"1 ran to the cap of {run.results.training.settings.max_epochs:,} epochs"
+    )
+    assert lines[1].startswith("word given (Ling): success ") and lines[1].endswith("(the paper: 100 %)")
+    assert lines[2] == (
+        "analysis controller 1, roundness in the input: rolling-cylinder label 1, sliding-cylinder label 2, "
+        "fixed-box label 3: the paper's label for 3 of 3 probes"
+    )
+    fixed = course.clean_labels(cue, "fixed-box").count(3)
+    assert lines[3].startswith("all 3 controllers, roundness in the input: the paper's label for ")
+    assert lines[3].endswith(f"fixed-box {fixed} of 3")
+    sphere = label_changes(run.results.meaning.figure7.with_roundness["sphere"].label_track)
+    assert lines[4].startswith("Figure 7 (controller 1, no word), with roundness, label changes in 15 s: ")
+    assert lines[4].endswith(f"sphere {sphere}") and sphere == 2
+    assert len(course.closest_weaknesses_text(run, None).splitlines()) == len(lines) - 1
+
+
+def test_arm_stopped_figure_from_real_trials(trials):
+    from icubwords_lib import plots_experiments
+    from icubwords_lib.recording import run_trial
+
+    fixed = run_trial("fixed-box", frames=True, frame_size=(64, 48), frame_cycles={20})
+    shown = [trials["rolling-cylinder"], fixed]
+    assert fixed.sensors[-1, 0] > 0.2 and trials["rolling-cylinder"].sensors[-1, 0] < 0.05  # stopped short
+    fig = plots_experiments.arm_stopped_figure(shown, fixed="fixed-box")
+    left, right = fig.axes
+    assert left.get_ylabel() == "shoulder (read, 0-1)" and len(left.get_legend().get_texts()) == 2
+    assert f"shoulder {fixed.sensors[-1, 0]:.2f}" in left.get_title()
+    assert right.get_title().startswith(f"fixed-box at t = {fixed.t[20]:.1f} s")
+    assert right.images[0].get_array().shape == (48, 64, 3)
+    plt.close(fig)
+    with pytest.raises(InputError, match="no trial of 'fixed-box'"):
+        plots_experiments.arm_stopped_figure(shown[:1])
+    with pytest.raises(InputError, match="has no pictures"):
+        plots_experiments.arm_stopped_figure([trials["fixed-box"]])
+
+
+def test_word_output_plots_say_what_their_y_axis_is(controllers):
+    fig = course.plot_open_loop(course.open_loop_run(controllers[0], "box", word_on=False))
+    assert fig.axes[0].get_ylabel() == "output (activation)"
+    plt.close(fig)
 
 
 def test_check_label_track(controllers, capsys):
@@ -729,3 +873,36 @@ def test_look_and_behaviour_and_verdict_texts_read_the_run(tiny_run):
     assert len(verdicts) % 2 == 0 and "the paper:" in verdicts[0] and "this run:" in verdicts[1]
     no_cue = dataclasses.replace(results, cue_conflict=None)
     assert "no cue-conflict stage" in course.look_and_behaviour_text(no_cue)
+
+
+def test_cue_swap_run_is_the_cue_conflict_stage_run(controllers):
+    """The widget's run of an object with a swapped roundness is the stage's run: the same labels."""
+    from icubwords_lib.cue_conflict import CueConflictSettings, run_cue_conflict
+
+    settings = CueConflictSettings(objects=("fixed-box",), units=("roundness",))
+    stage = run_cue_conflict(controllers[:1], settings)
+    clean = course.cue_swap_run(controllers[0], "fixed-box", 0)
+    assert tuple(clean.label_track) == stage.clean_run("fixed-box", 0).cycle_labels
+    for swap in ("twin", "zero"):
+        run = course.cue_swap_run(controllers[0], "fixed-box", 0, swap)
+        assert run.label == stage.label("fixed-box", "roundness", swap, 0), swap
+    zero = course.cue_swap_run(controllers[0], "fixed-box", 0, "zero")
+    assert np.all(zero.inputs[:, 4] == 0) and np.any(clean.inputs[:, 4] > 0)
+    assert course.cue_swap_run(controllers[0], "fixed-box", 0, "zero") is zero  # cached
+    with pytest.raises(InputError, match="swap 'touch' is not allowed"):
+        course.cue_swap_run(controllers[0], "fixed-box", 0, "touch")
+
+
+def test_cue_conflict_widget(controllers, displays):
+    panel = course.make_cue_conflict_widget(controllers, DEFAULT_SETTINGS, True, controller=1)
+    assert [c.description for c in panel.children[:-1]] == ["controller", "object", "roundness reads"]
+    assert panel.children[0].value == 1 and list(panel.children[2].options) == list(course.CUE_SWAPS)
+    assert len(displays) == 1  # the first picture, drawn once
+    panel.children[2].value = "the twin's look"
+    assert len(displays) == 2 and isinstance(displays[-1], plt.Figure)
+    title = displays[-1].axes[0].get_title()
+    assert title.startswith("controller 1, fixed-box, roundness reads the twin's look (cylinder's)")
+    assert displays[-1]._suptitle.get_text().endswith("the paper's label: 3")
+    assert plt.get_fignums() == []
+    with pytest.raises(InputError, match="swap 'x' is not allowed"):
+        course.cue_swap_view(controllers, 0, "fixed-box", "x")

@@ -384,7 +384,7 @@ def test_committed_form_keeps_the_picture_of_an_executed_widget_cell(tmp_path, c
 @pytest.fixture(scope="module")
 def notebook_context(training):
     """Notebook variables the checks read, as in the notebooks (the results are faked)."""
-    from factories import make_results
+    from factories import make_cue_runs, make_results
 
     from icubwords_lib import analysis
 
@@ -396,6 +396,8 @@ def notebook_context(training):
         "params": params,
         "world": DEFAULT_SETTINGS,
         "with_roundness": analysis.word_runs(params, roundness_input=True),
+        "rates": {"ling": [1.0, 0.9, 1.0], "noling": [0.4, 0.3, 0.5], "position": [0.2, 0.6, 0.3]},
+        "cue_runs": make_cue_runs(),
     }
 
 
@@ -428,6 +430,23 @@ def _library_answers() -> list[tuple[str, str, object]]:
         policy = experiments.NetworkPolicy(params, word)
         return policy
 
+    def mean_by_method(rates):
+        from icubwords_lib.results import Generalization
+
+        means = {c: Generalization.mean(None, c) for c in rates}
+        return min(means, key=means.get)
+
+    def by_run_records(runs):
+        from icubwords_lib.scores import RunRecord
+
+        records = [RunRecord("x", 0, 0, r.object_name, 0, r.cycle_labels, None, True, ()) for r in runs]
+        return sum(rec.label_before_contact == 1 for rec in records)
+
+    def by_score(runs):
+        from icubwords_lib import scores
+
+        return round(len(runs) * scores.named_before_contact(runs))
+
     return [
         ("0.2", "property", lambda trial: trial.first_contact_s),
         ("0.2", "summary", lambda trial: course.summarise(trial)["first_contact_s"]),
@@ -445,9 +464,17 @@ def _library_answers() -> list[tuple[str, str, object]]:
         ("2.5", "alias wrapper", lambda du, w, dn, h: hidden_term(du, w, dn, h)),
         ("3.1", "identity", word_success),
         ("3.1", "wrapper", lambda words, correct: bool(word_success(words, correct))),
+        ("3.2", "identity", course.lowest_condition),
+        ("3.2", "wrapper", lambda rates: course.lowest_condition(rates)[0]),
+        ("3.2", "mean method", mean_by_method),
         ("3.3", "wrapper", drive_by_library),
         ("3.3", "policy", drive_by_policy),
+        ("4.1", "identity", course.label_shares),
+        ("4.1", "wrapper", lambda labels: course.label_shares(labels)),
         ("4.2", "property", lambda run: run.label_track),
+        ("4.3", "identity", course.named_before_contact_count),
+        ("4.3", "property", by_run_records),
+        ("4.3", "score", by_score),
         ("5.1", "identity", course.zero_unit),
         ("5.1", "lru_cache", functools.lru_cache(course.zero_unit)),
         ("5.2", "identity", course.relabel),
@@ -548,10 +575,11 @@ def _wrong_answers() -> dict[str, object]:
         "2.4": lambda y_star, y: y_star - y,
         "2.5": lambda du, w, dn, h: (du @ w) * h * (1 - h),
         "3.1": lambda words, correct: True,
-        "3.2": "ling",
+        "3.2": lambda rates: "ling",
         "3.3": lambda params, world, word: np.zeros((30, 8)),
-        "4.1": 1,
+        "4.1": lambda labels: (1.0, 0.0, 0.0),
         "4.2": lambda run: [0] * 30,
+        "4.3": lambda runs: 0,
         "5.1": lambda ts, unit: np.array(ts),
         "5.2": lambda ts, words: np.array(ts),
     }
@@ -597,6 +625,17 @@ def test_a_wrong_answer_gets_the_first_stage_only(exercise_id, notebook_context,
             ("for the sphere", "first at cycle 0, output shoulder"),
         ),
         ("0.2", lambda trial: 3.0, ("for the cylinder: got 3, wanted 3.5",)),
+        (
+            "3.2",
+            lambda rates: "ling",
+            ("case 1 of 4 (the notebook's rates): got 'ling', wanted 'position'",),
+        ),
+        (
+            "4.1",
+            lambda labels: (1.0, 0.0, 0.0),
+            ("case 1 of 4 (the fixed box's labels", "the share of label"),
+        ),
+        ("4.3", lambda runs: 0, ("case 1 of 3 (the training objects' 12 runs): got 0, wanted",)),
     ],
 )
 def test_the_first_stage_names_the_case_and_both_values(

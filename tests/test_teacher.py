@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from factories import make_cue_runs
 
 from icubwords_lib import analysis, bptt, course, grading, network, vision
 from icubwords_lib.course import exercises, teacher
@@ -27,6 +28,8 @@ def context(trials):
         "params": params,
         "world": DEFAULT_SETTINGS,
         "with_roundness": analysis.word_runs(params, roundness_input=True),
+        "rates": {"ling": [1.0, 0.9, 1.0], "noling": [0.4, 0.3, 0.5], "position": [0.2, 0.6, 0.3]},
+        "cue_runs": make_cue_runs(),
     }
 
 
@@ -51,8 +54,11 @@ LIBRARY = {
     "2.2": network.step,
     "2.5": bptt.hidden_net_input_gradient,
     "3.1": word_success,
+    "3.2": lambda rates: course.lowest_condition(rates)[0],
     "3.3": _drive_by_the_library,
+    "4.1": course.label_shares,
     "4.2": lambda run: run.label_track,
+    "4.3": course.named_before_contact_count,
     "5.1": course.zero_unit,
     "5.2": course.relabel,
 }

@@ -7,7 +7,7 @@ in the library), and each function has a unit test (``tests/test_course*.py``).
 * :mod:`.display`: the figure backend, text tables, exercise verdicts (shared);
 * :mod:`.ch00_question` and :mod:`.ch01_recording`: notebooks 00 and 01, the world;
 * :mod:`.runs`: the results folder notebooks 02-05 read (:class:`CourseRun`);
-* :mod:`.ch02_network`, :mod:`.ch03_open_loop`, :mod:`.ch04_meaning`,
+* :mod:`.ch02_network`, :mod:`.ch03_open_loop`, :mod:`.ch04_meaning` (with :mod:`.ch04_findings`),
   :mod:`.ch05_questions`: notebooks 02 to 05;
 * :mod:`.exercises`: every checked exercise in one table, :func:`show_hint` (the hints in stages,
   the formula last) and :func:`show_solution`, which shows a worked solution only when a student
@@ -78,14 +78,28 @@ from .ch03_open_loop import (
     speed_vs_success,
     success_report,
 )
+from .ch04_findings import (
+    CUE_SWAPS,
+    check_label_shares,
+    check_named_before_contact,
+    clean_labels,
+    closest_weaknesses_text,
+    cue_conflict_runs,
+    cue_swap_run,
+    cue_swap_view,
+    eyes_open_text,
+    label_shares,
+    look_and_behaviour_text,
+    make_cue_conflict_widget,
+    named_before_contact_count,
+    training_object_runs,
+    verdict_text,
+)
 from .ch04_meaning import (
     check_label_track,
-    check_probe_label,
-    eyes_open_text,
     fixation_comparison_text,
     hidden_report,
     label_tracks_text,
-    look_and_behaviour_text,
     make_map_widget,
     map_run,
     map_view,
@@ -98,7 +112,6 @@ from .ch04_meaning import (
     touch_table,
     touching_controller,
     touching_text,
-    verdict_text,
 )
 from .ch05_questions import (
     check_relabel,
@@ -168,7 +181,18 @@ __all__ = [
     "check_lowest_condition",
     "check_output_delta",
     "check_parameter_count",
-    "check_probe_label",
+    "CUE_SWAPS",
+    "cue_swap_run",
+    "cue_swap_view",
+    "make_cue_conflict_widget",
+    "check_label_shares",
+    "check_named_before_contact",
+    "clean_labels",
+    "closest_weaknesses_text",
+    "cue_conflict_runs",
+    "label_shares",
+    "named_before_contact_count",
+    "training_object_runs",
     "check_relabel",
     "check_success_fn",
     "check_touch_counter",

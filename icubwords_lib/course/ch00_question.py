@@ -60,8 +60,9 @@ def summarise(trial: Trial) -> dict:
 
 def summary_table(trials: Sequence[Trial]) -> str:
     """A plain-text table of :func:`summarise` for each trial (one line per object)."""
+    width = max([10] + [len(t.object_name) + 2 for t in trials])  # probe names are longer
     columns = [
-        ("object", "<10"),
+        ("object", f"<{width}"),
         ("first contact (s)", ">18"),
         ("touch readings", ">16d"),
         ("moved (m)", ">11.3f"),

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from functools import partial
 
 import ipywidgets as widgets
@@ -22,7 +22,7 @@ from ..experiments import (
 from ..network import UNIT_NAMES, run_open_loop
 from ..objects import OBJECT_NAMES, ObjectSpec, get_object
 from ..plots_experiments import plot_word_outputs
-from ..results import Results
+from ..results import Generalization, Results
 from ..world import DEFAULT_SETTINGS, World, WorldSettings
 from .display import (
     PicturedInteractive,
@@ -171,28 +171,41 @@ def open_loop_view(
     obj: str = "sphere",
     word_on: bool = True,
     roundness_on: bool = True,
+    world: WorldSettings = DEFAULT_SETTINGS,
+    word_feedback: bool = True,
 ) -> plt.Figure:
-    """The open-loop widget's picture: :func:`plot_open_loop` of the (cached) run for these settings."""
-    run = open_loop_run(controllers[int(controller)], obj, word_on, roundness_on)
+    """The open-loop widget's picture: :func:`plot_open_loop` of the (cached) run for these settings,
+    in ``world`` with ``word_feedback`` (the word input of a run without a word) as in the results the
+    controllers come from (:attr:`CourseRun.world`, :attr:`CourseRun.word_feedback`)."""
+    run = open_loop_run(controllers[int(controller)], obj, word_on, roundness_on, world, word_feedback)
     word = "Ling" if run.word is not None else "NoLing"
     rnd = "roundness on" if roundness_on else "roundness off"
     return plot_open_loop(run, f"controller {controller}, {run.trial.object_name}, {word}, {rnd}")
 
 
 def _open_loop_callback(
-    controllers: Sequence[dict], controller: int, obj: str, word_on: bool, roundness_on: bool
+    controllers: Sequence[dict],
+    world: WorldSettings,
+    word_feedback: bool,
+    controller: int,
+    obj: str,
+    word_on: bool,
+    roundness_on: bool,
 ) -> None:
     """Widget callback: display :func:`open_loop_view` once (in the widget's output) and close it.
 
     (:func:`~.display.show_and_close` says why it must be closed.)
     """
-    show_and_close(open_loop_view(controllers, controller, obj, word_on, roundness_on))
+    show_and_close(open_loop_view(controllers, controller, obj, word_on, roundness_on, world, word_feedback))
 
 
-def make_open_loop_widget(controllers: Sequence[dict]) -> PicturedInteractive:
-    """An ipywidgets panel: controller, object, word on/off, roundness on/off -> one open-loop trial."""
+def make_open_loop_widget(
+    controllers: Sequence[dict], world: WorldSettings = DEFAULT_SETTINGS, word_feedback: bool = True
+) -> PicturedInteractive:
+    """An ipywidgets panel: controller, object, word on/off, roundness on/off -> one open-loop trial
+    (in ``world``, with ``word_feedback`` for the runs without a word, as :func:`open_loop_run`)."""
 
-    callback = partial(_open_loop_callback, controllers)
+    callback = partial(_open_loop_callback, controllers, world, word_feedback)
     callback.__name__ = _open_loop_callback.__name__  # interactive checks the call by the function's name
     panel = PicturedInteractive(
         callback,
@@ -201,7 +214,9 @@ def make_open_loop_widget(controllers: Sequence[dict]) -> PicturedInteractive:
         word_on=widgets.Checkbox(value=True, description="word at t = 0"),
         roundness_on=widgets.Checkbox(value=True, description="roundness input"),
     )
-    panel.fallback_png = figure_png(open_loop_view(controllers, **panel.kwargs))
+    panel.fallback_png = figure_png(
+        open_loop_view(controllers, **panel.kwargs, world=world, word_feedback=word_feedback)
+    )
     return panel
 
 
@@ -234,22 +249,49 @@ def check_success_fn(fn: object) -> bool:
     return verdict(True, "a label alone is not enough: all three outputs must be within 0.1", "")
 
 
-def lowest_condition(results: Results) -> list[str]:
-    """The condition(s) with the lowest mean success over the controllers."""
-    means = {c: results.generalization.mean(c) for c in CONDITIONS}
+def lowest_condition(rates: Mapping[str, Sequence[float]]) -> list[str]:
+    """The condition(s) whose mean success over the controllers is lowest, in the order of ``rates``.
+
+    ``rates``: per condition (e.g. ``"ling"``), the success rate of every controller, in [0, 1];
+    ties are all listed.
+    """
+    means = {c: float(np.mean(np.asarray(v, dtype=float))) for c, v in rates.items()}
     low = min(means.values())
     return [c for c, v in means.items() if v == low]
 
 
-def check_lowest_condition(answer: object, results: Results) -> bool:
-    """Exercise 3.2: which condition has the lowest mean success rate over the controllers?"""
-    truth = lowest_condition(results)
-    if not isinstance(answer, str) or answer.strip().lower() not in CONDITIONS:
-        return verdict(False, "", f"set `lowest` to one of {', '.join(map(repr, CONDITIONS))}")
-    mean = 100 * results.generalization.mean(truth[0])
-    if answer.strip().lower() not in truth:
-        return not_yet("3.2", f"{answer.strip()!r} is not the condition with the lowest mean success")
-    return verdict(True, f"{' and '.join(truth)}: {mean:.1f} % on average", "")
+#: Exercise 3.2's own cases besides the notebook's rates: other conditions, sizes and orders, so
+#: that an answer must compute the means (a tie is never among them).
+LOWEST_CASES: tuple[dict[str, list[float]], ...] = (
+    {"ling": [1.0, 1.0], "noling": [0.2, 0.6], "position": [0.5, 0.5], "size": [0.6, 0.5]},
+    {"size": [0.1], "ling": [0.3]},
+    {"a": [0.9, 0.1, 0.5], "b": [0.0, 0.9, 0.9], "c": [0.45, 0.5, 0.5]},
+)
+
+
+def check_lowest_condition(fn: object, rates: Mapping[str, Sequence[float]]) -> bool:
+    """Exercise 3.2 (your task): ``fn(rates)`` must return the name of the condition with the lowest
+    mean success over the controllers, for the notebook's ``rates`` and :data:`LOWEST_CASES`
+    (:func:`lowest_condition` and ``Generalization.mean`` are not the student's own work)."""
+    if not callable(fn):
+        return verdict(False, "", "define a function lowest_condition(rates) returning a condition's name")
+    if not own_work(fn, (lowest_condition, Generalization.mean, replication_table)):
+        return False
+    cases = [("the notebook's rates", dict(rates))]
+    cases += [(f"rates {case}", case) for case in LOWEST_CASES]
+    for i, (name, case) in enumerate(cases):
+        what = f"case {i + 1} of {len(cases)} ({name})"
+        ok, got = call_safely(fn, {c: list(v) for c, v in case.items()})
+        if not ok:
+            return not_yet("3.2", f"{what}: {got}")
+        want = lowest_condition(case)
+        if not isinstance(got, str) or got not in want:
+            return not_yet("3.2", f"{what}: got {short(got)}, wanted {want[0]!r}")
+    low = lowest_condition(rates)
+    mean = 100 * float(np.mean(rates[low[0]]))
+    return verdict(
+        True, f"{' and '.join(low)}: {mean:.1f} % on average over {len(rates[low[0]])} controllers", ""
+    )
 
 
 #: What answers exercise 3.3 in the library: an answer that uses it is not the student's own work.

@@ -11,7 +11,7 @@ from .. import plots_world
 from ..analysis import label_name, map_object, word_runs
 from ..errors import InputError
 from ..experiments import CONDITIONS, OpenLoopTrial
-from ..objects import PAPER_PROBE_LABELS, PROBE_OBJECTS, TRAINING_OBJECTS
+from ..objects import PROBE_OBJECTS, TRAINING_OBJECTS
 from ..readings import PaperReading
 from ..recording import Trial
 from ..results import MeaningMap, Results
@@ -210,8 +210,9 @@ def sweep_text(run: CourseRun, short: bool = False) -> str:
             lines.append(f"  ({reading_in_words(c.reading)})")
     tied = choice.get("tied", [])
     lines += [
-        "(* goes past the paper; the paper's values: 1, 1, 1, 0.33, 0.67, 1, 1, distance 0)",
-        f"default by the rule of docs/sweep.md: {choice.get('default')}; "
+        "(* adds to the paper's protocol: word-less training copies, input noise or a variant; "
+        "the paper's values: 1, 1, 1, 0.33, 0.67, 1, 1, distance 0)",
+        f"default by the rule fixed before the sweep: {choice.get('default')}; "
         f"runner-up {choice.get('runner_up')}; closest overall {choice.get('closest_overall')}",
     ]
     if len(tied) > 1:
@@ -303,24 +304,6 @@ def make_map_widget(
     return panel
 
 
-def check_probe_label(answer: object, results: Results, probe: str = "fixed-box") -> bool:
-    """Exercise 4.1: which label (1, 2 or 3) does the analysis controller give ``probe``?"""
-    truth = results.meaning.probes[probe].label
-    if isinstance(answer, bool) or not isinstance(answer, int | np.integer) or answer not in (1, 2, 3):
-        return verdict(False, "", "set `fixed_box_label` to 1, 2 or 3")
-
-    if int(answer) != truth:
-        return not_yet(
-            "4.1",
-            f"controller {results.meaning.analysis_controller} does not give the {probe} label {answer}",
-        )
-    return verdict(
-        True,
-        f"the {probe} gets {label_name(truth)} from controller {results.meaning.analysis_controller}",
-        "",
-    )
-
-
 def check_label_track(fn: object, runs: dict) -> bool:
     """Exercise 4.2: ``fn(run)`` must return the label (1-3) at every cycle, as a list of ints
     (``OpenLoopTrial.label_track`` is not the student's own work)."""
@@ -389,87 +372,4 @@ def probe_trials(world: WorldSettings = DEFAULT_SETTINGS) -> list[Trial]:
     ``world``, with pictures at Figure 3's cycles: what each does when pushed."""
     return training_trials(
         frames=True, frame_cycles=plots_world.FIGURE3_CYCLES, objects=PROBE_OBJECTS, world=world
-    )
-
-
-def verdict_text(results: Results) -> str:
-    """The verdict table of ``REPRODUCTION.md``: each finding of the paper, ours beside it, the verdict."""
-    from ..report import compare_with_paper
-
-    findings = compare_with_paper(results)
-    width = max(len(f.verdict) for f in findings)
-    lines = []
-    for f in findings:
-        lines += [f"{f.verdict:<{width}}  the paper: {f.finding}", f"{'':<{width}}  this run:  {f.ours}"]
-    return "\n".join(lines)
-
-
-def look_and_behaviour_text(results: Results) -> str:
-    """The probes with and without the look (the cue-conflict stage): for each probe the share of
-    controllers that give the paper's label with roundness in the input, without it, and with the
-    look of the object that behaves the same, each with its 95 % interval over the controllers;
-    or how to make the stage when the run has none."""
-    cue = results.cue_conflict
-    if cue is None:
-        return "this run has no cue-conflict stage; run: python -m icubwords_lib reproduce --out FOLDER"
-    sc = cue.scores
-    rows = []
-    for probe in PROBE_OBJECTS:
-        cells = [
-            sc[k].text() if (k := f"label.{probe}.{kind}") in sc else "-"
-            for kind in ("clean", "zero", "twin")
-        ]
-        rows.append((probe, str(PAPER_PROBE_LABELS[probe]), *cells))
-    table = text_table(
-        (
-            ("probe", "<17"),
-            ("paper", ">6"),
-            ("with roundness", ">20"),
-            ("without roundness", ">20"),
-            ("twin's look", ">20"),
-        ),
-        rows,
-    )
-    above = {
-        kind: [p for p in PROBE_OBJECTS if (k := f"label.{p}.{kind}") in sc and sc[k].low > 1 / 3]
-        for kind in ("clean", "zero")
-    }
-    return (
-        f"{table}\nshare of the {len(cue.decides)} controllers giving the paper's label [95 % interval]; "
-        f"chance 1/3\nabove chance with roundness: {', '.join(above['clean']) or 'none'}; "
-        f"without roundness: {', '.join(above['zero']) or 'none'}"
-    )
-
-
-def eyes_open_text(run: CourseRun) -> str:
-    """The readings of ``docs/eyes_open.md`` stored beside the run (``eyes_open/sweep.json``): each
-    probe's share of runs with the paper's label, with and without roundness, with intervals, and
-    whether the reading meets the target (every probe above 1/3 with roundness); or how to make them."""
-    path = run.folder / "eyes_open" / "sweep.json"
-    if not path.is_file():
-        return f"no eyes-open runs in {path.parent}; docs/eyes_open.md gives the command"
-    try:
-        cells, _ = read_sweep_cells(path)
-    except InputError as exc:
-        return str(exc)
-    rows = []
-    for c in cells:
-        iv = c.intervals
-        with_look = [iv[f"probe.{p}"] for p in PROBE_OBJECTS]
-        without = [iv[f"probe_no_roundness.{p}"] for p in PROBE_OBJECTS]
-        meets = "yes" if all(v.low > 1 / 3 for v in with_look) else "no"
-        rows.append(
-            (
-                c.reading.variant or "(base)",
-                *(f"{v.value:.2f} [{v.low:.2f}, {v.high:.2f}]" for v in with_look),
-                *(f"{v.value:.2f}" for v in without),
-                meets,
-            )
-        )
-    columns = [("variant", "<14")]
-    columns += [(f"{p[:7]} look", ">19") for p in PROBE_OBJECTS]
-    columns += [(f"{p[:7]} no look", ">16") for p in PROBE_OBJECTS]
-    return text_table((*columns, ("target met", ">11")), rows) + (
-        "\nshare of the probe's runs with the paper's label [95 % interval over controllers]; "
-        "target: every probe's lower end above 1/3 with the look"
     )

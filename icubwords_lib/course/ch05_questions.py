@@ -15,6 +15,7 @@ from ..training import (
     TrainingSettings,
     train_replications,
 )
+from ..world import DEFAULT_SETTINGS, WorldSettings
 from .ch00_question import summarise
 from .ch03_open_loop import open_loop_run
 from .display import call_safely, claim, first_difference, not_yet, own_work, plt, text_table, verdict
@@ -112,14 +113,22 @@ def variant_claims(result: TrainingResult, training_set: np.ndarray) -> str:
     )
 
 
-def try_object(params: dict[str, np.ndarray], spec: ObjectSpec, word_on: bool = False) -> str:
-    """Run a (new) object open loop and say what happened and which label the controller gives."""
+def try_object(
+    params: dict[str, np.ndarray],
+    spec: ObjectSpec,
+    word_on: bool = False,
+    world: WorldSettings = DEFAULT_SETTINGS,
+    word_feedback: bool = True,
+) -> str:
+    """Run a (new) object open loop and say what happened and which label the controller gives;
+    ``world`` and ``word_feedback`` (the word input without a word) as in the controller's results."""
 
-    run = open_loop_run(params, spec, word_on=word_on)
+    run = open_loop_run(params, spec, word_on=word_on, world=world, word_feedback=word_feedback)
     s = summarise(run.trial)
     fc = "never" if s["first_contact_s"] is None else f"{s['first_contact_s']:.1f} s"
     return (
-        f"{spec.name}: first contact {fc}, touch readings {s['touch_readings']}, moved {s['moved_m']:.3f} m, "
+        f"{spec.name}: first contact {fc}, touch in {s['touch_readings']} cycles, "
+        f"moved {s['moved_m']:.3f} m, "
         f"roundness at t = 0 {run.inputs[0, 4]:.2f} -> {label_name(run.label)}"
     )
 

@@ -1,8 +1,8 @@
 """How a course notebook is committed, and the tool that puts a freshly executed notebook in that form.
 
-A widget cell (one that calls ``course.make_explorer``, ``make_open_loop_widget`` or
-``make_map_widget``) is tagged :data:`WIDGET_TAG` and keeps one output: the picture of the widget's
-default view (:class:`~.display.PictureFallback`), without the live widget's view. The notebook keeps
+A widget cell (one that calls ``course.make_explorer``, ``make_open_loop_widget``,
+``make_map_widget`` or ``make_cue_conflict_widget``) is tagged :data:`WIDGET_TAG` and keeps one
+output: the picture of the widget's default view (:class:`~.display.PictureFallback`), without the live widget's view. The notebook keeps
 no saved widget state and no execution timestamps. JupyterLab then shows the picture until the cell
 runs (instead of the text ``VBox(children=(...``), a static copy shows it too, and the grader knows
 which cells not to run. After re-executing a notebook (with ``MPLBACKEND`` unset, so that its figures
@@ -25,7 +25,12 @@ from ..fileio import read_notebook, save_notebook
 #: The cell tag of a widget cell.
 WIDGET_TAG = "widget"
 #: The calls that make a cell a widget cell.
-WIDGET_MAKERS: tuple[str, ...] = ("make_explorer(", "make_open_loop_widget(", "make_map_widget(")
+WIDGET_MAKERS: tuple[str, ...] = (
+    "make_explorer(",
+    "make_open_loop_widget(",
+    "make_map_widget(",
+    "make_cue_conflict_widget(",
+)
 #: The MIME type of a live widget's view, dropped from committed outputs (it needs a running kernel).
 WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
 

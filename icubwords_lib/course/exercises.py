@@ -35,7 +35,8 @@ from .ch02_network import (
     check_parameter_count,
 )
 from .ch03_open_loop import check_drive, check_lowest_condition, check_success_fn
-from .ch04_meaning import check_label_track, check_probe_label
+from .ch04_findings import check_label_shares, check_named_before_contact
+from .ch04_meaning import check_label_track
 from .ch05_questions import check_relabel, check_zero_unit
 
 
@@ -255,16 +256,17 @@ EXERCISES: tuple[Exercise, ...] = (
     ),
     Exercise(
         "3.2",
-        "the condition with the lowest success",
-        "lowest",
-        ("results",),
+        "lowest_condition(rates): the condition with the lowest mean success",
+        "lowest_condition",
+        ("rates",),
         check_lowest_condition,
         "ex3_2_lowest_condition",
-        "lowest = ex3_2_lowest_condition(results)",
+        "lowest_condition = ex3_2_lowest_condition",
+        task=True,
         hints=(
-            "Compare the mean success of the four conditions over the controllers.",
-            "np.mean(results.generalization.rates[c]) for each condition c in "
-            "('ling', 'noling', 'position', 'size').",
+            "For each condition, average the success rates of its controllers; the answer is the "
+            "name (the key of rates) whose average is smallest.",
+            "means = {c: np.mean(v) for c, v in rates.items()}; return min(means, key=means.get).",
         ),
     ),
     Exercise(
@@ -277,26 +279,28 @@ EXERCISES: tuple[Exercise, ...] = (
         "drive = ex3_3_drive",
         task=True,
         hints=(
-            "Each cycle: build the input from the reading and the word, step the network (keeping "
-            "its hidden state), and send the shoulder output to the arm.",
-            "Each cycle k: x = the five sensors of the reading, then the word (k = 0: 0.1 on the "
+            "Each cycle: build the input from the sensor values and the word, step the network "
+            "(keeping its hidden state), and send the shoulder output to the arm.",
+            "Each cycle k: x = the five sensor values (sensed.sensors), then the word (k = 0: 0.1 on the "
             "given word, 0 elsewhere; later: the network's own word outputs y[5:8] of the cycle "
             "before); (y, h) = network.step(params, x, h) with h carried from cycle to cycle "
-            "(network.initial_hidden() at the start); then, except after the last cycle, reading ="
+            "(network.initial_hidden() at the start); then, except after the last cycle, sensed ="
             " world.step(y[0]). Return the 30 outputs y.",
         ),
     ),
     Exercise(
         "4.1",
-        "the label of the fixed box",
-        "fixed_box_label",
-        ("results",),
-        check_probe_label,
-        "ex4_1_probe_label",
-        'fixed_box_label = ex4_1_probe_label(results, "fixed-box")',
+        "label_shares(labels): the share of each label over the controllers",
+        "label_shares",
+        ("cue_runs",),
+        check_label_shares,
+        "ex4_1_label_shares",
+        "label_shares = ex4_1_label_shares",
+        task=True,
         hints=(
-            "Figure 8 shows each probe with the label the analysis controller gives it.",
-            "results.meaning.probes['fixed-box'].label holds it.",
+            "Count how many of the labels are 1, how many 2 and how many 3, and divide each count "
+            "by the number of labels.",
+            "counts = np.bincount(np.asarray(labels) - 1, minlength=3); return counts / len(labels).",
         ),
     ),
     Exercise(
@@ -312,6 +316,24 @@ EXERCISES: tuple[Exercise, ...] = (
             "The label at a cycle is the word unit with the largest output, numbered 1 to 3.",
             "np.argmax(run.word_outputs, axis=1) + 1 (run.word_outputs is run.outputs[:, 5:8]), as"
             " a list of ints.",
+        ),
+    ),
+    Exercise(
+        "4.3",
+        "count_named_before_contact(runs): the runs named before the hand touches",
+        "count_named_before_contact",
+        ("cue_runs",),
+        check_named_before_contact,
+        "ex4_3_count_named_before_contact",
+        "count_named_before_contact = ex4_3_count_named_before_contact",
+        task=True,
+        hints=(
+            "For each run find the first cycle at which the touch sensor is 1; the label of the "
+            "cycle before it is the name given before contact (a run never touched: its last "
+            "label; touched at cycle 0: its first label).",
+            "k = first index with run.touch[k] == 1; label = run.cycle_labels[max(k - 1, 0)] (or "
+            "run.cycle_labels[-1] if none); count the runs with label == "
+            "expected_label(run.object_name).",
         ),
     ),
     Exercise(

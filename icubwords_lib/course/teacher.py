@@ -133,12 +133,14 @@ class HiddenCase:
 
 def same(got: object, want: object, atol: float = 1e-9) -> bool:
     """True when a result ``got`` equals the worked solution's ``want``: None is None, a bool the same
-    bool, a number is not a bool, numbers, arrays and tuples of them alike within ``atol``
-    (:func:`~.display.matches`); never raises."""
+    bool, a text the same text, a number is not a bool, numbers, arrays and tuples of them alike
+    within ``atol`` (:func:`~.display.matches`); never raises."""
     from .display import matches
 
     if want is None:
         return got is None
+    if isinstance(want, str):
+        return isinstance(got, str) and got == want
     if isinstance(want, bool | np.bool_) or isinstance(got, bool | np.bool_):
         return isinstance(got, bool | np.bool_) and isinstance(want, bool | np.bool_) and got == want
     return matches(got, want, atol)
