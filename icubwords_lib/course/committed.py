@@ -2,11 +2,11 @@
 
 A widget cell (one that calls ``course.make_explorer``, ``make_open_loop_widget``,
 ``make_map_widget`` or ``make_cue_conflict_widget``) is tagged :data:`WIDGET_TAG` and keeps one
-output: the picture of the widget's default view (:class:`~.display.PictureFallback`), without the live widget's view. The notebook keeps
-no saved widget state and no execution timestamps. JupyterLab then shows the picture until the cell
-runs (instead of the text ``VBox(children=(...``), a static copy shows it too, and the grader knows
-which cells not to run. After re-executing a notebook (with ``MPLBACKEND`` unset, so that its figures
-are drawn inline), run::
+output: the picture of the widget's default view (:class:`~.display.PictureFallback`), without the
+live widget's view. The notebook keeps no saved widget state and no execution timestamps.
+JupyterLab then shows the picture until the cell runs (instead of the text ``VBox(children=(...``),
+a static copy shows it too, and the grader knows which cells not to run. After re-executing a
+notebook (with ``MPLBACKEND`` unset, so that its figures are drawn inline), run::
 
     python -m icubwords_lib.course.committed notebooks/NN_name.ipynb [...]
 """
