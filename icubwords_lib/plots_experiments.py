@@ -265,8 +265,9 @@ def arm_stopped_figure(
         raise InputError(f"the {fixed} trial has no pictures; record it with frames=True")
     k = pictured[-1]
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.4), width_ratios=(1.4, 1))
-    for trial in trials:
-        (line,) = a.plot(trial.t, trial.sensors[:, 0], lw=1.8, label=trial.object_name)
+    for i, trial in enumerate(trials):  # line styles: traces that coincide stay visible
+        style = ("-", "--", ":", "-.")[i % 4]
+        (line,) = a.plot(trial.t, trial.sensors[:, 0], lw=1.8, ls=style, label=trial.object_name)
         touched = trial.sensors[:, 3] > 0.5
         a.plot(trial.t[touched], trial.sensors[touched, 0], "o", color=line.get_color(), ms=3)
     a.axvline(stop.t[k], color="grey", ls=":", lw=1)

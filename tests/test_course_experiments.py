@@ -719,6 +719,7 @@ def test_arm_stopped_figure_from_real_trials(trials):
 def test_word_output_plots_say_what_their_y_axis_is(controllers):
     fig = course.plot_open_loop(course.open_loop_run(controllers[0], "box", word_on=False))
     assert fig.axes[0].get_ylabel() == "output (activation)"
+    assert fig.axes[1].get_ylabel() == "shoulder, touch (0-1)"
     plt.close(fig)
 
 

@@ -93,6 +93,7 @@ def plot_open_loop(run: OpenLoopTrial, title: str = "") -> plt.Figure:
     b.step(t, run.inputs[:, 3], where="mid", color="tab:purple", lw=1.2, label="touch read")
     b.set_ylim(-0.05, 1.05)
     b.set_xlabel("time (s)")
+    b.set_ylabel("shoulder, touch (0-1)")
     b.set_title("the network drives the arm", fontsize=9)
     b.legend(fontsize=7)
     fig.tight_layout()

@@ -323,7 +323,8 @@ def closest_weaknesses_text(closest: CourseRun, cue: CueConflictResult | None) -
         )
     f7 = r.meaning.figure7
     for kind, runs in (("with", f7.with_roundness), ("without", f7.without_roundness)):
-        changes = ", ".join(f"{n} {label_changes(r.label_track)}" for n, r in runs.items())
+        names = [n for n in TRAINING_OBJECTS if n in runs] + [n for n in runs if n not in TRAINING_OBJECTS]
+        changes = ", ".join(f"{n} {label_changes(runs[n].label_track)}" for n in names)
         lines.append(
             f"Figure 7 (controller {a}, no word), {kind} roundness, label changes in 15 s: {changes}"
         )
