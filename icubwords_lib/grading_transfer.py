@@ -12,7 +12,8 @@ The format (``answers.json`` and ``arrays.npz`` in one folder, :data:`FORMAT`): 
 
 * JSON ``null``, ``true``/``false``, an integer, a finite float or a string, as itself;
 * ``{"$float": "nan" | "inf" | "-inf"}``; ``{"$list": [...]}``, ``{"$tuple": [...]}``,
-  ``{"$dict": [[KEY, VALUE], ...]}`` (keys are values too);
+  ``{"$dict": [[KEY, VALUE], ...]}`` (keys are values too); ``{"$slice": [START, STOP, STEP]}``
+  (each an integer or null: ``network.WORD_UNITS`` is one);
 * ``{"$array": "a0"}``: the array ``a0`` of ``arrays.npz`` (no object arrays: read without
   pickles), ``{"$scalar": "a1"}`` a numpy scalar stored as a 0-d array;
 * ``{"$dataclass": "icubwords_lib.MODULE.CLASS", "fields": {...}}``: a dataclass of the library,
@@ -100,6 +101,11 @@ class _Encoder:
             return {kind: [self.value(v, depth + 1) for v in obj]}
         if isinstance(obj, dict):
             return {"$dict": [[self.value(k, depth + 1), self.value(v, depth + 1)] for k, v in obj.items()]}
+        if isinstance(obj, slice):
+            parts = (obj.start, obj.stop, obj.step)
+            if all(p is None or (isinstance(p, int) and not isinstance(p, bool)) for p in parts):
+                return {"$slice": [None if p is None else int(p) for p in parts]}
+            return {"$missing": "a slice of other things than whole numbers"}
         if isinstance(obj, types.ModuleType):
             return {"$module": obj.__name__}
         if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
@@ -219,6 +225,10 @@ class _Decoder:
                 except TypeError:
                     raise InputError(f"{where}: a $dict key is not hashable") from None
             return out
+        if kind == "$slice" and isinstance(body, list) and len(body) == 3:
+            if not all(p is None or (isinstance(p, int) and not isinstance(p, bool)) for p in body):
+                raise InputError(f"{where}: a $slice holds other things than whole numbers or null")
+            return slice(*body)
         if kind in ("$array", "$scalar") and isinstance(body, str):
             if body not in self.arrays:
                 raise InputError(f"{where}: array {body!r} is not in {ARRAYS_FILE}")

@@ -147,11 +147,14 @@ def test_values_and_functions_survive_the_transfer(tmp_path):
         "twice = lambda x: 2 * x\n"
         "step = network.step\n"
         "def make():\n    k = 3\n    def inner(x):\n        return k * x\n    return inner\n"
-        "closure = make()\n",
+        "closure = make()\n"
+        "from icubwords_lib.network import WORD_UNITS\n"
+        "def words(y):\n    return np.asarray(y)[WORD_UNITS]\n"
+        "cuts = [slice(2, None), slice(None, -1, 2), slice(0.5, 1)]\n",
     )
     folder = tmp_path / "answers"
     folder.mkdir()
-    names = ["values", "world", "scaled", "twice", "step", "closure", "not_defined"]
+    names = ["values", "world", "scaled", "twice", "step", "closure", "not_defined", "words", "cuts"]
     grading_transfer.export_answers(namespace, names, folder)
     ns = grading_transfer.load_namespace(folder)
     arr, tup, dct, nan, minf = ns["values"]
@@ -166,6 +169,10 @@ def test_values_and_functions_survive_the_transfer(tmp_path):
     assert ns["step"] is network.step
     assert isinstance(ns["closure"], grading_transfer.Missing) and "closure" in ns["closure"].why
     assert "not_defined" not in ns
+    # a slice (network.WORD_UNITS, read by a function) is carried; one of non-integers is not
+    assert ns["WORD_UNITS"] == network.WORD_UNITS and ns["words"](np.arange(8)).tolist() == [5, 6, 7]
+    assert ns["cuts"][:2] == [slice(2, None), slice(None, -1, 2)]
+    assert isinstance(ns["cuts"][2], grading_transfer.Missing) and "slice" in ns["cuts"][2].why
 
 
 @pytest.mark.parametrize(
@@ -175,6 +182,7 @@ def test_values_and_functions_survive_the_transfer(tmp_path):
         {"x": {"$dataclass": "subprocess.Popen", "fields": {"args": ["true"]}}},
         {"x": {"$array": "a9"}},
         {"x": {"$what": 1}},
+        {"x": {"$slice": [0, "5", None]}},
         {"x": {"$module": "a_module_that_is_not_installed"}},
     ],
 )

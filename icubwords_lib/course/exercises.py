@@ -256,7 +256,7 @@ EXERCISES: tuple[Exercise, ...] = (
     ),
     Exercise(
         "3.2",
-        "lowest_condition(rates): the condition with the lowest mean success",
+        "lowest_condition(rates): the condition of lowest mean success",
         "lowest_condition",
         ("rates",),
         check_lowest_condition,
@@ -290,7 +290,7 @@ EXERCISES: tuple[Exercise, ...] = (
     ),
     Exercise(
         "4.1",
-        "label_shares(labels): the share of each label over the controllers",
+        "label_shares(labels): the share of each label",
         "label_shares",
         ("cue_runs",),
         check_label_shares,
@@ -320,7 +320,7 @@ EXERCISES: tuple[Exercise, ...] = (
     ),
     Exercise(
         "4.3",
-        "count_named_before_contact(runs): the runs named before the hand touches",
+        "count_named_before_contact(runs): named before contact",
         "count_named_before_contact",
         ("cue_runs",),
         check_named_before_contact,
