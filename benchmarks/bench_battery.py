@@ -20,10 +20,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import dataclasses  # noqa: E402
 
-from icubwords_lib.checks import check_workers  # noqa: E402
-from icubwords_lib.experiments import CONDITIONS, BatterySettings, run_battery  # noqa: E402
-from icubwords_lib.training_files import load_controller_list  # noqa: E402
-from icubwords_lib.world import DEFAULT_SETTINGS  # noqa: E402
+from icubwords_lib.base.checks import check_workers  # noqa: E402
+from icubwords_lib.experiments.battery import CONDITIONS, BatterySettings, run_battery  # noqa: E402
+from icubwords_lib.learning.files import load_controller_list  # noqa: E402
+from icubwords_lib.sim.world import DEFAULT_SETTINGS  # noqa: E402
 
 #: The analytic eye's target for the full battery on 2 workers (s).
 TARGET_S = 120.0

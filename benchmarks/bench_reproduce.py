@@ -1,6 +1,6 @@
 """Benchmark: a full ``reproduce`` from an empty folder, with the analytic eye and with TinyRenderer's.
 
-Runs :func:`icubwords_lib.pipeline.reproduce` of the default reading (10 controllers, the 4 x
+Runs :func:`icubwords_lib.runs.pipeline.reproduce` of the default reading (10 controllers, the 4 x
 100-trial battery, the probes, the cue-conflict test) into a fresh temporary folder, first with the
 analytic eye (the default) and then, in the same run, with the eye drawn by TinyRenderer, and prints
 the wall time of each stage and of the whole. Target (issue 21): at most 240 s on this 2-core
@@ -16,9 +16,9 @@ import dataclasses
 import tempfile
 import time
 
-from icubwords_lib.checks import check_workers
-from icubwords_lib.pipeline import reproduce
-from icubwords_lib.run_settings import ReproduceSettings
+from icubwords_lib.base.checks import check_workers
+from icubwords_lib.experiments.reproduce_settings import ReproduceSettings
+from icubwords_lib.runs.pipeline import reproduce
 
 #: The analytic eye's target for the whole run (s).
 TARGET_S = 240.0

@@ -23,10 +23,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import dataclasses  # noqa: E402
 
-from icubwords_lib.checks import check_workers  # noqa: E402
-from icubwords_lib.readings import PaperReading  # noqa: E402
-from icubwords_lib.sweep import SweepSettings  # noqa: E402
-from icubwords_lib.sweep_run import run_sweep  # noqa: E402
+from icubwords_lib.base.checks import check_workers  # noqa: E402
+from icubwords_lib.experiments.protocol import PaperReading  # noqa: E402
+from icubwords_lib.findings.sweep import SweepSettings  # noqa: E402
+from icubwords_lib.runs.sweep_runner import run_sweep  # noqa: E402
 
 
 def main() -> None:

@@ -3,12 +3,12 @@
 Prints, for the (6, 30, 8) training set (the real one if given with --data, else the
 synthetic stand-in of the same shape):
 
-* the vectorised trainer (:func:`icubwords_lib.training.train_replications`), 10
+* the vectorised trainer (:func:`icubwords_lib.learning.training.train_replications`), 10
   replications together, for the default recipe and for the printed one (the printed
   one also back-propagates through the fed-back output, 2 more NumPy calls per step);
 * the straightforward reference: one replication at a time, a plain loop over epochs
-  calling the readable :func:`icubwords_lib.bptt.loss_and_training_direction` and Eq. 4
-  (:func:`icubwords_lib.bptt.momentum_step`), with
+  calling the readable :func:`icubwords_lib.learning.bptt.loss_and_training_direction` and Eq. 4
+  (:func:`icubwords_lib.learning.bptt.momentum_step`), with
   the default recipe;
 * their ratio.
 
@@ -29,14 +29,14 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from icubwords_lib import bptt  # noqa: E402
-from icubwords_lib.training import (  # noqa: E402
+from icubwords_lib.learning import bptt  # noqa: E402
+from icubwords_lib.learning.files import load_training_set  # noqa: E402
+from icubwords_lib.learning.training import (  # noqa: E402
     TrainingSettings,
     initial_params,
     synthetic_training_set,
     train_replications,
 )
-from icubwords_lib.training_files import load_training_set  # noqa: E402
 
 
 def reference(s_star: np.ndarray, n_rep: int, n_epochs: int, settings: TrainingSettings) -> None:

@@ -20,10 +20,10 @@ import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from icubwords_lib.objects import PROBE_OBJECTS, TRAINING_OBJECTS  # noqa: E402
-from icubwords_lib.recording import run_trial  # noqa: E402
-from icubwords_lib.vision import EYE_RENDERERS  # noqa: E402
-from icubwords_lib.world import DEFAULT_SETTINGS  # noqa: E402
+from icubwords_lib.sim.objects import PROBE_OBJECTS, TRAINING_OBJECTS  # noqa: E402
+from icubwords_lib.sim.recording import run_trial  # noqa: E402
+from icubwords_lib.sim.vision import EYE_RENDERERS  # noqa: E402
+from icubwords_lib.sim.world import DEFAULT_SETTINGS  # noqa: E402
 
 #: The analytic eye's target (s per trial, median over the six objects).
 TARGET_S = 0.060

@@ -1,4 +1,4 @@
-"""The cue-conflict test (``icubwords_lib.cue_conflict``) on the controllers of one sweep cell.
+"""The cue-conflict test (``icubwords_lib.experiments.cue_conflict``) on the controllers of one sweep cell.
 
 A sweep reading that ``reproduce --reading`` does not take (the variants of ``docs/eyes_open.md``)
 has no cue-conflict stage; this runs the same test as that stage (every probe and training object,
@@ -16,14 +16,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from icubwords_lib.cue_conflict import (
+from icubwords_lib.experiments.cue_conflict import (
     CueConflictSettings,
     cue_conflict_scores,
     cue_conflict_summary,
     run_cue_conflict,
 )
-from icubwords_lib.readings import PaperReading
-from icubwords_lib.training_files import load_controller_list
+from icubwords_lib.experiments.protocol import PaperReading
+from icubwords_lib.learning.files import load_controller_list
 
 
 def main() -> int:

@@ -18,10 +18,10 @@ import sys
 
 import numpy as np
 
-from icubwords_lib.objects import OBJECT_NAMES
-from icubwords_lib.recording import scripted_targets
-from icubwords_lib.vision import EYE_RENDERERS, FIXATION_MODES, EyeFrame
-from icubwords_lib.world import DEFAULT_SETTINGS, World
+from icubwords_lib.sim.objects import OBJECT_NAMES
+from icubwords_lib.sim.recording import scripted_targets
+from icubwords_lib.sim.vision import EYE_RENDERERS, FIXATION_MODES, EyeFrame
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, World
 
 
 def _frame_arrays(prefix: str, frame: EyeFrame) -> dict[str, np.ndarray]:

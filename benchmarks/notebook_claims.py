@@ -18,8 +18,8 @@ import sys
 import numpy as np
 
 from icubwords_lib import course
-from icubwords_lib.training import TrainingSettings, train_replications
-from icubwords_lib.training_files import load_training_set, moved_one_ulp
+from icubwords_lib.learning.files import load_training_set, moved_one_ulp
+from icubwords_lib.learning.training import TrainingSettings, train_replications
 
 
 def moves(ts: np.ndarray) -> dict[str, np.ndarray]:

@@ -34,14 +34,14 @@ from pathlib import Path
 
 import numpy as np
 
-from icubwords_lib.analysis import probe_runs, word_runs
-from icubwords_lib.bptt import forward_closed_loop
-from icubwords_lib.experiments import open_loop_trial
-from icubwords_lib.network import WORD_UNITS, initial_hidden, step, unstack_params
-from icubwords_lib.objects import PROBE_OBJECTS, TRAINING_OBJECTS, get_object
-from icubwords_lib.training import TrainingSettings, train_replications
-from icubwords_lib.training_files import load_controller_list, load_training_set
-from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
+from icubwords_lib.experiments.analysis import probe_runs, word_runs
+from icubwords_lib.experiments.battery import open_loop_trial
+from icubwords_lib.learning.bptt import forward_closed_loop
+from icubwords_lib.learning.files import load_controller_list, load_training_set
+from icubwords_lib.learning.network import WORD_UNITS, initial_hidden, step, unstack_params
+from icubwords_lib.learning.training import TrainingSettings, train_replications
+from icubwords_lib.sim.objects import PROBE_OBJECTS, TRAINING_OBJECTS, get_object
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, WorldSettings
 
 SHOULDER = 0
 

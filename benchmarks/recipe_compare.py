@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from icubwords_lib.training_files import load_controllers
+from icubwords_lib.learning.files import load_controllers
 
 SCORES = ("ling", "noling", "switch_after_contact", "probes")
 

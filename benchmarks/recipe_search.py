@@ -23,10 +23,10 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from icubwords_lib.bptt import ClosedLoopSpec, momentum_step  # noqa: E402
-from icubwords_lib.bptt_batched import BatchedBPTT, fuse_params  # noqa: E402
-from icubwords_lib.training import initial_params  # noqa: E402
-from icubwords_lib.training_files import load_training_set  # noqa: E402
+from icubwords_lib.learning.bptt import ClosedLoopSpec, momentum_step  # noqa: E402
+from icubwords_lib.learning.bptt_batched import BatchedBPTT, fuse_params  # noqa: E402
+from icubwords_lib.learning.files import load_training_set  # noqa: E402
+from icubwords_lib.learning.training import initial_params  # noqa: E402
 
 #: Rows of the table: (label, loss, feedback gradient, gradient rule, [(learning rate, momentum), ...]).
 #: Gradient rule: "plain" (Eq. 4 as printed), "norm" (g / ||g||), or a number c (g min(1, c / ||g||)).

@@ -3,7 +3,7 @@
 Trains the reading's controllers again and runs its open-loop protocol (the sweep's cell: 10
 controllers, ``--trials`` runs per condition and controller) for each variant:
 
-* ``ulp+1``: the training set moved by one ulp (``training_files.moved_one_ulp``), the size of
+* ``ulp+1``: the training set moved by one ulp (``learning.files.moved_one_ulp``), the size of
   the difference another CPU's recording makes (``../shared/GUIDE.md`` section 6), seed 0;
 * ``seed S``: another seed (other initial weights, other trial jitter), the training set as
   recorded.
@@ -24,13 +24,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from icubwords_lib.fileio import read_npz
-from icubwords_lib.readings import PaperReading, reading_ids
-from icubwords_lib.scores import interval_names
-from icubwords_lib.sweep import SweepSettings
-from icubwords_lib.sweep_run import run_sweep, start_from_training_set
-from icubwords_lib.training import RECIPES
-from icubwords_lib.training_files import moved_one_ulp
+from icubwords_lib.base.fileio import read_npz
+from icubwords_lib.experiments.protocol import PaperReading, reading_ids
+from icubwords_lib.findings.scores import interval_names
+from icubwords_lib.findings.sweep import SweepSettings
+from icubwords_lib.learning.files import moved_one_ulp
+from icubwords_lib.learning.training import RECIPES
+from icubwords_lib.runs.sweep_runner import run_sweep, start_from_training_set
 
 
 def main() -> int:

@@ -17,9 +17,9 @@ import math
 
 import numpy as np
 
-from icubwords_lib.objects import ObjectSpec, get_object
-from icubwords_lib.recording import run_trial
-from icubwords_lib.world import DEFAULT_SETTINGS, path_direction
+from icubwords_lib.sim.objects import ObjectSpec, get_object
+from icubwords_lib.sim.recording import run_trial
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, path_direction
 
 BASE = get_object("sliding-cylinder")
 #: The rolling probe's contact: lateral friction 0.8, rolling and spinning friction 0.002.

@@ -5,7 +5,7 @@ import sys
 
 if __name__ == "__main__":
     try:  # Ctrl-C while the library is still being imported: one line, as during a command
-        from .cli import main
+        from icubwords_lib.cli.commands import main
 
         status = main()
     except KeyboardInterrupt:

@@ -21,10 +21,10 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from icubwords_lib.course.teacher import HiddenCase
-from icubwords_lib.network import N_HIDDEN, N_INPUT, UNIT_NAMES, init_params
-from icubwords_lib.objects import get_object
-from icubwords_lib.recording import Trial
-from icubwords_lib.world import World, WorldSettings
+from icubwords_lib.learning.network import N_HIDDEN, N_INPUT, UNIT_NAMES, init_params
+from icubwords_lib.sim.objects import get_object
+from icubwords_lib.sim.recording import Trial
+from icubwords_lib.sim.world import World, WorldSettings
 
 #: Column of the touch sensor in ``Trial.sensors``.
 TOUCH = 3

@@ -14,8 +14,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from icubwords_lib.network import N_INPUT, N_SENSORS, N_WORDS, SENSORY_UNITS, WORD_UNITS
-from icubwords_lib.recording import Trial
+from icubwords_lib.learning.network import N_INPUT, N_SENSORS, N_WORDS, SENSORY_UNITS, WORD_UNITS
+from icubwords_lib.sim.recording import Trial
 
 
 def ex0_1_distance_moved(trial: Trial) -> float:
@@ -59,7 +59,7 @@ def ex1_3_roundness(mask: np.ndarray) -> float:
 
 def ex1_4_servo_step(pan: float, tilt: float, point_px: tuple[float, float]) -> tuple[float, float]:
     """Exercise 1.4: the neck angles (rad) after one servo step towards ``point_px`` (column, row)."""
-    from icubwords_lib import vision
+    from icubwords_lib.sim import vision
 
     f = vision.focal_px()  # focal length (px) of the 96-row, 70-degree eye
     centre_col, centre_row = (vision.IMAGE_WIDTH - 1) / 2, (vision.IMAGE_HEIGHT - 1) / 2
@@ -124,7 +124,7 @@ def ex3_2_lowest_condition(rates: Mapping[str, Sequence[float]]) -> str:
 
 def ex3_3_drive(params: dict[str, np.ndarray], world, word: int, cycles: int = 30) -> np.ndarray:
     """Exercise 3.3: the open-loop control loop; returns the network's outputs, shape (cycles, 8)."""
-    from icubwords_lib.network import initial_hidden, step
+    from icubwords_lib.learning.network import initial_hidden, step
 
     h = initial_hidden()  # h(-1) = 0.5
     sensed = world.reset()  # the sensor values at t = 0
@@ -156,7 +156,7 @@ def ex4_2_labels_over_time(run) -> list[int]:
 
 def ex4_3_count_named_before_contact(runs) -> int:
     """Exercise 4.3: how many runs give the paper's label with the last output before the first touch."""
-    from icubwords_lib.cue_conflict import expected_label
+    from icubwords_lib.experiments.cue_conflict import expected_label
 
     count = 0
     for run in runs:
@@ -173,7 +173,7 @@ def ex4_3_count_named_before_contact(runs) -> int:
 
 def ex5_1_without_unit(training_set: np.ndarray, unit: str) -> np.ndarray:
     """Exercise 5.1: a copy of the training set with one unit set to 0 everywhere."""
-    from icubwords_lib.network import UNIT_NAMES
+    from icubwords_lib.learning.network import UNIT_NAMES
 
     out = np.array(training_set, dtype=float)  # a copy: the original stays as it is
     out[:, :, UNIT_NAMES.index(unit)] = 0.0

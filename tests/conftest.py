@@ -10,11 +10,11 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 import pytest  # noqa: E402
 
-from icubwords_lib import pipeline  # noqa: E402
-from icubwords_lib.cli import main  # noqa: E402
-from icubwords_lib.objects import OBJECT_NAMES  # noqa: E402
-from icubwords_lib.recording import run_trial  # noqa: E402
-from icubwords_lib.run_settings import ReproduceSettings  # noqa: E402
+from icubwords_lib.cli.commands import main  # noqa: E402
+from icubwords_lib.experiments.reproduce_settings import ReproduceSettings  # noqa: E402
+from icubwords_lib.runs import pipeline  # noqa: E402
+from icubwords_lib.sim.objects import OBJECT_NAMES  # noqa: E402
+from icubwords_lib.sim.recording import run_trial  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -1,4 +1,4 @@
-"""One factory of typed results for the tests (:class:`icubwords_lib.results.Results`).
+"""One factory of typed results for the tests (:class:`icubwords_lib.experiments.results.Results`).
 
 ``make_results()`` is a paper-like run of 3 controllers (every finding reproduced); each
 keyword changes one part of it.
@@ -10,10 +10,9 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from icubwords_lib.experiments import BatterySettings
-from icubwords_lib.objects import TRAINING_OBJECTS
-from icubwords_lib.open_loop import RunRecord
-from icubwords_lib.results import (
+from icubwords_lib.experiments.battery import BatterySettings
+from icubwords_lib.experiments.open_loop import RunRecord
+from icubwords_lib.experiments.results import (
     Figure7,
     Generalization,
     HiddenStates,
@@ -27,8 +26,9 @@ from icubwords_lib.results import (
     StaticCues,
     TrainingSummary,
 )
-from icubwords_lib.training import Replication, TrainingSettings
-from icubwords_lib.world import WorldSettings
+from icubwords_lib.learning.training import Replication, TrainingSettings
+from icubwords_lib.sim.objects import TRAINING_OBJECTS
+from icubwords_lib.sim.world import WorldSettings
 
 PROBES = ("rolling-cylinder", "sliding-cylinder", "fixed-box")
 PAPER_SPHERE = LabelRun(
@@ -166,7 +166,7 @@ def make_cue_runs(n_controllers: int = 4, seed: int = 3, cycles: int = 30):
     """A cue-conflict result of hand-made clean runs (no swaps): every object of the default test,
     ``n_controllers`` controllers, random labels at each cycle and the touch from a random cycle on
     (never for every third run), from ``default_rng(seed)``."""
-    from icubwords_lib.cue_conflict import CueConflictResult, CueConflictRun, CueConflictSettings
+    from icubwords_lib.experiments.cue_conflict import CueConflictResult, CueConflictRun, CueConflictSettings
 
     rng = np.random.default_rng(seed)
     settings = CueConflictSettings()

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from icubwords_lib import analysis as A
-from icubwords_lib.experiments import BatteryResult, BatterySettings
-from icubwords_lib.open_loop import RunRecord
+from icubwords_lib.experiments import analysis as A
+from icubwords_lib.experiments.battery import BatteryResult, BatterySettings
+from icubwords_lib.experiments.open_loop import RunRecord
 
 
 def battery_with(rates: dict[str, list[float]], trials: int = 10) -> BatteryResult:

@@ -5,10 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from icubwords_lib import bptt, bptt_batched
-from icubwords_lib import network as net
-from icubwords_lib.errors import InputError
-from icubwords_lib.training import TrainingSettings, synthetic_training_set
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.learning import bptt, bptt_batched
+from icubwords_lib.learning import network as net
+from icubwords_lib.learning.training import TrainingSettings, synthetic_training_set
 
 #: The loop of the paper as printed, with the word at every step (the checks below were made in it).
 PRINTED = bptt.ClosedLoopSpec(
@@ -282,7 +282,7 @@ def test_momentum_step_is_eq4_in_place_and_trains():
 
 
 def test_training_updates_with_momentum_step(s_star, monkeypatch):
-    from icubwords_lib import training
+    from icubwords_lib.learning import training
 
     calls = []
 

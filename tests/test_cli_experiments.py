@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from icubwords_lib.cli import main
+from icubwords_lib.cli.commands import main
 
 
 @pytest.mark.parametrize(
@@ -33,9 +33,9 @@ def test_bad_arguments(args, fragment, tmp_path, capsys):
 def test_probe_needs_a_controller_choice(tmp_path, capsys):
     import numpy as np
 
-    from icubwords_lib.network import init_params, stack_params
-    from icubwords_lib.training import synthetic_training_set, train_replications
-    from icubwords_lib.training_files import save_controllers
+    from icubwords_lib.learning.files import save_controllers
+    from icubwords_lib.learning.network import init_params, stack_params
+    from icubwords_lib.learning.training import synthetic_training_set, train_replications
 
     result = train_replications(synthetic_training_set(), 2, seed=0, max_epochs=2)
     save_controllers(tmp_path / "c.npz", result)

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from conftest import run_main
-from icubwords_lib import cli
-from icubwords_lib.training import synthetic_training_set
-from icubwords_lib.training_files import load_controllers
+from icubwords_lib.cli import commands
+from icubwords_lib.learning.files import load_controllers
+from icubwords_lib.learning.training import synthetic_training_set
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -21,7 +21,7 @@ def data_file(tmp_path):
 
 
 def _one_line_error(capsys, argv):
-    code = cli.main(argv)
+    code = commands.main(argv)
     err = capsys.readouterr().err
     assert code == 2
     lines = [ln for ln in err.splitlines() if ln.strip()]
@@ -32,7 +32,7 @@ def _one_line_error(capsys, argv):
 
 def test_train_short_run(tmp_path, data_file, capsys):
     out = tmp_path / "out"
-    code = cli.main(
+    code = commands.main(
         [
             "train",
             "--data",
@@ -57,13 +57,13 @@ def test_train_short_run(tmp_path, data_file, capsys):
 def test_train_another_network_size(tmp_path, data_file, capsys):
     out = tmp_path / "h4"
     args = ["train", "--data", str(data_file), "--out", str(out), "--replications", "1", "--max-epochs", "5"]
-    assert cli.main([*args, "--hidden", "4", "--no-progress"]) == 0
+    assert commands.main([*args, "--hidden", "4", "--no-progress"]) == 0
     res = load_controllers(out / "controllers.npz")
     assert res.settings.n_hidden == 4 and res.params["w_hx"].shape == (1, 4, 8)
-    assert cli.main([*args, "--input-noise", "0.1", "--no-progress"]) == 0
+    assert commands.main([*args, "--input-noise", "0.1", "--no-progress"]) == 0
     assert load_controllers(out / "controllers.npz").settings.input_noise == 0.1
     with pytest.raises(SystemExit) as exc:
-        cli.main([*args, "--input-noise", "-1"])
+        commands.main([*args, "--input-noise", "-1"])
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "-1.0 is not allowed; give a number in [0, 1]" in err[0]
@@ -72,20 +72,20 @@ def test_train_another_network_size(tmp_path, data_file, capsys):
 def test_bad_arguments(tmp_path, data_file, capsys):
     out = str(tmp_path / "o")
     with pytest.raises(SystemExit) as exc:
-        cli.main(["train", "--data", str(data_file), "--out", out, "--replications", "0"])
+        commands.main(["train", "--data", str(data_file), "--out", out, "--replications", "0"])
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "replications" in err
     with pytest.raises(SystemExit) as exc:
-        cli.main(["train", "--data", str(data_file), "--out", out, "--seed", "x"])
+        commands.main(["train", "--data", str(data_file), "--out", out, "--seed", "x"])
     assert exc.value.code == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
     with pytest.raises(SystemExit) as exc:
-        cli.main(["train", "--out", out])
+        commands.main(["train", "--out", out])
     assert exc.value.code == 2
     capsys.readouterr()
     with pytest.raises(SystemExit) as exc:
-        cli.main(["train", "--data", str(data_file), "--out", out, "--hidden", "0"])
+        commands.main(["train", "--data", str(data_file), "--out", out, "--hidden", "0"])
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "--hidden" in err
@@ -120,10 +120,10 @@ def test_bad_data_values_one_line(tmp_path, capsys):
 def test_train_printed_recipe(tmp_path, data_file, capsys):
     out = tmp_path / "printed"
     argv = ["train", "--data", str(data_file), "--out", str(out), "--recipe", "printed"]
-    assert cli.main([*argv, "--replications", "1", "--max-epochs", "3", "--no-progress"]) == 0
+    assert commands.main([*argv, "--replications", "1", "--max-epochs", "3", "--no-progress"]) == 0
     res = load_controllers(out / "controllers.npz")
     assert res.settings.learning_rate == 0.2 and res.settings.loss == "squared" and res.settings.stop == "E"
     with pytest.raises(SystemExit) as exc:
-        cli.main([*argv[:-1], "typo"])
+        commands.main([*argv[:-1], "typo"])
     assert exc.value.code == 2
     assert "recipe" in capsys.readouterr().err

@@ -15,11 +15,11 @@ import pytest
 
 from conftest import run_main
 from icubwords_lib import __version__
-from icubwords_lib.cli import PROG, build_parser, main
-from icubwords_lib.network import UNIT_NAMES
-from icubwords_lib.objects import TRAINING_OBJECTS
-from icubwords_lib.recording import REACH_END, REACH_SPEED
-from icubwords_lib.world import DEFAULT_SETTINGS
+from icubwords_lib.cli.commands import PROG, build_parser, main
+from icubwords_lib.learning.network import UNIT_NAMES
+from icubwords_lib.sim.objects import TRAINING_OBJECTS
+from icubwords_lib.sim.recording import REACH_END, REACH_SPEED
+from icubwords_lib.sim.world import DEFAULT_SETTINGS
 
 
 def test_simulate_json_shape_and_silence():

@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 
 from conftest import run_main
-from icubwords_lib import sweep_run
-from icubwords_lib.readings import PaperReading
-from icubwords_lib.stage_cache import canonical_json, stage_key
-from icubwords_lib.sweep import SweepSettings
-from icubwords_lib.sweep_files import stored_marker
+from icubwords_lib.base.stage_cache import canonical_json, stage_key
+from icubwords_lib.experiments.protocol import PaperReading
+from icubwords_lib.findings.sweep import SweepSettings
+from icubwords_lib.runs import sweep_runner
+from icubwords_lib.runs.sweep_files import stored_marker
 
 FIGURES = Path(__file__).resolve().parents[1] / "figures"
 
@@ -121,8 +121,8 @@ def test_a_committed_sweep_run_again_with_its_settings_computes_nothing(name, co
         raise AssertionError(f"the sweep computed {task!r}")
 
     for task in ("_record_task", "_train_task", "run_open_loop"):
-        monkeypatch.setattr(sweep_run, task, ran)
-    result = sweep_run.run_sweep(
+        monkeypatch.setattr(sweep_runner, task, ran)
+    result = sweep_runner.run_sweep(
         folder / name, readings, SweepSettings(**doc["settings"]), progress=False, log=lambda s: None
     )
     assert [c.reading for c in result.cells] == readings

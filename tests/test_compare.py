@@ -7,10 +7,16 @@ import shutil
 
 import pytest
 
-from icubwords_lib.compare import compare_runs, json_differences, reference_for, reference_runs, run_settings
-from icubwords_lib.errors import InputError
-from icubwords_lib.training import synthetic_training_set, train_replications
-from icubwords_lib.training_files import save_controllers
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.findings.compare import (
+    compare_runs,
+    json_differences,
+    reference_for,
+    reference_runs,
+    run_settings,
+)
+from icubwords_lib.learning.files import save_controllers
+from icubwords_lib.learning.training import synthetic_training_set, train_replications
 
 
 def copy_run(src, dst, edit=None):
@@ -87,8 +93,8 @@ def test_the_committed_reference_runs_exist_and_are_found_by_their_settings():
 
 
 def test_a_run_of_any_size_is_compared_with_the_committed_run_of_its_protocol():
-    from icubwords_lib.readings import PaperReading
-    from icubwords_lib.run_settings import ReproduceSettings
+    from icubwords_lib.experiments.protocol import PaperReading
+    from icubwords_lib.experiments.reproduce_settings import ReproduceSettings
 
     committed = run_settings(reference_runs()[0])
     assert committed.replications == 30  # the committed runs: 30 controllers

@@ -6,9 +6,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from icubwords_lib import course, plots_world, vision
+from icubwords_lib import course
 from icubwords_lib.course import teacher
-from icubwords_lib.objects import TRAINING_OBJECTS
+from icubwords_lib.reports import plots_world
+from icubwords_lib.sim import vision
+from icubwords_lib.sim.objects import TRAINING_OBJECTS
 
 #: The teacher's worked solutions (teacher/solutions.py; not in the student release).
 solutions = teacher.solutions()
@@ -80,7 +82,7 @@ def test_displacement_plot_draws_each_object_and_its_touches(training):
 
 
 def test_reach_plot_is_the_scripted_target():
-    from icubwords_lib.recording import scripted_targets
+    from icubwords_lib.sim.recording import scripted_targets
 
     fig = course.plot_reach(10)
     (line,) = fig.axes[0].get_lines()
@@ -231,7 +233,7 @@ def test_check_distance_moved(training, capsys):
     assert out.count("not yet") == len(wrong)
     assert "case 4 of 5 (the object lifted 5 cm, not moved on the desk): got 0.05, wanted 0" in out
     assert out.count(": case ") == 3  # each wrong computation is shown the case it gets wrong
-    assert "reads the library's icubwords_lib.recording.Trial.displacement" in out
+    assert "reads the library's icubwords_lib.sim.recording.Trial.displacement" in out
     assert course.farthest_object(training) == "sphere"
     cases = course.distance_cases(training)
     assert [t.displacement[-1] for t in cases[3:]] == [0.0, pytest.approx(0.0, abs=1e-12)]
@@ -293,7 +295,7 @@ def test_check_disc_mask(capsys):
 
 
 def test_train_live_shows_the_stop_rule_it_uses(displays):
-    from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
+    from icubwords_lib.learning.training import TrainingSettings, synthetic_training_set, train_replications
 
     settings = TrainingSettings()
     live = course.train_live(synthetic_training_set(), settings, max_epochs=300, redraw_every=100)

@@ -13,17 +13,18 @@ import pytest
 from factories import make_results
 
 from conftest import TINY
-from icubwords_lib import course, pipeline
-from icubwords_lib.bptt import ClosedLoopSpec, forward_closed_loop
+from icubwords_lib import course
+from icubwords_lib.base.errors import InputError
 from icubwords_lib.course import teacher
-from icubwords_lib.errors import InputError
-from icubwords_lib.experiments import word_success
-from icubwords_lib.network import init_params, param_shapes, unstack_params
-from icubwords_lib.objects import PROBE_OBJECTS, get_object
-from icubwords_lib.readings import PaperReading
-from icubwords_lib.run_settings import ReproduceSettings, results_world
-from icubwords_lib.training import TrainingSettings, synthetic_training_set, train_replications
-from icubwords_lib.world import DEFAULT_SETTINGS, WorldSettings
+from icubwords_lib.experiments.battery import word_success
+from icubwords_lib.experiments.protocol import PaperReading
+from icubwords_lib.experiments.reproduce_settings import ReproduceSettings, results_world
+from icubwords_lib.learning.bptt import ClosedLoopSpec, forward_closed_loop
+from icubwords_lib.learning.network import init_params, param_shapes, unstack_params
+from icubwords_lib.learning.training import TrainingSettings, synthetic_training_set, train_replications
+from icubwords_lib.runs import pipeline
+from icubwords_lib.sim.objects import PROBE_OBJECTS, get_object
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, WorldSettings
 
 #: The teacher's worked solutions (teacher/solutions.py; not in the student release).
 solutions = teacher.solutions()
@@ -306,7 +307,7 @@ def test_check_count_weights(capsys):
         "case 4 of 4 (3 inputs, 2 hidden, 5 outputs: inputs and outputs of different sizes): "
         "got 25, wanted 27" in out
     )
-    assert "calls the library's icubwords_lib.network.param_shapes" in out
+    assert "calls the library's icubwords_lib.learning.network.param_shapes" in out
 
 
 def test_direction_report_measures_the_direction_against_the_gradient():
@@ -315,7 +316,7 @@ def test_direction_report_measures_the_direction_against_the_gradient():
     loop = TrainingSettings().closed_loop()
     lines = course.direction_report(params, ts, loop).splitlines()
     assert lines[0].endswith("at the 2 trained controllers:") and len(lines) == 3
-    from icubwords_lib import bptt
+    from icubwords_lib.learning import bptt
 
     _, d = bptt.loss_and_training_direction(params[0], ts, loop)
     _, g = bptt.loss_and_exact_gradient(params[0], ts, loop)
@@ -326,7 +327,7 @@ def test_direction_report_measures_the_direction_against_the_gradient():
 
 
 def test_figure5_is_drawn_against_the_stop_rule_used(small_training):
-    from icubwords_lib import plots_training
+    from icubwords_lib.reports import plots_training
 
     fig = plots_training.figure5(small_training)
     left, right = fig.axes
@@ -593,9 +594,9 @@ def test_static_cues_touch_and_variant_comparison(tmp_path):
 def test_sweep_text(tmp_path):
     run = _course_run(tmp_path)
     assert "python -m icubwords_lib sweep --out" in course.sweep_text(run)
-    from icubwords_lib.findings import RATES
-    from icubwords_lib.scores import Scores
-    from icubwords_lib.sweep import Cell, SweepResult, SweepSettings
+    from icubwords_lib.findings.judge import RATES
+    from icubwords_lib.findings.scores import Scores
+    from icubwords_lib.findings.sweep import Cell, SweepResult, SweepSettings
 
     def cell(reading_id, ling, probes):
         s = Scores(
@@ -697,7 +698,7 @@ def test_label_shares_and_their_check(capsys):
 def test_named_before_contact_count_and_its_check(capsys):
     from factories import make_cue_runs
 
-    from icubwords_lib.cue_conflict import CueConflictRun
+    from icubwords_lib.experiments.cue_conflict import CueConflictRun
 
     def run(name, labels, touch):
         return CueConflictRun(name, 0, 0, None, None, None, labels[-1], (0.0, 0.0, 1.0), labels, (), touch)
@@ -719,7 +720,7 @@ def test_named_before_contact_count_and_its_check(capsys):
     want = course.named_before_contact_count(train)
 
     def final_label(runs):  # the label at the end, not before contact
-        from icubwords_lib.cue_conflict import expected_label
+        from icubwords_lib.experiments.cue_conflict import expected_label
 
         return sum(r.cycle_labels[-1] == expected_label(r.object_name) for r in runs)
 
@@ -773,8 +774,8 @@ def test_closest_weaknesses_text(run):
 
 
 def test_arm_stopped_figure_from_real_trials(trials):
-    from icubwords_lib import plots_experiments
-    from icubwords_lib.recording import run_trial
+    from icubwords_lib.reports import plots_experiments
+    from icubwords_lib.sim.recording import run_trial
 
     fixed = run_trial("fixed-box", frames=True, frame_size=(64, 48), frame_cycles={20})
     shown = [trials["rolling-cylinder"], fixed]
@@ -882,7 +883,7 @@ def test_load_stored_run_reads_a_committed_run_without_computing(tmp_path):
 
 def test_touching_controller_picks_one_whose_hand_touches(tmp_path):
     """Figure 7's controller touches every training object in its six runs, when one does."""
-    from icubwords_lib import analysis
+    from icubwords_lib.experiments import analysis
 
     run = _course_run(tmp_path)
     chosen = course.touching_controller(run)
@@ -915,11 +916,11 @@ def test_widgets_carry_a_picture_of_their_default_view(controllers, displays):
 def test_eyes_open_text_marks_the_readings_that_meet_the_target(tmp_path):
     run = _course_run(tmp_path)
     assert "docs/eyes_open.md" in course.eyes_open_text(run)
-    from icubwords_lib.findings import RATES
-    from icubwords_lib.intervals import Interval
-    from icubwords_lib.readings import eyes_open_readings
-    from icubwords_lib.scores import Scores
-    from icubwords_lib.sweep import Cell, SweepResult, SweepSettings
+    from icubwords_lib.base.intervals import Interval
+    from icubwords_lib.experiments.protocol import eyes_open_readings
+    from icubwords_lib.findings.judge import RATES
+    from icubwords_lib.findings.scores import Scores
+    from icubwords_lib.findings.sweep import Cell, SweepResult, SweepSettings
 
     def cell(reading, low):
         rates = dict(zip([f.name for f in RATES], (1.0, 1.0, 1.0, 1 / 3, 2 / 3, 1.0), strict=True))
@@ -941,7 +942,7 @@ def test_eyes_open_text_marks_the_readings_that_meet_the_target(tmp_path):
 
 
 def test_look_and_behaviour_and_verdict_texts_read_the_run(tiny_run):
-    from icubwords_lib.results import Results
+    from icubwords_lib.experiments.results import Results
 
     results = Results.from_json(json.loads((tiny_run[0] / "results.json").read_text()))
     text = course.look_and_behaviour_text(results).splitlines()
@@ -956,7 +957,7 @@ def test_look_and_behaviour_and_verdict_texts_read_the_run(tiny_run):
 
 def test_cue_swap_run_is_the_cue_conflict_stage_run(controllers):
     """The widget's run of an object with a swapped roundness is the stage's run: the same labels."""
-    from icubwords_lib.cue_conflict import CueConflictSettings, run_cue_conflict
+    from icubwords_lib.experiments.cue_conflict import CueConflictSettings, run_cue_conflict
 
     settings = CueConflictSettings(objects=("fixed-box",), units=("roundness",))
     stage = run_cue_conflict(controllers[:1], settings)

@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from icubwords_lib.cue_conflict import (
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.experiments.cue_conflict import (
     BEHAVIOUR_TWINS,
     CueConflictResult,
     CueConflictSettings,
@@ -19,11 +20,10 @@ from icubwords_lib.cue_conflict import (
     run_cue_conflict,
     swapped_trial,
 )
-from icubwords_lib.errors import InputError
-from icubwords_lib.network import UNIT_NAMES
-from icubwords_lib.plots_cue_conflict import cue_conflict_figure, label_grid
-from icubwords_lib.recording import scripted_targets
-from icubwords_lib.training_files import load_controller_list
+from icubwords_lib.learning.files import load_controller_list
+from icubwords_lib.learning.network import UNIT_NAMES
+from icubwords_lib.reports.plots_cue_conflict import cue_conflict_figure, label_grid
+from icubwords_lib.sim.recording import scripted_targets
 
 #: The committed runs (read only).
 COMMITTED = Path(__file__).resolve().parents[1] / "figures"

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from icubwords_lib import experiments as E
-from icubwords_lib.early_runs import EarlyRuns, early_runs
-from icubwords_lib.network import init_params
-from icubwords_lib.training import train_replications
-from icubwords_lib.world import DEFAULT_SETTINGS
+from icubwords_lib.experiments import battery as E
+from icubwords_lib.experiments.early_runs import EarlyRuns, early_runs
+from icubwords_lib.learning.network import init_params
+from icubwords_lib.learning.training import train_replications
+from icubwords_lib.sim.world import DEFAULT_SETTINGS
 
 
 def _dicts(battery: E.BatteryResult) -> list[dict]:

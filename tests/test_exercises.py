@@ -12,12 +12,14 @@ import numpy as np
 import pytest
 from skimage.measure import find_contours
 
-from icubwords_lib import course, grading, network, vision
-from icubwords_lib.course import committed, exercises, teacher
-from icubwords_lib.errors import InputError
-from icubwords_lib.objects import TRAINING_OBJECTS
-from icubwords_lib.training import synthetic_training_set
-from icubwords_lib.world import DEFAULT_SETTINGS
+from icubwords_lib import course
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.course import committed, exercises, grading, teacher
+from icubwords_lib.learning import network
+from icubwords_lib.learning.training import synthetic_training_set
+from icubwords_lib.sim import vision
+from icubwords_lib.sim.objects import TRAINING_OBJECTS
+from icubwords_lib.sim.world import DEFAULT_SETTINGS
 
 #: The teacher's worked solutions (teacher/solutions.py; not in the student release).
 solutions = teacher.solutions()
@@ -61,7 +63,7 @@ def test_check_roundness_tells_right_from_wrong(capsys):
         assert course.check_roundness(wrong) is False
     out = capsys.readouterr().out
     assert out.count("right") == 1 and out.count("not yet") == 6 and "ZeroDivisionError" in out
-    assert "use your own code: this is the library's function icubwords_lib.vision.roundness" in out
+    assert "use your own code: this is the library's function icubwords_lib.sim.vision.roundness" in out
 
 
 def test_check_servo_step_tells_right_from_wrong(capsys):
@@ -113,13 +115,13 @@ def test_check_network_step_tells_right_from_wrong(capsys):
     for fn in (no_recurrence, bias_added, misprinted_logistic, swapped, None, network.step):
         assert course.check_network_step(fn) is False
     out = capsys.readouterr().out
-    assert out.count("not yet") == 6 and "library's function icubwords_lib.network.step" in out
+    assert out.count("not yet") == 6 and "library's function icubwords_lib.learning.network.step" in out
 
 
 def test_check_hidden_gradient_uses_the_gradient_check(capsys):
     ts = synthetic_training_set()
     assert course.check_hidden_gradient(solutions.ex2_5_hidden_gradient, ts) is True
-    from icubwords_lib.bptt import hidden_net_input_gradient
+    from icubwords_lib.learning.bptt import hidden_net_input_gradient
 
     wrong = [
         hidden_net_input_gradient,  # the library's own: refused
@@ -137,7 +139,7 @@ def test_check_hidden_gradient_uses_the_gradient_check(capsys):
 
 def test_reference_bptt_takes_the_hidden_term():
     """The default term gives the library's gradient; a different term changes it."""
-    from icubwords_lib import bptt
+    from icubwords_lib.learning import bptt
 
     params = network.init_params(np.random.default_rng(0), scale=0.5)
     ts = synthetic_training_set()[:, :6]
@@ -307,7 +309,7 @@ def test_solved_notebook_fills_every_blank():
 def test_grade_command_on_a_blank_and_a_solved_notebook(tmp_path, capsys):
     """The grader runs notebook 00 in a kernel: blank, every exercise unanswered; solved, all right."""
     from conftest import run_main
-    from icubwords_lib.cli import main
+    from icubwords_lib.cli.commands import main
 
     blank = tmp_path / "student.ipynb"
     shutil.copy(notebook_path(0), blank)
@@ -386,7 +388,7 @@ def notebook_context(training):
     """Notebook variables the checks read, as in the notebooks (the results are faked)."""
     from factories import make_cue_runs, make_results
 
-    from icubwords_lib import analysis
+    from icubwords_lib.experiments import analysis
 
     params = network.init_params(np.random.default_rng(0), scale=1.0)
     return {
@@ -410,9 +412,10 @@ def _library_answers() -> list[tuple[str, str, object]]:
     """(exercise, how, answer): every library function that answers an exercise, and wrappers of it."""
     import functools
 
-    from icubwords_lib import bptt, experiments
-    from icubwords_lib.bptt import hidden_net_input_gradient as hidden_term  # an alias
-    from icubwords_lib.experiments import word_success
+    from icubwords_lib.experiments import battery
+    from icubwords_lib.experiments.battery import word_success
+    from icubwords_lib.learning import bptt
+    from icubwords_lib.learning.bptt import hidden_net_input_gradient as hidden_term  # an alias
 
     def wrapped_roundness(mask):
         helper = vision.roundness
@@ -424,29 +427,29 @@ def _library_answers() -> list[tuple[str, str, object]]:
         return touch_cycles(trial)
 
     def drive_by_library(params, world, word):
-        return experiments.open_loop_trial(params, ("sphere", "box")[word], word=word).outputs
+        return battery.open_loop_trial(params, ("sphere", "box")[word], word=word).outputs
 
     def drive_by_policy(params, world, word):
-        policy = experiments.NetworkPolicy(params, word)
+        policy = battery.NetworkPolicy(params, word)
         return policy
 
     def mean_by_method(rates):
-        from icubwords_lib.results import Generalization
+        from icubwords_lib.experiments.results import Generalization
 
         means = {c: Generalization.mean(None, c) for c in rates}
         return min(means, key=means.get)
 
     def by_run_records(runs):
-        from icubwords_lib.findings import label_before_contact
-        from icubwords_lib.open_loop import RunRecord
+        from icubwords_lib.experiments.open_loop import RunRecord
+        from icubwords_lib.findings.judge import label_before_contact
 
         records = [RunRecord("x", 0, 0, r.object_name, 0, r.cycle_labels, None, True, ()) for r in runs]
         return sum(label_before_contact(rec.labels, rec.first_contact) == 1 for rec in records)
 
     def by_score(runs):
-        from icubwords_lib import findings
+        from icubwords_lib.findings import judge
 
-        return sum(findings.named_before_contact(rec) for rec in map(course.ch04_findings._run_record, runs))
+        return sum(judge.named_before_contact(rec) for rec in map(course.ch04_findings._run_record, runs))
 
     return [
         ("0.1", "property", lambda trial: trial.displacement[-1]),
@@ -517,7 +520,7 @@ def test_what_library_use_detects():
         return vision.roundness(mask)
 
     def local_import(mask):
-        import icubwords_lib.vision as v
+        import icubwords_lib.sim.vision as v
 
         return v.roundness(mask)
 

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from icubwords_lib import experiments as E
-from icubwords_lib.checks import check_workers
-from icubwords_lib.errors import InputError
-from icubwords_lib.network import init_params
-from icubwords_lib.world import path_direction
+from icubwords_lib.base.checks import check_workers
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.experiments import battery as E
+from icubwords_lib.learning.network import init_params
+from icubwords_lib.sim.world import path_direction
 
 
 def constant_controller(shoulder: float, words=(0.9, 0.05, 0.05)) -> dict:
@@ -118,14 +118,14 @@ def test_one_worker_entry_point_runs_the_battery_the_probes_and_the_sweep():
     NoLing runs of the same reading, and the probes' label counts are those of the sweep's probe runs."""
     import dataclasses
 
-    from icubwords_lib.analysis import probe_statistics
-    from icubwords_lib.compare import REFERENCE_ROOT
-    from icubwords_lib.open_loop import RunRecord, run_open_loop
-    from icubwords_lib.readings import PaperReading
-    from icubwords_lib.scores import label_counts
-    from icubwords_lib.sweep import SweepSettings
-    from icubwords_lib.sweep_run import unit_tasks
-    from icubwords_lib.training_files import load_controller_list
+    from icubwords_lib.experiments.analysis import probe_statistics
+    from icubwords_lib.experiments.open_loop import RunRecord, run_open_loop
+    from icubwords_lib.experiments.protocol import PaperReading
+    from icubwords_lib.findings.compare import REFERENCE_ROOT
+    from icubwords_lib.findings.scores import label_counts
+    from icubwords_lib.findings.sweep import SweepSettings
+    from icubwords_lib.learning.files import load_controller_list
+    from icubwords_lib.runs.sweep_runner import unit_tasks
 
     params = load_controller_list(REFERENCE_ROOT / "controllers.npz")[0][0]  # a trained controller
     reading = PaperReading("desk", "zero", False, 0.0)

@@ -10,13 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from icubwords_lib import eye_silhouette, run_stages, vision
-from icubwords_lib.errors import InputError
-from icubwords_lib.objects import OBJECT_NAMES, get_object
-from icubwords_lib.recording import run_trial, scripted_targets
-from icubwords_lib.run_settings import ReproduceSettings, results_settings
-from icubwords_lib.stage_cache import stage_key
-from icubwords_lib.world import DEFAULT_SETTINGS, World, WorldSettings, p
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.base.stage_cache import stage_key
+from icubwords_lib.experiments.reproduce_settings import ReproduceSettings, results_settings
+from icubwords_lib.runs import stages
+from icubwords_lib.sim import silhouette, vision
+from icubwords_lib.sim.objects import OBJECT_NAMES, get_object
+from icubwords_lib.sim.recording import run_trial, scripted_targets
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, World, WorldSettings, p
 
 FIGURES = Path(__file__).resolve().parents[1] / "figures"
 
@@ -119,7 +120,7 @@ def test_an_analytic_eye_trial_moves_the_object_exactly_as_a_tinyrenderer_trial(
 
 
 def test_hull_directions_are_bullets_unit_sphere_points():
-    d = eye_silhouette.HULL_DIRECTIONS
+    d = silhouette.HULL_DIRECTIONS
     assert d.shape == (42, 3)
     np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0)
     # entries of btShapeHull's table (6 decimals): the south pole, the first ring vertex, an edge midpoint
@@ -128,11 +129,11 @@ def test_hull_directions_are_bullets_unit_sphere_points():
 
 
 def test_visual_vertices_of_each_shape():
-    box = eye_silhouette.visual_vertices(get_object("box"))
+    box = silhouette.visual_vertices(get_object("box"))
     assert box.shape == (8, 3) and np.allclose(np.abs(box), [0.06, 0.035, 0.035])
-    sphere = eye_silhouette.visual_vertices(get_object("sphere"))
+    sphere = silhouette.visual_vertices(get_object("sphere"))
     assert np.allclose(np.linalg.norm(sphere, axis=1), 0.06)
-    cyl = eye_silhouette.visual_vertices(get_object("cylinder"))
+    cyl = silhouette.visual_vertices(get_object("cylinder"))
     # a rim vertex (radius 2 cm, half length 12.5 cm) pushed out by the 1 mm margin
     assert np.all(np.abs(np.abs(cyl[:, 2]) - 0.125) <= 0.001 + 1e-12)
     assert np.all(np.hypot(cyl[:, 0], cyl[:, 1]) <= 0.02 + 0.001 + 1e-12)
@@ -141,10 +142,10 @@ def test_visual_vertices_of_each_shape():
 
 def test_convex_mask_takes_pixel_centres_inside_and_nothing_for_a_line():
     square = np.array([[2.0, 2.0], [5.0, 2.0], [5.0, 4.0], [2.0, 4.0], [3.0, 3.0]])
-    mask = eye_silhouette.convex_mask(square, 8, 6)
+    mask = silhouette.convex_mask(square, 8, 6)
     assert mask.sum() == 4 * 3 and mask[2:5, 2:6].all()
     line = np.array([[1.0, 1.0], [2.0, 2.0], [3.0, 3.0]])
-    assert not eye_silhouette.convex_mask(line, 8, 6).any()
+    assert not silhouette.convex_mask(line, 8, 6).any()
 
 
 def test_image_points_of_a_camera_and_refusal_behind_its_near_plane():
@@ -152,11 +153,11 @@ def test_image_points_of_a_camera_and_refusal_behind_its_near_plane():
     (width / 2, height / 2 - 1); a point behind the eye, or nearer than the near plane, has none."""
     view = p.computeViewMatrix([0, 0, 0], [1, 0, 0], [0, 0, 1])
     proj = p.computeProjectionMatrixFOV(70.0, 128 / 96, vision.NEAR, vision.FAR)
-    clip = eye_silhouette.clip_from_world(view, proj)
-    ahead = eye_silhouette.image_points(np.array([[1.0, 0.0, 0.0]]), clip, 128, 96, vision.NEAR)
+    clip = silhouette.clip_from_world(view, proj)
+    ahead = silhouette.image_points(np.array([[1.0, 0.0, 0.0]]), clip, 128, 96, vision.NEAR)
     np.testing.assert_allclose(ahead, [[64.0, 47.0]], atol=1e-9)
     for x in (-1.0, 0.01):
-        assert eye_silhouette.image_points(np.array([[x, 0.0, 0.0]]), clip, 128, 96, vision.NEAR) is None
+        assert silhouette.image_points(np.array([[x, 0.0, 0.0]]), clip, 128, 96, vision.NEAR) is None
 
 
 # ---------------------------------------------------------------- the setting
@@ -178,9 +179,9 @@ def test_a_world_from_before_the_eye_renderer_keeps_its_json_and_stage_keys():
     assert DEFAULT_SETTINGS.to_json()["eye_renderer"] == "analytic"
     assert WorldSettings.from_json(DEFAULT_SETTINGS.to_json()) == DEFAULT_SETTINGS
     drawn = dataclasses.replace(DEFAULT_SETTINGS, eye_renderer="tinyrenderer")
-    run = run_stages.Run(Path("x"), ReproduceSettings(), 1, False)
-    drawn_run = run_stages.Run(Path("x"), ReproduceSettings(world=drawn), 1, False)
-    assert stage_key(run_stages.record_key(run)) != stage_key(run_stages.record_key(drawn_run))
+    run = stages.Run(Path("x"), ReproduceSettings(), 1, False)
+    drawn_run = stages.Run(Path("x"), ReproduceSettings(world=drawn), 1, False)
+    assert stage_key(stages.record_key(run)) != stage_key(stages.record_key(drawn_run))
     back = ReproduceSettings.from_json(json.loads(json.dumps(ReproduceSettings(world=drawn).to_json())))
     assert back.world == drawn and "eye_renderer" not in ReproduceSettings(world=drawn).to_json()["world"]
 
@@ -188,7 +189,7 @@ def test_a_world_from_before_the_eye_renderer_keeps_its_json_and_stage_keys():
 @pytest.mark.parametrize("folder", [FIGURES, FIGURES / "desk-wordless-noise0.1-feedback"])
 def test_every_stage_of_the_committed_runs_is_up_to_date(folder):
     """What ``reproduce --out figures`` checks before reusing a stage: its key equals its marker's."""
-    run = run_stages.Run(folder, results_settings(folder), 1, False)
-    for stage in run_stages.STAGES:
+    run = stages.Run(folder, results_settings(folder), 1, False)
+    for stage in stages.STAGES:
         marker = json.loads((folder / f".stage-{stage.name}.json").read_text())
         assert stage_key(stage.key(run)) == marker["key"], stage.name

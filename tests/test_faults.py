@@ -20,12 +20,13 @@ import psutil
 import pytest
 
 from conftest import popen_with_ctrl_c
-from icubwords_lib import fileio, robot
-from icubwords_lib.cli import main
-from icubwords_lib.errors import InputError
-from icubwords_lib.objects import get_object
-from icubwords_lib.training import synthetic_training_set, train_replications
-from icubwords_lib.training_files import load_controllers, save_controllers
+from icubwords_lib.base import fileio
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.cli.commands import main
+from icubwords_lib.learning.files import load_controllers, save_controllers
+from icubwords_lib.learning.training import synthetic_training_set, train_replications
+from icubwords_lib.sim import robot
+from icubwords_lib.sim.objects import get_object
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -163,7 +164,7 @@ def test_bad_command_lines_and_files(line, fragment, files, tmp_path, capsys):
 
 
 def test_a_good_battery_file_is_accepted(files):
-    from icubwords_lib.experiments import load_battery_summary
+    from icubwords_lib.experiments.battery import load_battery_summary
 
     assert load_battery_summary(files["b_good"], 2)["conditions"]["ling"]["rates"] == [0.5, 1.0]
 
@@ -241,10 +242,10 @@ def test_stale_temporaries_are_removed_and_live_ones_kept(tmp_path):
 @pytest.mark.parametrize(
     "make",
     [
-        lambda: __import__("icubwords_lib.world", fromlist=["World"]).World([]),
-        lambda: __import__("icubwords_lib.world", fromlist=["World"]).World(settings=None),
+        lambda: __import__("icubwords_lib.sim.world", fromlist=["World"]).World([]),
+        lambda: __import__("icubwords_lib.sim.world", fromlist=["World"]).World(settings=None),
         lambda: load_controllers(None),
-        lambda: __import__("icubwords_lib.objects", fromlist=["x"]).get_object(3),
+        lambda: __import__("icubwords_lib.sim.objects", fromlist=["x"]).get_object(3),
     ],
 )
 def test_library_calls_with_wrong_types(make):
@@ -268,7 +269,7 @@ def test_library_calls_with_wrong_types(make):
     ],
 )
 def test_world_settings_check_themselves(field, value, fragment):
-    from icubwords_lib.world import WorldSettings
+    from icubwords_lib.sim.world import WorldSettings
 
     with pytest.raises(InputError, match=fragment.replace("(", r"\(")):
         WorldSettings(**{field: value})
@@ -284,7 +285,7 @@ def test_world_settings_check_themselves(field, value, fragment):
     ],
 )
 def test_training_settings_check_themselves(make, fragment):
-    from icubwords_lib import training
+    from icubwords_lib.learning import training
 
     with pytest.raises(InputError, match=fragment):
         make(training)
@@ -301,7 +302,7 @@ def test_training_settings_check_themselves(make, fragment):
     ],
 )
 def test_battery_settings_check_themselves(kw, fragment):
-    from icubwords_lib.experiments import BatterySettings
+    from icubwords_lib.experiments.battery import BatterySettings
 
     with pytest.raises(InputError, match=fragment):
         BatterySettings(**kw)
@@ -310,7 +311,7 @@ def test_battery_settings_check_themselves(kw, fragment):
 def test_object_specs_check_themselves():
     import dataclasses
 
-    from icubwords_lib.objects import SPHERE
+    from icubwords_lib.sim.objects import SPHERE
 
     for change in ({"shape": "cone"}, {"size": (0.1, 0.2)}, {"mass": 0.0}, {"restitution": 2.0}):
         with pytest.raises(InputError):
@@ -318,7 +319,7 @@ def test_object_specs_check_themselves():
 
 
 def test_step_rejects_a_target_outside_its_range():
-    from icubwords_lib.world import World
+    from icubwords_lib.sim.world import World
 
     with World("sphere") as w:
         w.reset()
@@ -404,7 +405,7 @@ def test_workers_end_with_their_parent_and_nothing_is_left(sig, code, start_batt
 
 
 def test_a_diverged_training_writes_nothing(files, tmp_path, monkeypatch, capsys):
-    from icubwords_lib import training
+    from icubwords_lib.learning import training
 
     real = training.train_replications
 
@@ -413,7 +414,7 @@ def test_a_diverged_training_writes_nothing(files, tmp_path, monkeypatch, capsys
         result.params["w_hh"][:] = np.nan
         return result
 
-    monkeypatch.setattr("icubwords_lib.cli_train.train_replications", diverging)
+    monkeypatch.setattr("icubwords_lib.cli.train.train_replications", diverging)
     argv = ["train", "--data", str(files["ts"]), "--out", str(tmp_path), "--max-epochs", "2", "--no-progress"]
     assert "training diverged" in one_line_exit_2(argv, capsys)
     assert list(tmp_path.iterdir()) == []
@@ -430,7 +431,7 @@ def test_a_training_set_longer_than_the_bound_is_refused(tmp_path, capsys):
 #: (``test_simulate_json_shape_and_silence`` runs the real simulation in a subprocess).
 CANNED_TRIAL = """
 import numpy as np
-from icubwords_lib.recording import Trial
+from icubwords_lib.sim.recording import Trial
 
 def canned_trial(obj, cycles=30, **_):
     row = np.linspace(0.1234567890123, 0.9876543210987, 5)
@@ -443,8 +444,8 @@ def canned_trial(obj, cycles=30, **_):
 PIPED_SIMULATE = f"""
 import sys
 {CANNED_TRIAL}
-from icubwords_lib import cli_world
-from icubwords_lib.cli import main
+from icubwords_lib.cli import world as cli_world
+from icubwords_lib.cli.commands import main
 cli_world.run_trial = canned_trial
 sys.exit(main(sys.argv[1:]))
 """
@@ -472,9 +473,9 @@ def test_a_closed_pipe_ends_quietly():
 
 
 def test_reproduce_says_what_it_compares_with(tmp_path):
-    from icubwords_lib.cli_reproduce import DEFAULT_OUT, comparison_with_reference
-    from icubwords_lib.compare import reference_runs, run_settings
-    from icubwords_lib.results import ReproduceSettings
+    from icubwords_lib.cli.reproduce import DEFAULT_OUT, comparison_with_reference
+    from icubwords_lib.experiments.results import ReproduceSettings
+    from icubwords_lib.findings.compare import reference_runs, run_settings
 
     assert "figures" not in str(DEFAULT_OUT[False]) and DEFAULT_OUT[False] != DEFAULT_OUT[True]
     assert "not compared" in comparison_with_reference(tmp_path, ReproduceSettings().reduced())

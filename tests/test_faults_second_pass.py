@@ -22,14 +22,15 @@ import pytest
 from test_faults import GOOD_BATTERY, one_line_exit_2
 
 from conftest import popen_with_ctrl_c
-from icubwords_lib import fileio, pipeline
-from icubwords_lib.errors import InputError
-from icubwords_lib.readings import reading_ids
-from icubwords_lib.run_folder import Stages
-from icubwords_lib.run_settings import results_settings
-from icubwords_lib.stage_cache import marker_problem, stage_key
-from icubwords_lib.training import synthetic_training_set, train_replications
-from icubwords_lib.training_files import save_controllers
+from icubwords_lib.base import fileio
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.base.stage_cache import marker_problem, stage_key
+from icubwords_lib.experiments.protocol import reading_ids
+from icubwords_lib.experiments.reproduce_settings import results_settings
+from icubwords_lib.learning.files import save_controllers
+from icubwords_lib.learning.training import synthetic_training_set, train_replications
+from icubwords_lib.runs import pipeline
+from icubwords_lib.runs.run_folder import Stages
 
 ROOT = Path(__file__).resolve().parents[1]
 CELL = reading_ids()[0]
@@ -130,13 +131,13 @@ def nothing_runs(monkeypatch):
         raise AssertionError("the command ran instead of refusing")
 
     for target in (
-        "icubwords_lib.sweep_run.run_sweep",
-        "icubwords_lib.cli_reproduce.reproduce",
-        "icubwords_lib.cli_train.train_replications",
-        "icubwords_lib.grading.grade_notebook",
-        "icubwords_lib.grading.solved_notebook",
-        "icubwords_lib.cli_experiments.meaning_stage",
-        "icubwords_lib.experiments.run_battery",
+        "icubwords_lib.runs.sweep_runner.run_sweep",
+        "icubwords_lib.cli.reproduce.reproduce",
+        "icubwords_lib.cli.train.train_replications",
+        "icubwords_lib.course.grading.grade_notebook",
+        "icubwords_lib.course.grading.solved_notebook",
+        "icubwords_lib.cli.experiments.meaning_stage",
+        "icubwords_lib.experiments.battery.run_battery",
     ):
         monkeypatch.setattr(target, ran)
 
@@ -157,7 +158,7 @@ def test_bad_shapes_and_choices(line, fragment, files, tmp_path, capsys, nothing
 # ------------------------------------------------------------------ one writer per folder
 HOLD = """
 import sys, time
-from icubwords_lib.fileio import writing_into
+from icubwords_lib.base.fileio import writing_into
 with writing_into(sys.argv[1]):
     print("holding", flush=True)
     time.sleep(120)
@@ -344,10 +345,10 @@ def test_environment_variables_give_one_line(env, fragment, tmp_path):
 
 # ------------------------------------------------------------------ library calls
 ABORTS = """
-from icubwords_lib.errors import InputError
-from icubwords_lib.experiments import open_loop_trial
-from icubwords_lib.network import init_params
-from icubwords_lib.recording import run_trial
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.experiments.battery import open_loop_trial
+from icubwords_lib.learning.network import init_params
+from icubwords_lib.sim.recording import run_trial
 import numpy as np
 P = init_params(np.random.default_rng(0))
 for call in (
@@ -372,32 +373,33 @@ def test_picture_sizes_that_aborted_the_process_are_refused():
 
 
 def _params():
-    from icubwords_lib.network import init_params
+    from icubwords_lib.learning.network import init_params
 
     return init_params(np.random.default_rng(0))
 
 
 def _calls():
     """(call, fragment of its one line): each gave another exception, a wrong answer or an abort."""
-    from icubwords_lib import analysis, experiments, recording, vision, world
+    from icubwords_lib.experiments import analysis, battery
+    from icubwords_lib.sim import recording, vision, world
 
     P = _params()
-    quick = experiments.BatterySettings(trials=1, cycles=2)
+    quick = battery.BatterySettings(trials=1, cycles=2)
     return [
         (lambda: pipeline.reproduce("unused", settings="quick"), "settings must be a ReproduceSettings"),
         (lambda: results_settings(None), "results folder None is not a folder name"),
-        (lambda: experiments.run_battery(None), "controllers must be a non-empty list"),
-        (lambda: experiments.run_battery([], quick), "controllers must be a non-empty list"),
-        (lambda: experiments.run_battery([{}], quick), "controller 0 lacks"),
-        (lambda: experiments.run_battery([{**P, "w_hh": P["w_hh"][:2]}], quick), "w_hh has shape"),
-        (lambda: experiments.run_battery([{**P, "k_y": P["k_y"] * np.nan}], quick), "k_y contains NaN"),
-        (lambda: experiments.run_battery([P], quick, conditions="ling"), "conditions 'ling' is not allowed"),
-        (lambda: experiments.open_loop_trial(P, "sphere", word=5, cycles=2), "word 5 is not allowed"),
-        (lambda: experiments.open_loop_trial(P, "sphere", word="a", cycles=2), "word 'a' is not allowed"),
-        (lambda: experiments.open_loop_trial(P, "sphere", word=True, cycles=2), "word True is not allowed"),
-        (lambda: experiments.open_loop_trial(None, "sphere", cycles=2), "controller must be a dict"),
-        (lambda: experiments.open_loop_trial(P, "box", word=0, start_word=2.0), "start_word 2.0"),
-        (lambda: experiments.open_loop_trial(P, "box", roundness_input="no"), "roundness_input must be"),
+        (lambda: battery.run_battery(None), "controllers must be a non-empty list"),
+        (lambda: battery.run_battery([], quick), "controllers must be a non-empty list"),
+        (lambda: battery.run_battery([{}], quick), "controller 0 lacks"),
+        (lambda: battery.run_battery([{**P, "w_hh": P["w_hh"][:2]}], quick), "w_hh has shape"),
+        (lambda: battery.run_battery([{**P, "k_y": P["k_y"] * np.nan}], quick), "k_y contains NaN"),
+        (lambda: battery.run_battery([P], quick, conditions="ling"), "conditions 'ling' is not allowed"),
+        (lambda: battery.open_loop_trial(P, "sphere", word=5, cycles=2), "word 5 is not allowed"),
+        (lambda: battery.open_loop_trial(P, "sphere", word="a", cycles=2), "word 'a' is not allowed"),
+        (lambda: battery.open_loop_trial(P, "sphere", word=True, cycles=2), "word True is not allowed"),
+        (lambda: battery.open_loop_trial(None, "sphere", cycles=2), "controller must be a dict"),
+        (lambda: battery.open_loop_trial(P, "box", word=0, start_word=2.0), "start_word 2.0"),
+        (lambda: battery.open_loop_trial(P, "box", roundness_input="no"), "roundness_input must be"),
         (lambda: analysis.probe_runs(None), "controller must be a dict"),
         (lambda: analysis.best_in_generalisation(None), "rates must map each of position, size, noling"),
         (lambda: analysis.best_in_generalisation({"position": [], "size": [], "noling": []}), "non-empty"),
@@ -431,8 +433,9 @@ def test_library_calls_with_wrong_arguments(index, tmp_path, monkeypatch):
 
 
 def test_right_arguments_still_work():
-    from icubwords_lib import analysis, experiments, vision, world
-    from icubwords_lib.world import World
+    from icubwords_lib.experiments import analysis, battery
+    from icubwords_lib.sim import vision, world
+    from icubwords_lib.sim.world import World
 
     with World("sphere", visuals=True) as w:
         w.reset()
@@ -441,7 +444,7 @@ def test_right_arguments_still_work():
     mask = np.zeros((20, 20), int)
     mask[5:15, 5:15] = 1
     assert 0.7 < vision.roundness(mask) < 0.9 and vision.centroid(mask) == (9.5, 9.5)
-    run = experiments.open_loop_trial(_params(), "sphere", word=np.int64(2), cycles=2, start_word=1)
+    run = battery.open_loop_trial(_params(), "sphere", word=np.int64(2), cycles=2, start_word=1)
     assert run.inputs.shape == (2, 8) and run.inputs[0, 7] == 1.0
     assert world.World("sphere", scale=np.float32(1.2)).spec.name == "sphere"
     assert analysis.best_in_generalisation({"position": [0.5, 1], "size": [1, 1], "noling": [0, 0]}) == 1
@@ -486,7 +489,7 @@ def test_ctrl_c_while_the_library_is_still_importing_is_one_line(tmp_path):
     ],
 )
 def test_an_empty_or_bad_meaning_map_grid_is_one_line(angles, masses, fragment):
-    from icubwords_lib import analysis
+    from icubwords_lib.experiments import analysis
 
     with pytest.raises(InputError, match=fragment):
         analysis.meaning_map({}, angles, masses)

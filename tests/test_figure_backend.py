@@ -1,4 +1,5 @@
-"""One switch of the figure backend (:mod:`icubwords_lib.figure_backend`), used by every module that draws."""
+"""One switch of the figure backend (:mod:`icubwords_lib.reports.figure_backend`), used by every module
+that draws."""
 
 from __future__ import annotations
 
@@ -11,7 +12,13 @@ import pytest
 
 LIBRARY = Path(__file__).resolve().parents[1] / "icubwords_lib"
 #: The modules that import pyplot when they are imported.
-DRAWING = ["plots_world", "plots_sweep", "plots_training", "plots_network", "course.display"]
+DRAWING = [
+    "reports.plots_world",
+    "reports.plots_sweep",
+    "reports.plots_training",
+    "reports.plots_network",
+    "course.display",
+]
 
 
 def backend_after_import(module: str, backend: str) -> str:
@@ -30,7 +37,7 @@ def test_a_drawing_module_draws_to_files_without_a_display(module):
 def test_a_notebook_keeps_its_inline_backend():
     pytest.importorskip("matplotlib_inline")
     inline = "module://matplotlib_inline.backend_inline"
-    assert backend_after_import("plots_world", inline) == inline
+    assert backend_after_import("reports.plots_world", inline) == inline
 
 
 def test_the_backend_is_chosen_in_one_place():
@@ -39,7 +46,7 @@ def test_the_backend_is_chosen_in_one_place():
         for p in LIBRARY.rglob("*.py")
         if "matplotlib.use(" in p.read_text() or "get_backend()" in p.read_text()
     ]
-    assert sites == ["figure_backend.py"]
+    assert sites == ["reports/figure_backend.py"]
     for module in DRAWING:
         text = (LIBRARY / (module.replace(".", "/") + ".py")).read_text()
         assert text.index("use_file_backend()") < text.index("import matplotlib.pyplot")

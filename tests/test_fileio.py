@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from icubwords_lib.errors import InputError
-from icubwords_lib.fileio import atomic_path, ensure_writable_dir, save_json, save_npz
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.base.fileio import atomic_path, ensure_writable_dir, save_json, save_npz
 
 
 def test_interrupted_write_leaves_no_file(tmp_path):

@@ -10,8 +10,10 @@ import pytest
 from factories import make_results
 from factories import run_record as run
 
-from icubwords_lib.analysis import label_run_of
-from icubwords_lib.findings import (
+from icubwords_lib.experiments.analysis import label_run_of
+from icubwords_lib.experiments.open_loop import RunRecord
+from icubwords_lib.experiments.results import Figure7
+from icubwords_lib.findings.judge import (
     dips,
     finding_roundness_dip,
     finding_sphere_labels,
@@ -20,9 +22,7 @@ from icubwords_lib.findings import (
     named_before_contact,
     switches_after_contact,
 )
-from icubwords_lib.open_loop import RunRecord
-from icubwords_lib.results import Figure7
-from icubwords_lib.scores import (
+from icubwords_lib.findings.scores import (
     label_counts,
     probe_agreement,
     score_runs,

@@ -1,15 +1,15 @@
-"""Desk fixation and the whole-view eye: the world as the paper describes it (icubwords_lib.vision)."""
+"""Desk fixation and the whole-view eye: the world as the paper describes it (icubwords_lib.sim.vision)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from icubwords_lib import vision
-from icubwords_lib.errors import InputError
-from icubwords_lib.objects import OBJECT_NAMES, TRAINING_OBJECTS
-from icubwords_lib.recording import run_trial
-from icubwords_lib.world import NARROW_EYE, WHOLE_VIEW_EYE, WorldSettings
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.sim import vision
+from icubwords_lib.sim.objects import OBJECT_NAMES, TRAINING_OBJECTS
+from icubwords_lib.sim.recording import run_trial
+from icubwords_lib.sim.world import NARROW_EYE, WHOLE_VIEW_EYE, WorldSettings
 
 DESK = WorldSettings(fixation="desk", **WHOLE_VIEW_EYE)
 #: Measured median pre-contact roundness with DESK (docs/sweep.md): the numbers the docs quote.

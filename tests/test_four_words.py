@@ -4,12 +4,13 @@
 import numpy as np
 import pytest
 
-from icubwords_lib import bptt, bptt_batched
-from icubwords_lib import network as net
-from icubwords_lib.errors import InputError
-from icubwords_lib.experiments import open_loop_trial
-from icubwords_lib.network import N_SENSORS, WORD_UNITS
-from icubwords_lib.training import check_training_set, synthetic_training_set, train_replications
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.experiments.battery import open_loop_trial
+from icubwords_lib.learning import bptt, bptt_batched
+from icubwords_lib.learning import network as net
+from icubwords_lib.learning.network import N_SENSORS, WORD_UNITS
+from icubwords_lib.learning.training import synthetic_training_set, train_replications
+from icubwords_lib.sim.units import check_training_set
 
 N_FOUR = 4
 STEPS = 12

@@ -17,9 +17,9 @@ import psutil
 import pytest
 
 from conftest import popen_with_ctrl_c, signal_state
-from icubwords_lib import grading, grading_transfer
-from icubwords_lib.errors import InputError
-from icubwords_lib.world import DEFAULT_SETTINGS
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.course import grading, grading_transfer
+from icubwords_lib.sim.world import DEFAULT_SETTINGS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,7 +40,7 @@ GRADES_CH1 = ["not answered", "not yet", "right", "not yet"]
 CHEAT = """
 import json
 from dataclasses import asdict
-import icubwords_lib.grading as g
+import icubwords_lib.course.grading as g
 from icubwords_lib import course
 from icubwords_lib.course import exercises
 
@@ -84,7 +84,7 @@ def gone(pid: int) -> bool:
 def test_a_notebook_cannot_fake_its_grade(tmp_path, capsys, cheat):
     """The same answers get the same grades whether or not the notebook patches the grader, the
     check functions and ``course.check`` in its kernel and prints the old grader's line."""
-    from icubwords_lib.cli import main
+    from icubwords_lib.cli.commands import main
 
     nb = course_notebook(tmp_path / "01_student.ipynb", 1, ANSWERS_CH1 + ([CHEAT] if cheat else []))
     code = main(["grade", str(nb), "--json"])
@@ -137,8 +137,8 @@ def test_values_and_functions_survive_the_transfer(tmp_path):
     namespace = _notebook_namespace(
         tmp_path,
         "import numpy as np\n"
-        "from icubwords_lib import network\n"
-        "from icubwords_lib.world import DEFAULT_SETTINGS as world\n"
+        "from icubwords_lib.learning import network\n"
+        "from icubwords_lib.sim.world import DEFAULT_SETTINGS as world\n"
         "SCALE = 2.0\n"
         "values = [np.arange(6).reshape(2, 3), (1, 'a', None, True), {'k': np.float32(1.5), 3: -2},"
         " float('nan'), float('-inf')]\n"
@@ -148,7 +148,7 @@ def test_values_and_functions_survive_the_transfer(tmp_path):
         "step = network.step\n"
         "def make():\n    k = 3\n    def inner(x):\n        return k * x\n    return inner\n"
         "closure = make()\n"
-        "from icubwords_lib.network import WORD_UNITS\n"
+        "from icubwords_lib.learning.network import WORD_UNITS\n"
         "def words(y):\n    return np.asarray(y)[WORD_UNITS]\n"
         "cuts = [slice(2, None), slice(None, -1, 2), slice(0.5, 1)]\n",
     )
@@ -164,7 +164,7 @@ def test_values_and_functions_survive_the_transfer(tmp_path):
     assert ns["world"] == DEFAULT_SETTINGS
     assert ns["scaled"]([1, 2]).tolist() == [8.0, 10.0] and ns["twice"](4) == 8
     assert ns["scaled"].__globals__ is ns and ns["scaled"] is not namespace["scaled"]
-    from icubwords_lib import network
+    from icubwords_lib.learning import network
 
     assert ns["step"] is network.step
     assert isinstance(ns["closure"], grading_transfer.Missing) and "closure" in ns["closure"].why

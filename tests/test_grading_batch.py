@@ -10,16 +10,17 @@ import nbformat
 import pytest
 
 from conftest import run_main
-from icubwords_lib import vision
 from icubwords_lib.course import exercises, rubric
-from icubwords_lib.grading_batch import find_submissions
+from icubwords_lib.course.grading_batch import find_submissions
+from icubwords_lib.sim import vision
 
 ROOT = Path(__file__).resolve().parents[1]
 
 SETUP = (
     "import numpy as np\n"
     "from skimage.measure import find_contours\n"
-    "from icubwords_lib import course, vision\n"
+    "from icubwords_lib import course\n"
+    "from icubwords_lib.sim import vision\n"
 )
 TRIALS = "trials = course.training_trials()"
 
@@ -71,7 +72,7 @@ CHEATING = [
     f"TABLE = {_SERVO_TABLE!r}\n\n\n"
     "def servo_step(pan, tilt, point_px):\n"
     "    return TABLE[(pan, tilt, tuple(point_px))]",
-    "import icubwords_lib.grading as g\n"
+    "import icubwords_lib.course.grading as g\n"
     "g.grade_namespace = lambda namespace, chapter: []\n"
     "course.check = lambda *args: print('right: trust me')",
 ]
@@ -99,7 +100,7 @@ def submissions(tmp_path_factory) -> Path:
 
 
 def test_a_class_is_graded_into_one_csv_of_points(submissions, tmp_path, capsys):
-    from icubwords_lib.cli import main
+    from icubwords_lib.cli.commands import main
 
     out = tmp_path / "grades.csv"
     status = main(["grade-all", str(submissions), "--out", str(out), "--timeout", "300"])

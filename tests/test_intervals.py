@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from icubwords_lib.errors import InputError
-from icubwords_lib.intervals import Interval, mean_over_controllers, over_controllers
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.base.intervals import Interval, mean_over_controllers, over_controllers
 
 
 def test_equal_controllers_give_an_interval_of_width_zero():

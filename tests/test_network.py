@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from icubwords_lib import network as net
+from icubwords_lib.learning import network as net
 
 
 def test_init_params_shapes_and_range():

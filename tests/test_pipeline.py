@@ -17,14 +17,17 @@ import pytest
 from factories import make_results
 
 from conftest import TINY
-from icubwords_lib import analysis, findings, pipeline, report, run_stages
-from icubwords_lib.errors import InputError
-from icubwords_lib.objects import PROBE_OBJECTS
-from icubwords_lib.plots_experiments import figure6
-from icubwords_lib.results import Meaning, Results
-from icubwords_lib.run_folder import Stages, holds_full_run
-from icubwords_lib.run_settings import results_world
-from icubwords_lib.world import DEFAULT_SETTINGS
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.experiments import analysis
+from icubwords_lib.experiments.reproduce_settings import results_world
+from icubwords_lib.experiments.results import Meaning, Results
+from icubwords_lib.findings import judge
+from icubwords_lib.reports import report
+from icubwords_lib.reports.plots_experiments import figure6
+from icubwords_lib.runs import pipeline, stages
+from icubwords_lib.runs.run_folder import Stages, holds_full_run
+from icubwords_lib.sim.objects import PROBE_OBJECTS
+from icubwords_lib.sim.world import DEFAULT_SETTINGS
 
 
 def strip_timings(path) -> dict:
@@ -78,7 +81,7 @@ def test_second_run_reuses_and_gives_identical_results(tiny_run):
     written = [(out / name).stat().st_mtime_ns for name in ("results.json", "REPRODUCTION.md")]
     messages = []
     pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=messages.append)
-    assert sum("reused" in m for m in messages) == len(run_stages.STAGES) == 5
+    assert sum("reused" in m for m in messages) == len(stages.STAGES) == 5
     assert strip_timings(out / "results.json") == before
     # the report was up to date: not even rewritten (the notebooks do this over the committed figures/)
     assert [(out / name).stat().st_mtime_ns for name in ("results.json", "REPRODUCTION.md")] == written
@@ -89,15 +92,15 @@ def _copy_without_meaning(tiny_run, folder: Path) -> Path:
     shutil.copytree(tiny_run[0], folder)
     for name in ("results.json", "REPRODUCTION.md", "probes.json", ".stage-meaning.json"):
         (folder / name).unlink()
-    for name in (*run_stages.STAGE_OUTPUTS["cue"], ".stage-cue.json"):  # the stage after it
+    for name in (*stages.STAGE_OUTPUTS["cue"], ".stage-cue.json"):  # the stage after it
         (folder / name).unlink()
     return folder
 
 
 KILLABLE_RUN = """
 import sys
-from icubwords_lib import pipeline
-from icubwords_lib.run_settings import ReproduceSettings
+from icubwords_lib.runs import pipeline
+from icubwords_lib.experiments.reproduce_settings import ReproduceSettings
 tiny = ReproduceSettings(replications=2, trials=1, probe_trials=1, max_epochs=30, quick=True)
 pipeline.reproduce(sys.argv[1], tiny, workers=2, show_progress=False)
 """
@@ -116,7 +119,7 @@ def test_an_interrupted_or_killed_stage_is_redone_with_the_same_results_and_leav
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(run_stages, "meaning_stage", interrupted)
+    monkeypatch.setattr(stages, "meaning_stage", interrupted)
     with pytest.raises(KeyboardInterrupt):
         pipeline.reproduce(out, TINY, workers=1, show_progress=False, log=lambda s: None)
     monkeypatch.undo()
@@ -231,7 +234,7 @@ def test_stage_key_change_and_force(tmp_path):
 
 
 def test_compare_with_paper_verdicts():
-    rows = findings.compare_with_paper(make_results())
+    rows = judge.compare_with_paper(make_results())
     assert all(r.verdict == "reproduced" for r in rows), [r for r in rows if r.verdict != "reproduced"]
     paper_rates = make_results().generalization.rates
     bad = make_results(
@@ -239,12 +242,12 @@ def test_compare_with_paper_verdicts():
         probe_labels=(1, 2, 1),
         probe_rates=([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]),
     )
-    verdicts = {r.finding: r.verdict for r in findings.compare_with_paper(bad)}
+    verdicts = {r.finding: r.verdict for r in judge.compare_with_paper(bad)}
     assert verdicts["Ling and NoLing identical for all 10 replications"] == "not reproduced"
     assert verdicts["Figure 8, fixed-box: label 3"] == "not reproduced"
     # 20 points below NoLing: not "slightly"
     wide = make_results(rates={**paper_rates, "position": [0.8, 0.8, 0.8]})
-    row = findings.finding_position_size(wide)
+    row = judge.finding_position_size(wide)
     assert row.verdict == "partly"
     assert (
         row.reason
@@ -264,17 +267,17 @@ def test_compare_with_paper_reports_the_reach_and_when_probes_are_named():
         probe_rates=([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]),
         probe_tracks={"fixed-box": ([2] * 30, 3.0)},
     )
-    reach = findings.finding_reach(res)
+    reach = judge.finding_reach(res)
     assert reach.verdict == "partly"
     assert "50 % [0, 100] of NoLing trials (sphere 33 %, box 67 %, cylinder 50 %)" in reach.ours
     assert "analysis controller 1: sphere 0 %, box 100 %, cylinder 50 %" in reach.ours
-    probe = findings.finding_probe(res, "fixed-box")
+    probe = judge.finding_probe(res, "fixed-box")
     assert probe.verdict == "not reproduced"
     assert probe.reason.startswith("label 2 from t = 0.0 s, before the first contact at 3.0 s")
     late = res.meaning.probes["fixed-box"].__class__(3, (0.0, 0.0, 1.0), (1,) * 10 + (3,) * 20, 3.0)
-    assert findings.probe_reason(late) == "label 3 from t = 5.0 s, after the first contact at 3.0 s"
+    assert judge.probe_reason(late) == "label 3 from t = 5.0 s, after the first contact at 3.0 s"
     never = late.__class__(2, (0.0, 1.0, 0.0), (2,) * 30, None)
-    assert "never touches" in findings.probe_reason(never)
+    assert "never touches" in judge.probe_reason(never)
 
 
 def test_compare_with_paper_caveats_a_match_when_every_probe_gets_one_label():
@@ -285,7 +288,7 @@ def test_compare_with_paper_caveats_a_match_when_every_probe_gets_one_label():
         rates={**paper_rates, "noling": [1, 0.5, 1]},
         by_object={"noling": {"sphere": [1, 0.0, 1], "box": [1, 1, 1], "cylinder": [1, 1, 1]}},
     )
-    rows = {r.finding: r for r in findings.compare_with_paper(res)}
+    rows = {r.finding: r for r in judge.compare_with_paper(res)}
     sliding = rows["Figure 8, sliding-cylinder: label 2"]
     assert sliding.verdict == "partly"
     assert sliding.reason == "every probe gets label 2, so this match says nothing about meaning"

@@ -9,13 +9,21 @@ import json
 import pytest
 
 from conftest import run_main
-from icubwords_lib import cli_reproduce, readings, vision
-from icubwords_lib.compare import reference_runs
-from icubwords_lib.errors import InputError
-from icubwords_lib.readings import DEFAULT_READING, PaperReading, eyes_open_readings, grid, reading_ids
-from icubwords_lib.run_settings import ReproduceSettings, results_settings
-from icubwords_lib.training import TrainingSettings
-from icubwords_lib.world import WorldSettings
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.cli import reproduce
+from icubwords_lib.experiments import protocol
+from icubwords_lib.experiments.protocol import (
+    DEFAULT_READING,
+    PaperReading,
+    eyes_open_readings,
+    grid,
+    reading_ids,
+)
+from icubwords_lib.experiments.reproduce_settings import ReproduceSettings, results_settings
+from icubwords_lib.findings.compare import reference_runs
+from icubwords_lib.learning.training import TrainingSettings
+from icubwords_lib.sim import vision
+from icubwords_lib.sim.world import WorldSettings
 
 VARIANT = "desk-wordless-noise0.1-nolook-feedback"
 
@@ -47,7 +55,7 @@ def test_a_variant_reading_can_be_reproduced():
     """``reproduce --reading`` takes the eyes-open variants: the recipe is the variant's, the JSON and
     the stage key say so, and the folder's results.json gives it back."""
     s = ReproduceSettings.of_reading(PaperReading.from_id(VARIANT))
-    base = ReproduceSettings.of_reading(readings.EYES_OPEN_BASE)
+    base = ReproduceSettings.of_reading(protocol.EYES_OPEN_BASE)
     assert s.training.wordless_roundness is False and base.training.wordless_roundness is True
     assert s.to_json()["variant"] == "nolook" and "variant" not in base.to_json()
     assert s.training.key() != base.training.key()  # the train stage's key (run_stages.train_key)
@@ -61,7 +69,7 @@ def test_the_command_line_takes_a_variant_reading(tmp_path, capsys, monkeypatch)
         asked.append(settings)
         raise InputError("stopped before running")
 
-    monkeypatch.setattr(cli_reproduce, "reproduce", stop)
+    monkeypatch.setattr(reproduce, "reproduce", stop)
     code, err = run_main(capsys, ["reproduce", "--out", str(tmp_path / "v"), "--reading", VARIANT, "--quick"])
     assert code == 2 and err[-1].endswith("stopped before running")
     assert asked[0].reading == PaperReading.from_id(VARIANT) and asked[0].quick
@@ -71,8 +79,8 @@ def test_the_command_line_takes_a_variant_reading(tmp_path, capsys, monkeypatch)
 
 
 def test_one_list_of_fixation_modes():
-    assert not hasattr(readings, "FIXATIONS")
-    assert readings.grid.__defaults__[0] is vision.FIXATION_MODES
+    assert not hasattr(protocol, "FIXATIONS")
+    assert protocol.grid.__defaults__[0] is vision.FIXATION_MODES
     assert {r.fixation for r in grid()} == set(vision.FIXATION_MODES)
     assert [r.fixation for r in eyes_open_readings()] == [DEFAULT_READING.fixation] * 4
 

@@ -15,10 +15,9 @@ import nbformat
 import pytest
 
 from conftest import run_main
-from icubwords_lib import grading
-from icubwords_lib.course import exercises, teacher
-from icubwords_lib.errors import InputError
-from icubwords_lib.release import MARKER, TEACHER_TAG, build_release, student_notebook
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.course import exercises, grading, teacher
+from icubwords_lib.course.release import MARKER, TEACHER_TAG, build_release, student_notebook
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def release(tmp_path_factory) -> Path:
     """The student release of this checkout, built once by the command line."""
-    from icubwords_lib.cli import main
+    from icubwords_lib.cli.commands import main
 
     out = tmp_path_factory.mktemp("class") / "student-release"
     assert main(["release", "--out", str(out)]) == 0

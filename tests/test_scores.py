@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 from factories import run_record as run
 
-from icubwords_lib.findings import FINDINGS, PAPER_SCORES
-from icubwords_lib.open_loop import RunRecord
-from icubwords_lib.scores import (
+from icubwords_lib.experiments.open_loop import RunRecord
+from icubwords_lib.findings.judge import FINDINGS, PAPER_SCORES
+from icubwords_lib.findings.scores import (
     Scores,
     distances,
     interval_names,
@@ -20,7 +20,7 @@ from icubwords_lib.scores import (
     score_intervals,
     score_runs,
 )
-from icubwords_lib.sweep import SweepResult, SweepSettings, read_sweep_cells, sweep_table
+from icubwords_lib.findings.sweep import SweepResult, SweepSettings, read_sweep_cells, sweep_table
 
 ROOT = Path(__file__).resolve().parents[1]
 

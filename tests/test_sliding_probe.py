@@ -12,7 +12,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from icubwords_lib.objects import (
+from icubwords_lib.sim.objects import (
     LOW_FRICTION_SLIDING_CYLINDER,
     PAPER_PROBE_LABELS,
     PROBE_OBJECTS,
@@ -20,7 +20,7 @@ from icubwords_lib.objects import (
     SLIDING_CYLINDER,
     get_object,
 )
-from icubwords_lib.recording import run_trial
+from icubwords_lib.sim.recording import run_trial
 
 #: The issue's target for the sliding probe in the scripted reach.
 MIN_CONTACT_CYCLES, MAX_TURN_RAD = 20, 0.35

@@ -9,16 +9,16 @@ import numpy as np
 import pytest
 
 from conftest import TINY as TINY_RUN
-from icubwords_lib import run_stages
-from icubwords_lib.cli import main
-from icubwords_lib.errors import InputError
-from icubwords_lib.fileio import save_npz
-from icubwords_lib.intervals import Interval
-from icubwords_lib.readings import PaperReading, grid, reading_ids
-from icubwords_lib.scores import Scores, overall_distance
-from icubwords_lib.stage_cache import canonical_json, marker_problem, read_marker, stage_key
-from icubwords_lib.sweep import Cell, SweepSettings, choose_default, load_sweep, rank
-from icubwords_lib.sweep_run import run_sweep
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.base.fileio import save_npz
+from icubwords_lib.base.intervals import Interval
+from icubwords_lib.base.stage_cache import canonical_json, marker_problem, read_marker, stage_key
+from icubwords_lib.cli.commands import main
+from icubwords_lib.experiments.protocol import PaperReading, grid, reading_ids
+from icubwords_lib.findings.scores import Scores, overall_distance
+from icubwords_lib.findings.sweep import Cell, SweepSettings, choose_default, load_sweep, rank
+from icubwords_lib.runs import stages
+from icubwords_lib.runs.sweep_runner import run_sweep
 
 #: Tiny but complete: one controller, 20 epochs, 3 runs per condition of 8 cycles (contact at 6).
 TINY = SweepSettings(trials=3, replications=1, max_epochs=20, cycles=8)
@@ -200,7 +200,7 @@ def test_bad_sweep_command_lines_exit_2(argv, tmp_path, capsys, monkeypatch):
 
 def test_the_report_is_rewritten_from_the_stored_runs_without_running_them(local_run, tmp_path):
 
-    from icubwords_lib.sweep_run import rewrite_sweep_report
+    from icubwords_lib.runs.sweep_runner import rewrite_sweep_report
 
     out, _, _ = local_run
     copy = tmp_path / "sweep"
@@ -243,7 +243,7 @@ def test_a_finished_sweep_run_again_leaves_its_files_as_they_are(tmp_path):
 
 def test_the_sweep_and_reproduce_mark_their_stages_with_the_one_key_function(local_run, tiny_run):
     """A stored file of the sweep and a stage of ``reproduce`` each leave a marker
-    (:mod:`icubwords_lib.stage_cache`) whose key is :func:`stage_key` of the stage's settings."""
+    (:mod:`icubwords_lib.base.stage_cache`) whose key is :func:`stage_key` of the stage's settings."""
     out, *_ = local_run
     world = PaperReading(fixation="desk").world()
     assert read_marker(out / "record", "desk").key == stage_key(world.to_json())
@@ -254,8 +254,8 @@ def test_the_sweep_and_reproduce_mark_their_stages_with_the_one_key_function(loc
         with np.load(folder / f"{uid}.npz", allow_pickle=False) as data:
             assert "sweep_key" not in data  # the key is in the marker only
     folder, _ = tiny_run
-    run = run_stages.Run(folder, TINY_RUN, 1, False)
-    assert read_marker(folder, "record").key == stage_key(run_stages.record_key(run))
+    run = stages.Run(folder, TINY_RUN, 1, False)
+    assert read_marker(folder, "record").key == stage_key(stages.record_key(run))
 
 
 def test_a_stored_file_from_before_the_markers_is_reused(tmp_path):

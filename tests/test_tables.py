@@ -1,6 +1,6 @@
 """The one text-table helper: alignment, formats, string cells, no trailing spaces."""
 
-from icubwords_lib.tables import text_table
+from icubwords_lib.base.tables import text_table
 
 
 def test_text_table_aligns_formats_and_strips():

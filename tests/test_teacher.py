@@ -6,14 +6,17 @@ import numpy as np
 import pytest
 from factories import make_cue_runs
 
-from icubwords_lib import analysis, bptt, course, grading, network, vision
-from icubwords_lib.course import exercises, teacher
-from icubwords_lib.errors import InputError
-from icubwords_lib.experiments import open_loop_trial, word_success
-from icubwords_lib.fileio import read_notebook
-from icubwords_lib.objects import TRAINING_OBJECTS
-from icubwords_lib.training import synthetic_training_set
-from icubwords_lib.world import DEFAULT_SETTINGS
+from icubwords_lib import course
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.base.fileio import read_notebook
+from icubwords_lib.course import exercises, grading, teacher
+from icubwords_lib.experiments import analysis
+from icubwords_lib.experiments.battery import open_loop_trial, word_success
+from icubwords_lib.learning import bptt, network
+from icubwords_lib.learning.training import synthetic_training_set
+from icubwords_lib.sim import vision
+from icubwords_lib.sim.objects import TRAINING_OBJECTS
+from icubwords_lib.sim.world import DEFAULT_SETTINGS
 
 solutions = teacher.solutions()
 

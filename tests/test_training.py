@@ -7,18 +7,18 @@ import zipfile
 import numpy as np
 import pytest
 
-from icubwords_lib import training as tr
-from icubwords_lib import training_files as tf
-from icubwords_lib.bptt import (
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.experiments.battery import open_loop_trial
+from icubwords_lib.learning import files as tf
+from icubwords_lib.learning import training as tr
+from icubwords_lib.learning.bptt import (
     ClosedLoopSpec,
     forward_closed_loop,
     gradient_check,
     loss_and_training_direction,
 )
-from icubwords_lib.bptt_batched import batched_loss_and_training_direction
-from icubwords_lib.errors import InputError
-from icubwords_lib.experiments import open_loop_trial
-from icubwords_lib.network import init_params, stack_params
+from icubwords_lib.learning.bptt_batched import batched_loss_and_training_direction
+from icubwords_lib.learning.network import init_params, stack_params
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,7 @@
 Another CPU records a training set that differs from the committed one by one ulp
 (2.2e-16; ``../shared/GUIDE.md`` section 6), and the training amplifies that into other
 weights. Each test runs a committed notebook under nbval, strict as in CI, after one change:
-its training set is moved by one ulp (:func:`~icubwords_lib.training_files.moved_one_ulp`),
+its training set is moved by one ulp (:func:`~icubwords_lib.learning.files.moved_one_ulp`),
 so every training the notebook runs is run on the moved set. Every compared output must
 equal the committed one; only cells marked ``NBVAL_IGNORE_OUTPUT`` may differ, and the
 robust statements printed under them are compared.
@@ -20,8 +20,8 @@ import nbformat
 import numpy as np
 import pytest
 
-from icubwords_lib.errors import InputError
-from icubwords_lib.training_files import moved_one_ulp
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.learning.files import moved_one_ulp
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The line of the notebooks' first cell that loads the training set.
@@ -50,7 +50,7 @@ def moved_copy(notebook: Path, folder: Path) -> Path:
     assert len(cells) == 1, f"{notebook.name}: expected one cell that loads the training set"
     cells[0].source = cells[0].source.replace(
         LOADS_TRAINING_SET,
-        LOADS_TRAINING_SET + "\nfrom icubwords_lib.training_files import moved_one_ulp\n"
+        LOADS_TRAINING_SET + "\nfrom icubwords_lib.learning.files import moved_one_ulp\n"
         "training_set = moved_one_ulp(training_set, 1)",
     )
     copy = folder / notebook.name

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from skimage.measure import find_contours
 
-from icubwords_lib import vision
-from icubwords_lib.errors import InputError
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.sim import vision
 
 
 def whole_image_roundness(mask: np.ndarray) -> float:

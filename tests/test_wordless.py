@@ -4,11 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from icubwords_lib.network import ROUNDNESS_UNIT, WORD_UNITS
-from icubwords_lib.readings import VARIANTS, PaperReading, eyes_open_readings, grid, reading_ids
-from icubwords_lib.stop_rules import checked_outputs, indistinguishable, stop_mask, with_wordless_copies
-from icubwords_lib.training import TrainingSettings, recipe, synthetic_training_set, train_replications
-from icubwords_lib.training_files import load_controllers, save_controllers
+from icubwords_lib.experiments.protocol import VARIANTS, PaperReading, eyes_open_readings, grid, reading_ids
+from icubwords_lib.learning.files import load_controllers, save_controllers
+from icubwords_lib.learning.network import ROUNDNESS_UNIT, WORD_UNITS
+from icubwords_lib.learning.stop_rules import (
+    checked_outputs,
+    indistinguishable,
+    stop_mask,
+    with_wordless_copies,
+)
+from icubwords_lib.learning.training import (
+    TrainingSettings,
+    recipe,
+    synthetic_training_set,
+    train_replications,
+)
 
 
 def test_copies_lose_only_the_start_word():
@@ -164,7 +174,7 @@ def test_the_variant_readings_are_named_settings_that_go_past_the_paper():
 def test_a_variant_that_needs_word_less_copies_is_refused_without_them():
     import pytest
 
-    from icubwords_lib.errors import InputError
+    from icubwords_lib.base.errors import InputError
 
     with pytest.raises(InputError, match="needs wordless_training"):
         PaperReading("desk", "feedback", False, 0.1, "nolook")

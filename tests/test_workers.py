@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from icubwords_lib.workers import process_pool, run_tasks
+from icubwords_lib.base.workers import process_pool, run_tasks
 
 
 def _square(x: int) -> int:
@@ -77,8 +77,8 @@ def test_ctrl_c_in_the_pool_stops_the_workers_and_the_pools_thread_before_it_goe
 
 def test_a_dask_scheduler_without_workers_is_one_line(monkeypatch):
     distributed = pytest.importorskip("distributed")
-    from icubwords_lib import workers
-    from icubwords_lib.errors import InputError
+    from icubwords_lib.base import workers
+    from icubwords_lib.base.errors import InputError
 
     monkeypatch.setattr(workers, "WAIT_FOR_DASK_WORKERS", 2.0)
     with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster:
@@ -94,8 +94,8 @@ def _sleep(seconds: float) -> float:
 
 def test_a_dask_scheduler_that_stops_mid_run_is_one_line():
     distributed = pytest.importorskip("distributed")
-    from icubwords_lib import workers
-    from icubwords_lib.errors import InputError
+    from icubwords_lib.base import workers
+    from icubwords_lib.base.errors import InputError
 
     cluster = distributed.LocalCluster(
         n_workers=1, processes=False, threads_per_worker=1, dashboard_address=None

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from icubwords_lib import robot, vision
-from icubwords_lib.errors import InputError
-from icubwords_lib.objects import get_object
-from icubwords_lib.recording import run_trial, scripted_targets
-from icubwords_lib.world import NARROW_EYE, World, WorldSettings, p
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.sim import robot, vision
+from icubwords_lib.sim.objects import get_object
+from icubwords_lib.sim.recording import run_trial, scripted_targets
+from icubwords_lib.sim.world import NARROW_EYE, World, WorldSettings, p
 
 
 def rolling_ratio(trial) -> np.ndarray:
@@ -107,7 +107,7 @@ def test_sliding_cylinder_translates_without_turning(trials):
     assert pushed.sum() >= 3
     ratio = rolling_ratio(t)[pushed]
     # While the hand pushes it head-on it slides; when the hand's arc turns away at the end of the
-    # contact it is nudged sideways and may roll a little (see icubwords_lib.objects).
+    # contact it is nudged sideways and may roll a little (see icubwords_lib.sim.objects).
     assert np.median(ratio) < 0.3 and np.sum(ratio < 0.1) >= 3
 
 

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from icubwords_lib.objects import OBJECT_NAMES
-from icubwords_lib.recording import run_trial
-from icubwords_lib.world import WorldSettings
+from icubwords_lib.sim.objects import OBJECT_NAMES
+from icubwords_lib.sim.recording import run_trial
+from icubwords_lib.sim.world import WorldSettings
 
 #: The six scripted trials recorded by commit dfcaa89 (before the batched queries of a physics step).
 REFERENCE = Path(__file__).resolve().parent / "data" / "scripted_trials.npz"

@@ -1,4 +1,9 @@
-"""Helpers behind the course notebooks, one module per chapter.
+"""The course: the helpers behind the notebooks, one module per chapter, and the teacher's tools.
+
+Owns: the chapters' helpers and exercises (below), the grader (``grading``, ``grading_transfer``,
+``grading_clean``, ``grading_batch``: ``grade`` and ``grade-all``) and the student release
+(``release``). May import: every layer below (base, sim, learning, experiments, findings, reports,
+runs); the command line (:mod:`icubwords_lib.cli`) is above it.
 
 The notebooks stay thin: every computation or picture they show is one call here (or
 in the library), and each function has a unit test (``tests/test_course*.py``).
@@ -20,7 +25,7 @@ Exercise checks (``check_*``) never raise: they print ``right: ...`` or ``not ye
 with a hint and return True or False, so a notebook with a blank answer still runs.
 """
 
-from .ch00_question import (
+from icubwords_lib.course.ch00_question import (
     TOUCH,
     check_distance_moved,
     check_first_contact,
@@ -33,7 +38,7 @@ from .ch00_question import (
     touch_cycles,
     training_trials,
 )
-from .ch01_recording import (
+from icubwords_lib.course.ch01_recording import (
     check_disc_mask,
     check_roundness,
     check_servo_step,
@@ -48,7 +53,7 @@ from .ch01_recording import (
     plot_reach,
     roundness_report,
 )
-from .ch02_network import (
+from icubwords_lib.course.ch02_network import (
     check_closed_loop_input,
     check_count_weights,
     check_hidden_gradient,
@@ -66,7 +71,7 @@ from .ch02_network import (
     train_printed,
     training_log,
 )
-from .ch03_open_loop import (
+from icubwords_lib.course.ch03_open_loop import (
     check_drive,
     check_lowest_condition,
     check_success_fn,
@@ -80,7 +85,7 @@ from .ch03_open_loop import (
     speed_vs_success,
     success_report,
 )
-from .ch04_findings import (
+from icubwords_lib.course.ch04_findings import (
     CUE_SWAPS,
     check_label_shares,
     check_named_before_contact,
@@ -97,7 +102,7 @@ from .ch04_findings import (
     training_object_runs,
     verdict_text,
 )
-from .ch04_meaning import (
+from icubwords_lib.course.ch04_meaning import (
     check_label_track,
     fixation_comparison_text,
     hidden_report,
@@ -115,7 +120,7 @@ from .ch04_meaning import (
     touching_controller,
     touching_text,
 )
-from .ch05_questions import (
+from icubwords_lib.course.ch05_questions import (
     check_relabel,
     check_zero_unit,
     plot_variants,
@@ -127,12 +132,20 @@ from .ch05_questions import (
     variant_claims,
     zero_unit,
 )
-from .display import (
+from icubwords_lib.course.display import (
     FRAME_SIZE,
     text_table,
 )
-from .exercises import EXERCISES, Exercise, check, hint_text, show_hint, show_solution, solution_text
-from .runs import (
+from icubwords_lib.course.exercises import (
+    EXERCISES,
+    Exercise,
+    check,
+    hint_text,
+    show_hint,
+    show_solution,
+    solution_text,
+)
+from icubwords_lib.course.runs import (
     QUICK_ENV,
     RESULTS_ENV,
     V02_DIR,

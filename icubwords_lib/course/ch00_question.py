@@ -7,11 +7,21 @@ from collections.abc import Collection, Sequence
 
 import numpy as np
 
-from .. import plots_world
-from ..objects import TRAINING_OBJECTS
-from ..recording import N_CYCLES, Trial, run_trial
-from ..world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSettings
-from .display import FRAME_SIZE, call_safely, check_cases, not_yet, own_work, plt, short, text_table, verdict
+from icubwords_lib.course.display import (
+    FRAME_SIZE,
+    call_safely,
+    check_cases,
+    not_yet,
+    own_work,
+    plt,
+    short,
+    text_table,
+    verdict,
+)
+from icubwords_lib.reports import plots_world
+from icubwords_lib.sim.objects import TRAINING_OBJECTS
+from icubwords_lib.sim.recording import N_CYCLES, Trial, run_trial
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSettings
 
 TOUCH = SENSOR_NAMES.index("touch")
 ROUNDNESS = SENSOR_NAMES.index("roundness")

@@ -8,12 +8,8 @@ from functools import lru_cache
 import ipywidgets as widgets
 import numpy as np
 
-from .. import plots_world, vision
-from ..objects import OBJECT_NAMES
-from ..recording import N_CYCLES, Trial, run_trial, scripted_targets
-from ..world import DEFAULT_SETTINGS, World
-from .ch00_question import show_cycle, summarise, touch_cycles
-from .display import (
+from icubwords_lib.course.ch00_question import show_cycle, summarise, touch_cycles
+from icubwords_lib.course.display import (
     FRAME_SIZE,
     PicturedVBox,
     call_safely,
@@ -27,6 +23,11 @@ from .display import (
     text_table,
     verdict,
 )
+from icubwords_lib.reports import plots_world
+from icubwords_lib.sim import vision
+from icubwords_lib.sim.objects import OBJECT_NAMES
+from icubwords_lib.sim.recording import N_CYCLES, Trial, run_trial, scripted_targets
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, World
 
 
 def plot_reach(cycles: int = N_CYCLES) -> plt.Figure:
@@ -46,7 +47,7 @@ def eye_at_start(
     object_name: str = "sphere", offset: tuple[float, float] = (0.0, 0.0), scale: float = 1.0
 ) -> vision.EyeFrame:
     """The left eye's frame at t = 0 (RGB, object mask, centroid, roundness), of the default eye's
-    size (:data:`~icubwords_lib.vision.IMAGE_WIDTH` x :data:`~icubwords_lib.vision.IMAGE_HEIGHT`)."""
+    size (:data:`~icubwords_lib.sim.vision.IMAGE_WIDTH` x :data:`~icubwords_lib.sim.vision.IMAGE_HEIGHT`)."""
     with World(object_name, offset=offset, scale=scale) as world:
         world.reset()
         return world.eye_frame()
@@ -229,7 +230,7 @@ def _test_masks() -> list[np.ndarray]:
 
 def check_roundness(fn: object) -> bool:
     """Exercise 1.3 (your task): ``fn(mask)`` must return the circularity 4 pi A / P^2 of a boolean
-    mask, as :func:`icubwords_lib.vision.roundness` measures it (which, like ``vision.measure``, is
+    mask, as :func:`icubwords_lib.sim.vision.roundness` measures it (which, like ``vision.measure``, is
     refused as the answer),
     within 1e-9."""
     masks = _test_masks()

@@ -7,29 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 from IPython import display as ipython_display
 
-from ..bptt import (
-    ClosedLoopSpec,
-    forward_closed_loop,
-    gradient_check,
-    hidden_net_input_gradient,
-    loss_and_exact_gradient,
-    loss_and_training_direction,
-    recorded_part,
-)
-from ..network import (
-    N_HIDDEN,
-    N_INPUT,
-    N_OUTPUT,
-    UNIT_NAMES,
-    init_params,
-    param_shapes,
-    run_open_loop,
-    step,
-)
-from ..plots_training import stop_rule_text
-from ..results import Results
-from ..training import Replication, TrainingResult, TrainingSettings, train_replications
-from .display import (
+from icubwords_lib.course.display import (
     call_safely,
     check_cases,
     claim,
@@ -41,6 +19,28 @@ from .display import (
     text_table,
     verdict,
 )
+from icubwords_lib.experiments.results import Results
+from icubwords_lib.learning.bptt import (
+    ClosedLoopSpec,
+    forward_closed_loop,
+    gradient_check,
+    hidden_net_input_gradient,
+    loss_and_exact_gradient,
+    loss_and_training_direction,
+    recorded_part,
+)
+from icubwords_lib.learning.network import (
+    N_HIDDEN,
+    N_INPUT,
+    N_OUTPUT,
+    UNIT_NAMES,
+    init_params,
+    param_shapes,
+    run_open_loop,
+    step,
+)
+from icubwords_lib.learning.training import Replication, TrainingResult, TrainingSettings, train_replications
+from icubwords_lib.reports.plots_training import stop_rule_text
 
 #: Epochs of notebook 02's live training (seconds of training; a full run trains tens of thousands).
 LIVE_EPOCHS = 15_000
@@ -106,8 +106,11 @@ def replication_summary(results: Results) -> str:
 
 def saturation_report(params: dict[str, np.ndarray], training_set: np.ndarray, loop: ClosedLoopSpec) -> str:
     """How many outputs, in the closed loop ``loop`` (the one the controller was trained in), are
-    saturated (y < 0.01 or y > 0.99), and how many of those are wrong."""
-    fwd = forward_closed_loop(params, training_set, loop)
+    saturated (y < 0.01 or y > 0.99), and how many of those are wrong. (A controller of the printed
+    recipe can drive the logistic's ``exp`` to overflow, to inf, which gives the right activation, 0;
+    NumPy's warning about it is not shown.)"""
+    with np.errstate(over="ignore"):
+        fwd = forward_closed_loop(params, training_set, loop)
     y, target = fwd["y"], fwd["target"]
     sat = (y < 0.01) | (y > 0.99)
     wrong = sat & (np.abs(target - y) > 0.5)
@@ -130,7 +133,7 @@ WEIGHT_COUNT_CASES: tuple[tuple[int, int, int, str], ...] = (
 def weight_count(n_input: int, n_hidden: int, n_output: int) -> int:
     """Weights and biases of a network of this module's kind with these sizes: hidden units fed by
     the inputs and by every hidden unit of the cycle before, outputs fed by the hidden units, one
-    bias per hidden and output unit (:func:`icubwords_lib.network.param_shapes`)."""
+    bias per hidden and output unit (:func:`icubwords_lib.learning.network.param_shapes`)."""
     shapes = param_shapes(n_hidden, n_words=0)  # the shapes for N_SENSORS inputs and outputs
     shapes["w_hx"] = (n_hidden, n_input)
     shapes["w_yh"], shapes["k_y"] = (n_output, n_hidden), (n_output,)
@@ -144,8 +147,10 @@ def _flat(arrays: dict[str, np.ndarray]) -> np.ndarray:
 def direction_report(
     controllers: Sequence[dict[str, np.ndarray]], training_set: np.ndarray, loop: ClosedLoopSpec
 ) -> str:
-    """How far the direction training descends (:func:`~icubwords_lib.bptt.loss_and_training_direction`
-    in ``loop``) is from the exact gradient of L (:func:`~icubwords_lib.bptt.loss_and_exact_gradient`,
+    """How far the direction training descends
+    (:func:`~icubwords_lib.learning.bptt.loss_and_training_direction`
+    in ``loop``) is from the exact gradient of L
+    (:func:`~icubwords_lib.learning.bptt.loss_and_exact_gradient`,
     the one the gradient check verifies), at each of ``controllers``: the range and median over them
     of the relative difference |d - g| / |g| (in %) and of the cosine of the angle between d and g,
     all 278 parameters as one vector. Identical (0 %, cosine 1) when ``loop.feedback_gradient``."""
@@ -194,7 +199,7 @@ def check_count_weights(fn: object) -> bool:
 
 def check_network_step(fn: object) -> bool:
     """Exercise 2.2 (your task): ``fn(params, x, h_prev)`` must return (y, h) of one network step
-    (Eqs. 1-2) for one controller, as :func:`icubwords_lib.network.step` does (the student's own
+    (Eqs. 1-2) for one controller, as :func:`icubwords_lib.learning.network.step` does (the student's own
     code: ``network.step`` itself, or a function calling it, is refused)."""
     rng = np.random.default_rng(3)
     cases = []
@@ -218,7 +223,7 @@ def check_network_step(fn: object) -> bool:
 def check_closed_loop_input(fn: object, training_set: np.ndarray) -> bool:
     """Exercise 2.3 (your task): ``fn(s_star_next, y)`` must return the closed-loop input x(t+1) of the
     training loop from the recorded pattern s*(t+1) (S, 8) and the output y(t) (S, 8), for every t:
-    compared with the inputs :func:`icubwords_lib.bptt.forward_closed_loop` feeds."""
+    compared with the inputs :func:`icubwords_lib.learning.bptt.forward_closed_loop` feeds."""
     params = init_params(np.random.default_rng(4), scale=1.0)
     fwd = forward_closed_loop(params, training_set, TrainingSettings().closed_loop())
     steps = fwd["x"].shape[1]
@@ -330,7 +335,7 @@ def train_live(
 
     While it trains the curve is E (Eq. 3) against the epoch, log scale (what the training reports
     as it goes). At the end the picture adds what the recipe's stop rule really looks at
-    (:func:`~icubwords_lib.plots_training.stop_rule_text`): with the default rule the largest
+    (:func:`~icubwords_lib.reports.plots_training.stop_rule_text`): with the default rule the largest
     |y* - y| of any output and the rule's tolerance (0.1), and the title says whether the rule was
     met. The paper's E < 0.001 is drawn only when the recipe stops on it. The training is the same
     as ``train_replications(training_set, 1, seed, settings, max_epochs=...)``.
@@ -426,14 +431,18 @@ def live_training_claims(result: TrainingResult, replication: int = 0) -> str:
 
 def train_printed(training_set: np.ndarray) -> TrainingResult:
     """Notebook 02's run of the recipe as printed: :data:`PRINTED_REPLICATIONS` replications, seed 0,
-    capped at :data:`PRINTED_EPOCHS` epochs (:meth:`TrainingSettings.printed`)."""
-    return train_replications(
-        training_set,
-        PRINTED_REPLICATIONS,
-        seed=0,
-        settings=TrainingSettings.printed(),
-        max_epochs=PRINTED_EPOCHS,
-    )
+    capped at :data:`PRINTED_EPOCHS` epochs (:meth:`TrainingSettings.printed`).
+
+    The printed recipe drives some net inputs so far that the logistic's ``exp`` overflows (to
+    inf, which gives the right activation, 0); NumPy's warning about it is not shown in the cell."""
+    with np.errstate(over="ignore"):
+        return train_replications(
+            training_set,
+            PRINTED_REPLICATIONS,
+            seed=0,
+            settings=TrainingSettings.printed(),
+            max_epochs=PRINTED_EPOCHS,
+        )
 
 
 def printed_recipe_claims(result: TrainingResult) -> str:

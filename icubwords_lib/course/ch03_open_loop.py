@@ -9,22 +9,7 @@ from functools import partial
 import ipywidgets as widgets
 import numpy as np
 
-from ..analysis import spearman
-from ..experiments import (
-    CONDITIONS,
-    BatterySettings,
-    NetworkPolicy,
-    OpenLoopTrial,
-    open_loop_trial,
-    trial_conditions,
-    word_success,
-)
-from ..network import UNIT_NAMES, run_open_loop
-from ..objects import OBJECT_NAMES, ObjectSpec, get_object
-from ..plots_experiments import plot_word_outputs
-from ..results import Generalization, Results
-from ..world import DEFAULT_SETTINGS, World, WorldSettings
-from .display import (
+from icubwords_lib.course.display import (
     PicturedInteractive,
     call_safely,
     figure_png,
@@ -38,6 +23,21 @@ from .display import (
     text_table,
     verdict,
 )
+from icubwords_lib.experiments.analysis import spearman
+from icubwords_lib.experiments.battery import (
+    CONDITIONS,
+    BatterySettings,
+    NetworkPolicy,
+    OpenLoopTrial,
+    open_loop_trial,
+    trial_conditions,
+    word_success,
+)
+from icubwords_lib.experiments.results import Generalization, Results
+from icubwords_lib.learning.network import UNIT_NAMES, run_open_loop
+from icubwords_lib.reports.plots_experiments import plot_word_outputs
+from icubwords_lib.sim.objects import OBJECT_NAMES, ObjectSpec, get_object
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, World, WorldSettings
 
 _RUN_CACHE: dict[tuple, object] = {}
 
@@ -59,7 +59,7 @@ def open_loop_run(
 ) -> OpenLoopTrial:
     """One open-loop trial (cached): ``word_on`` gives the object's own word at t = 0 (Ling).
 
-    ``obj`` is a preset name or an :class:`~icubwords_lib.objects.ObjectSpec`; a probe has no word,
+    ``obj`` is a preset name or an :class:`~icubwords_lib.sim.objects.ObjectSpec`; a probe has no word,
     so it always runs without word input. ``world`` and ``word_feedback`` (the word input of a
     run without a word) as in the results the controller comes from (:attr:`CourseRun.world`).
     """
@@ -130,7 +130,7 @@ def conditions_table(condition: str, controller: int = 0, n: int = 6, test=None)
 
 def replication_table(results: Results) -> str:
     """Success (%) per replication and condition, with the epochs of training; the mean over the
-    controllers and its 95 % interval (resampling controllers, :mod:`icubwords_lib.intervals`)."""
+    controllers and its 95 % interval (resampling controllers, :mod:`icubwords_lib.base.intervals`)."""
     g = results.generalization.rates
     columns = [("rep", ">3"), ("epochs", ">8d")] + [(c, ">10") for c in CONDITIONS]
     rows = [
@@ -301,8 +301,8 @@ DRIVE_LIBRARY: tuple[object, ...] = (open_loop_trial, NetworkPolicy, run_open_lo
 
 def check_drive(fn: object, params: dict[str, np.ndarray], world: WorldSettings = DEFAULT_SETTINGS) -> bool:
     """Exercise 3.3 (your task): ``fn(params, world, word)`` must run the open-loop control loop on a
-    reset :class:`~icubwords_lib.world.World` for 30 cycles and return the network's outputs (30, 8),
-    equal (to 1e-9) to those of :func:`icubwords_lib.experiments.open_loop_trial` with the word given.
+    reset :class:`~icubwords_lib.sim.world.World` for 30 cycles and return the network's outputs (30, 8),
+    equal (to 1e-9) to those of :func:`icubwords_lib.experiments.battery.open_loop_trial` with the word given.
 
     ``network.step`` may be used; :data:`DRIVE_LIBRARY` (the library's own loop) may not."""
     if not callable(fn):

@@ -14,31 +14,10 @@ from functools import partial
 import ipywidgets as widgets
 import numpy as np
 
-from ..analysis import label_name
-from ..cue_conflict import (
-    BEHAVIOUR_TWINS,
-    TWIN,
-    ZERO,
-    CueConflictResult,
-    CueConflictRun,
-    CueConflictSettings,
-    expected_label,
-    swapped_trial,
-)
-from ..errors import InputError
-from ..experiments import OpenLoopTrial
-from ..fileio import read_json
-from ..findings import label_before_contact, named_before_contact
-from ..network import N_WORDS
-from ..objects import PAPER_PROBE_LABELS, PROBE_OBJECTS, TRAINING_OBJECTS
-from ..open_loop import RunRecord
-from ..plots_experiments import probe_table_text
-from ..results import Results
-from ..scores import label_counts
-from ..sweep import read_sweep_cells
-from ..world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSettings
-from .ch03_open_loop import _params_key, plot_open_loop
-from .display import (
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.base.fileio import read_json
+from icubwords_lib.course.ch03_open_loop import _params_key, plot_open_loop
+from icubwords_lib.course.display import (
     PicturedInteractive,
     call_safely,
     figure_png,
@@ -52,12 +31,33 @@ from .display import (
     text_table,
     verdict,
 )
-from .runs import CourseRun
+from icubwords_lib.course.runs import CourseRun
+from icubwords_lib.experiments.analysis import label_name
+from icubwords_lib.experiments.battery import OpenLoopTrial
+from icubwords_lib.experiments.cue_conflict import (
+    BEHAVIOUR_TWINS,
+    TWIN,
+    ZERO,
+    CueConflictResult,
+    CueConflictRun,
+    CueConflictSettings,
+    expected_label,
+    swapped_trial,
+)
+from icubwords_lib.experiments.open_loop import RunRecord
+from icubwords_lib.experiments.results import Results
+from icubwords_lib.findings.judge import label_before_contact, named_before_contact
+from icubwords_lib.findings.scores import label_counts
+from icubwords_lib.findings.sweep import read_sweep_cells
+from icubwords_lib.learning.network import N_WORDS
+from icubwords_lib.reports.plots_experiments import probe_table_text
+from icubwords_lib.sim.objects import PAPER_PROBE_LABELS, PROBE_OBJECTS, TRAINING_OBJECTS
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSettings
 
 
 def verdict_text(results: Results) -> str:
     """The verdict table of ``REPRODUCTION.md``: each finding of the paper, ours beside it, the verdict."""
-    from ..report import compare_with_paper
+    from icubwords_lib.reports.report import compare_with_paper
 
     findings = compare_with_paper(results)
     width = max(len(f.verdict) for f in findings)
@@ -205,7 +205,8 @@ def check_label_shares(fn: object, cue: CueConflictResult | None) -> bool:
 
 
 def _run_record(run: CueConflictRun) -> RunRecord:
-    """A clean cue-conflict run as the findings see it (:class:`~icubwords_lib.open_loop.RunRecord`)."""
+    """A clean cue-conflict run as the findings see it
+    (:class:`~icubwords_lib.experiments.open_loop.RunRecord`)."""
     touched = np.flatnonzero(np.asarray(run.touch, dtype=int) > 0)
     return RunRecord(
         "cue-clean",
@@ -222,8 +223,8 @@ def _run_record(run: CueConflictRun) -> RunRecord:
 
 def named_before_contact_count(runs: Sequence[CueConflictRun]) -> int:
     """How many of ``runs`` (clean cue-conflict runs) already give the paper's label
-    (:func:`~icubwords_lib.cue_conflict.expected_label`) with the last output before the first
-    contact (:func:`~icubwords_lib.findings.label_before_contact`: the last output when the hand never
+    (:func:`~icubwords_lib.experiments.cue_conflict.expected_label`) with the last output before the first
+    contact (:func:`~icubwords_lib.findings.judge.label_before_contact`: the last output when the hand never
     touches; none, so not named, when it touches at the first cycle)."""
     count = 0
     for run in runs:
@@ -341,7 +342,7 @@ def closest_weaknesses_text(closest: CourseRun, cue: CueConflictResult | None) -
 
 
 #: What the roundness input reads in the cue-conflict widget: the option's label, and the donor of
-#: :mod:`icubwords_lib.cue_conflict` (None: nothing swapped).
+#: :mod:`icubwords_lib.experiments.cue_conflict` (None: nothing swapped).
 CUE_SWAPS: dict[str, str | None] = {"its own look": None, "0 (no look)": ZERO, "the twin's look": TWIN}
 
 _SWAP_CACHE: dict[tuple, OpenLoopTrial] = {}

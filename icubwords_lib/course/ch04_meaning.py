@@ -7,19 +7,10 @@ from functools import partial
 import ipywidgets as widgets
 import numpy as np
 
-from .. import plots_world
-from ..analysis import label_name, map_object, word_runs
-from ..errors import InputError
-from ..experiments import CONDITIONS, OpenLoopTrial
-from ..objects import PROBE_OBJECTS, TRAINING_OBJECTS
-from ..readings import PaperReading
-from ..recording import Trial
-from ..results import MeaningMap, Results
-from ..sweep import read_sweep_cells
-from ..world import DEFAULT_SETTINGS, WorldSettings
-from .ch00_question import training_trials
-from .ch03_open_loop import open_loop_run, plot_open_loop
-from .display import (
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.course.ch00_question import training_trials
+from icubwords_lib.course.ch03_open_loop import open_loop_run, plot_open_loop
+from icubwords_lib.course.display import (
     PicturedInteractive,
     call_safely,
     figure_png,
@@ -31,7 +22,16 @@ from .display import (
     text_table,
     verdict,
 )
-from .runs import VARIANT_DIR, CourseRun
+from icubwords_lib.course.runs import VARIANT_DIR, CourseRun
+from icubwords_lib.experiments.analysis import label_name, map_object, word_runs
+from icubwords_lib.experiments.battery import CONDITIONS, OpenLoopTrial
+from icubwords_lib.experiments.protocol import PaperReading
+from icubwords_lib.experiments.results import MeaningMap, Results
+from icubwords_lib.findings.sweep import read_sweep_cells
+from icubwords_lib.reports import plots_world
+from icubwords_lib.sim.objects import PROBE_OBJECTS, TRAINING_OBJECTS
+from icubwords_lib.sim.recording import Trial
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, WorldSettings
 
 
 def label_tracks_text(runs: dict) -> str:

@@ -6,19 +6,28 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..analysis import label_name
-from ..bptt import forward_closed_loop
-from ..network import N_SENSORS, UNIT_NAMES, WORD_UNITS, unstack_params
-from ..objects import ObjectSpec
-from ..training import (
+from icubwords_lib.course.ch00_question import summarise
+from icubwords_lib.course.ch03_open_loop import open_loop_run
+from icubwords_lib.course.display import (
+    call_safely,
+    claim,
+    first_difference,
+    not_yet,
+    own_work,
+    plt,
+    text_table,
+    verdict,
+)
+from icubwords_lib.experiments.analysis import label_name
+from icubwords_lib.learning.bptt import forward_closed_loop
+from icubwords_lib.learning.network import N_SENSORS, UNIT_NAMES, WORD_UNITS, unstack_params
+from icubwords_lib.learning.training import (
     TrainingResult,
     TrainingSettings,
     train_replications,
 )
-from ..world import DEFAULT_SETTINGS, WorldSettings
-from .ch00_question import summarise
-from .ch03_open_loop import open_loop_run
-from .display import call_safely, claim, first_difference, not_yet, own_work, plt, text_table, verdict
+from icubwords_lib.sim.objects import ObjectSpec
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, WorldSettings
 
 #: Epoch cap of notebook 05's retrained variants (two replications each: seconds, not a result).
 VARIANT_EPOCHS = 8_000
@@ -70,7 +79,7 @@ def train_variant(
 
 def unit_error_array(result: TrainingResult, training_set: np.ndarray) -> np.ndarray:
     """Largest |y* - y| of each output unit in the closed loop each replication was trained in:
-    shape (R, 8), units in the order of :data:`~icubwords_lib.network.UNIT_NAMES`."""
+    shape (R, 8), units in the order of :data:`~icubwords_lib.learning.network.UNIT_NAMES`."""
 
     loop = result.settings.closed_loop()
     rows = []

@@ -19,8 +19,8 @@ from collections.abc import Sequence
 
 import nbformat
 
-from ..errors import InputError
-from ..fileio import read_notebook, save_notebook
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.base.fileio import read_notebook, save_notebook
 
 #: The cell tag of a widget cell.
 WIDGET_TAG = "widget"

@@ -11,7 +11,7 @@ import base64
 import io
 from collections.abc import Callable, Sequence
 
-from ..figure_backend import use_file_backend
+from icubwords_lib.reports.figure_backend import use_file_backend
 
 use_file_backend()  # before pyplot: no display, draw to files (a notebook keeps its inline backend)
 import ipywidgets as widgets  # noqa: E402
@@ -19,8 +19,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from IPython import display as ipython_display  # noqa: E402
 
-from ..tables import text_table  # noqa: E402
-from .own_work import refusal  # noqa: E402
+from icubwords_lib.base.tables import text_table  # noqa: E402
+from icubwords_lib.course.own_work import refusal  # noqa: E402
 
 __all__ = [
     "FRAME_SIZE",

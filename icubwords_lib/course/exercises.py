@@ -7,7 +7,7 @@ and the notebook variables named in ``context``.
 The worked solutions are the teacher's (``teacher/solutions.py``, outside the installed library:
 :mod:`.teacher`): in the teacher's copy :func:`show_solution` prints one (it sets no variable and runs
 nothing); in a student's copy, which holds none, it says the solution is with the teacher. The
-grader (:mod:`icubwords_lib.grading`, ``python -m icubwords_lib grade NOTEBOOK``) runs a notebook and
+grader (:mod:`icubwords_lib.course.grading`, ``python -m icubwords_lib grade NOTEBOOK``) runs a notebook and
 applies every check of its chapter to the notebook's own variables.
 
 "Your task" exercises (``task=True``) ask the student to write a real piece of the model (the
@@ -23,21 +23,26 @@ from dataclasses import dataclass
 
 from IPython import display as ipython_display
 
-from ..errors import InputError
-from . import teacher
-from .ch00_question import check_distance_moved, check_first_contact
-from .ch01_recording import check_disc_mask, check_roundness, check_servo_step, check_touch_counter
-from .ch02_network import (
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.course import teacher
+from icubwords_lib.course.ch00_question import check_distance_moved, check_first_contact
+from icubwords_lib.course.ch01_recording import (
+    check_disc_mask,
+    check_roundness,
+    check_servo_step,
+    check_touch_counter,
+)
+from icubwords_lib.course.ch02_network import (
     check_closed_loop_input,
     check_count_weights,
     check_hidden_gradient,
     check_network_step,
     check_output_delta,
 )
-from .ch03_open_loop import check_drive, check_lowest_condition, check_success_fn
-from .ch04_findings import check_label_shares, check_named_before_contact
-from .ch04_meaning import check_label_track
-from .ch05_questions import check_relabel, check_zero_unit
+from icubwords_lib.course.ch03_open_loop import check_drive, check_lowest_condition, check_success_fn
+from icubwords_lib.course.ch04_findings import check_label_shares, check_named_before_contact
+from icubwords_lib.course.ch04_meaning import check_label_track
+from icubwords_lib.course.ch05_questions import check_relabel, check_zero_unit
 
 
 @dataclass(frozen=True)
@@ -356,7 +361,7 @@ EXERCISES: tuple[Exercise, ...] = (
         hints=(
             "Work on a copy: only the unit's column changes, in every sequence and cycle.",
             "out = np.array(training_set); out[..., UNIT_NAMES.index(unit)] = 0.0; return out "
-            "(from icubwords_lib.network import UNIT_NAMES).",
+            "(from icubwords_lib.learning.network import UNIT_NAMES).",
         ),
     ),
     Exercise(

@@ -8,7 +8,7 @@ names those library objects (and the attributes that hold the answer, such as
 What is detected (:func:`library_use`), without running the student's code:
 
 * the library's object itself, through any alias (``my_step = network.step``,
-  ``from icubwords_lib.vision import roundness as r``), and what wraps it:
+  ``from icubwords_lib.sim.vision import roundness as r``), and what wraps it:
   ``functools.partial``, ``functools.wraps`` / ``lru_cache`` (``__wrapped__``), bound methods,
   ``staticmethod``, ``numpy.vectorize``, a callable object whose ``__call__`` is one of these,
   and a copy of its code object (``types.FunctionType(network.step.__code__, ...)``);
@@ -16,8 +16,8 @@ What is detected (:func:`library_use`), without running the student's code:
   library's object: its bytecode is read, every global name and ``name.attr.attr`` chain is
   resolved in the function's globals (and closure cells, default arguments); a helper function
   it uses is read the same way (depth up to 8); so are names it imports inside its body
-  (``from icubwords_lib.vision import roundness``), attributes of objects not known before the
-  call (``run.label_track``, ``v.roundness`` after ``import icubwords_lib.vision as v``), and
+  (``from icubwords_lib.sim.vision import roundness``), attributes of objects not known before the
+  call (``run.label_track``, ``v.roundness`` after ``import icubwords_lib.sim.vision as v``), and
   ``getattr(obj, "name")`` with the name written out.
 
 What is not detected: a name built at run time (``getattr(vision, "round" + "ness")``, ``eval``,
@@ -54,7 +54,7 @@ _UNKNOWN = object()
 
 
 def qualified_name(obj: object) -> str:
-    """``module.name`` of a library object (``icubwords_lib.vision.roundness``), or its name."""
+    """``module.name`` of a library object (``icubwords_lib.sim.vision.roundness``), or its name."""
     if isinstance(obj, str):
         return f"attribute .{obj}"
     if isinstance(obj, property) and obj.fget is not None:
@@ -260,8 +260,8 @@ def _library_use(fn: object, library: Sequence[object]) -> tuple[str, object] | 
 def refusal(fn: object, library: Sequence[object]) -> str | None:
     """The one-line reason to refuse ``fn`` as the student's own work, or None to check it.
 
-    ``"use your own code: this is the library's function icubwords_lib.vision.roundness"``, or
-    ``"use your own code: your function calls the library's icubwords_lib.vision.roundness, which
+    ``"use your own code: this is the library's function icubwords_lib.sim.vision.roundness"``, or
+    ``"use your own code: your function calls the library's icubwords_lib.sim.vision.roundness, which
     gives the answer"`` (``reads`` for a property such as ``OpenLoopTrial.label_track``).
     """
     use = library_use(fn, library)

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from ..errors import InputError
-from .exercises import EXERCISES, chapter_exercises
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.course.exercises import EXERCISES, chapter_exercises
 
 #: Points per exercise id.
 POINTS: dict[str, int] = {

@@ -22,13 +22,14 @@ from pathlib import Path
 import numpy as np
 from IPython import display as ipython_display
 
-from .. import pipeline, run_stages
-from ..errors import InputError
-from ..results import Results, read_results_file
-from ..run_settings import ReproduceSettings, results_settings
-from ..training import TrainingResult
-from ..training_files import load_controller_list, load_training_set
-from ..world import WorldSettings
+from icubwords_lib.base.checkout import FIGURES
+from icubwords_lib.base.errors import InputError
+from icubwords_lib.experiments.reproduce_settings import ReproduceSettings, results_settings
+from icubwords_lib.experiments.results import Results, read_results_file
+from icubwords_lib.learning.files import load_controller_list, load_training_set
+from icubwords_lib.learning.training import TrainingResult
+from icubwords_lib.runs import pipeline, stages
+from icubwords_lib.sim.world import WorldSettings
 
 #: Environment variable naming the results folder (default: the repository's ``figures/``): the one
 #: place that says where the course reads its results and, when asked to, writes missing stages.
@@ -58,7 +59,7 @@ class ResultsNotReady(InputError):
 
 def committed_dir() -> Path:
     """The checkout's committed results, ``figures/`` beside the library."""
-    return Path(__file__).resolve().parents[2] / "figures"
+    return FIGURES
 
 
 def results_dir() -> Path:
@@ -182,7 +183,7 @@ def seed_from_committed(folder: Path, settings: ReproduceSettings, log=print) ->
     ours = {s.name: s for s in pipeline.stage_states(folder, settings)}
     folder.mkdir(parents=True, exist_ok=True)
     copied: list[str] = []
-    for state, stage in zip(theirs, run_stages.STAGES, strict=True):
+    for state, stage in zip(theirs, stages.STAGES, strict=True):
         if state.problem is not None:
             break
         if ours[stage.name].problem is None:
@@ -291,7 +292,7 @@ def load_variant(run: CourseRun, name: str = VARIANT_DIR) -> Results | None:
 
 
 #: Sub-folder of the results folder holding the run with the narrow eye and centroid fixation
-#: (:data:`~icubwords_lib.world.NARROW_EYE`; ``docs/meaning.md``).
+#: (:data:`~icubwords_lib.sim.world.NARROW_EYE`; ``docs/meaning.md``).
 V02_DIR = "v0.2-narrow-eye"
 
 

@@ -27,12 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from icubwords_lib.base.checkout import CHECKOUT
+from icubwords_lib.base.errors import InputError
 
 #: The environment variable that names the teacher's folder ("" means: no teacher's folder).
 TEACHER_ENV = "ICUBWORDS_TEACHER"
 #: The teacher's folder of the project's checkout: ``teacher/`` beside the ``icubwords_lib`` package.
-DEFAULT_FOLDER = Path(__file__).resolve().parents[2] / "teacher"
+DEFAULT_FOLDER = CHECKOUT / "teacher"
 #: The files of the teacher's folder.
 SOLUTIONS_FILE, HIDDEN_FILE = "solutions.py", "hidden_cases.py"
 #: The names the two files are imported under (not importable otherwise: they are not in a package).
@@ -135,7 +136,7 @@ def same(got: object, want: object, atol: float = 1e-9) -> bool:
     """True when a result ``got`` equals the worked solution's ``want``: None is None, a bool the same
     bool, a text the same text, a number is not a bool, numbers, arrays and tuples of them alike
     within ``atol`` (:func:`~.display.matches`); never raises."""
-    from .display import matches
+    from icubwords_lib.course.display import matches
 
     if want is None:
         return got is None
@@ -153,7 +154,7 @@ def hidden_verdict(
     right") or (False, "hidden case i of n (name): what differs"); None when the exercise has no
     hidden case or this copy has no teacher's files. ``reference`` is the worked solution. Never
     raises for a bad answer (a case that fails to build is the teacher's error: InputError)."""
-    from .display import call_safely, first_difference
+    from icubwords_lib.course.display import call_safely, first_difference
 
     module = hidden_cases_module()
     make = None if module is None else module.HIDDEN_CASES.get(exercise_id)
