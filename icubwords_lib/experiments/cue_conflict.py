@@ -59,7 +59,7 @@ from icubwords_lib.experiments.battery import NetworkPolicy, OpenLoopTrial, chec
 from icubwords_lib.learning.network import ROUNDNESS_UNIT, SENSORY_UNITS
 from icubwords_lib.sim.objects import PAPER_PROBE_LABELS, PRESETS, PROBE_OBJECTS, TRAINING_OBJECTS
 from icubwords_lib.sim.recording import N_CYCLES, run_trial
-from icubwords_lib.sim.world import DEFAULT_SETTINGS, MAX_OFFSET, SENSOR_NAMES, Reading, WorldSettings
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, MAX_OFFSET, SENSOR_NAMES, SensorSample, WorldSettings
 
 #: The input units whose trace can be swapped, in the order the figure shows them.
 CUE_UNITS: tuple[str, ...] = ("roundness", "touch", "shoulder", "neck_pan", "neck_tilt")
@@ -256,7 +256,7 @@ class _ReadOverride:
         self.index = SENSOR_NAMES.index(unit)
         self.trace = trace
 
-    def __call__(self, k: int, reading: Reading) -> float:
+    def __call__(self, k: int, reading: SensorSample) -> float:
         sensors = np.array(reading.sensors, dtype=float)
         sensors[self.index] = self.trace[k]
         return self.policy(k, dataclasses.replace(reading, sensors=sensors))
@@ -276,7 +276,7 @@ def swapped_trial(
     reads ``trace`` (shape (cycles,), values in [0, 1]) for the sensor ``unit`` at every cycle;
     ``unit=None`` is the clean run. ``offset`` (m) displaces the object on the desk."""
     policy = NetworkPolicy(params, None, True, word_feedback=word_feedback)
-    acting: Callable[[int, Reading], float] = policy
+    acting: Callable[[int, SensorSample], float] = policy
     if unit is not None:
         check_choice(unit, "unit", CUE_UNITS)
         trace = np.asarray(trace, dtype=float)

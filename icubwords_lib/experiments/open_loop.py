@@ -61,7 +61,7 @@ from icubwords_lib.learning.network import (
 )
 from icubwords_lib.sim.objects import TRAINING_OBJECTS, ObjectSpec, get_object
 from icubwords_lib.sim.recording import N_CYCLES, Trial, run_trial
-from icubwords_lib.sim.world import DEFAULT_SETTINGS, Reading, WorldSettings
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, SensorSample, WorldSettings
 
 WORD_SLICE = WORD_UNITS  # the word units (network.UNIT_NAMES): every unit after the sensory ones
 
@@ -164,7 +164,7 @@ class NetworkPolicy:
         self.outputs: list[np.ndarray] = []
         self.hidden: list[np.ndarray] = []
 
-    def __call__(self, k: int, reading: Reading) -> float:
+    def __call__(self, k: int, reading: SensorSample) -> float:
         x = np.zeros(self.n_units)
         x[SENSORY_UNITS] = reading.sensors
         if not self.roundness_input:

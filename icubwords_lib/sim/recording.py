@@ -35,7 +35,7 @@ from icubwords_lib.base.fileio import save_npz
 from icubwords_lib.sim.objects import TRAINING_OBJECTS, ObjectSpec, get_object
 from icubwords_lib.sim.units import N_WORDS, UNIT_NAMES, WORD_UNIT_NAMES, check_training_set
 from icubwords_lib.sim.vision import check_frame_size
-from icubwords_lib.sim.world import DEFAULT_SETTINGS, SENSOR_NAMES, Reading, World, WorldSettings
+from icubwords_lib.sim.world import DEFAULT_SETTINGS, SENSOR_NAMES, SensorSample, World, WorldSettings
 
 N_CYCLES = 30
 #: Speed (rad/s) at which the scripted reach moves the shoulder target towards the front.
@@ -45,7 +45,7 @@ REACH_END = 0.0
 #: The word units of the training set, one per training object (the network's: word1, word2, word3).
 WORD_NAMES: tuple[str, ...] = WORD_UNIT_NAMES
 #: A policy maps (cycle index, reading) to the next shoulder target scaled to [0, 1].
-Policy = Callable[[int, Reading], float]
+Policy = Callable[[int, SensorSample], float]
 
 
 def scripted_targets(cycles: int = N_CYCLES, settings: WorldSettings = DEFAULT_SETTINGS) -> np.ndarray:
@@ -170,7 +170,7 @@ def run_trial(
     spec = get_object(obj)
     world = World(spec, offset=offset, scale=scale, settings=settings, visuals=frames or gui, gui=gui)
     script = scripted_targets(cycles, settings)
-    rows: list[Reading] = []
+    rows: list[SensorSample] = []
     targets = np.zeros(cycles)
     pictures: list[tuple[np.ndarray, np.ndarray]] = []
     with world:

@@ -7,7 +7,7 @@ object and returns the first reading. :meth:`World.step` takes a shoulder target
 (scaled to [0, 1] by the joint's range, like the encoder), simulates one 500 ms
 sensorimotor cycle and returns the next reading.
 
-Each reading (:class:`Reading`) holds the paper's five sensory values:
+Each sample (:class:`SensorSample`) holds the paper's five sensory values:
 
 0. shoulder: the right shoulder roll encoder, scaled to [0, 1] by its range;
 1. neck pan and 2. neck tilt: the neck yaw and pitch encoders, scaled likewise;
@@ -64,7 +64,7 @@ __all__ = [
     "SENSOR_NAMES",
     "SHOULDER_AXIS_XY",
     "WHOLE_VIEW_EYE",
-    "Reading",
+    "SensorSample",
     "World",
     "WorldSettings",
     "check_display",
@@ -79,8 +79,8 @@ p = import_pybullet()
 
 
 @dataclass
-class Reading:
-    """One sensorimotor reading at time ``t`` (s).
+class SensorSample:
+    """One sensorimotor sample at time ``t`` (s).
 
     ``sensors`` is a float array of shape (5,) in :data:`SENSOR_NAMES` order;
     ``object_xyz`` (m) and ``object_quat`` (x, y, z, w) give the object's pose, with its
@@ -147,7 +147,7 @@ class World(WorldEye):
         self._steps_per_cycle = int(round(settings.cycle / settings.time_step))
 
     # ------------------------------------------------------------------ setup
-    def reset(self) -> Reading:
+    def reset(self) -> SensorSample:
         """Start the trial in a fresh pybullet client; return the reading at t = 0."""
         self.close()
         s = self.settings
@@ -308,7 +308,7 @@ class World(WorldEye):
         lo, hi = self._limits[self.j_shoulder]
         return lo + float(np.clip(value, 0.0, 1.0)) * (hi - lo)
 
-    def step(self, shoulder_target: float) -> Reading:
+    def step(self, shoulder_target: float) -> SensorSample:
         """Simulate one cycle towards ``shoulder_target`` (scaled to [0, 1]); return the next reading."""
         if self.client is None:
             raise RuntimeError("call reset() before step()")
@@ -357,7 +357,7 @@ class World(WorldEye):
         self._contact_steps = contacts
         return self._read()
 
-    def _read(self) -> Reading:
+    def _read(self) -> SensorSample:
         c = self.client
         angles = self._joint_angles()
         frame = self.eye_frame()
@@ -387,7 +387,7 @@ class World(WorldEye):
         )
         pos, orn = p.getBasePositionAndOrientation(self.obj, physicsClientId=c)
         vel, ang = p.getBaseVelocity(self.obj, physicsClientId=c)
-        return Reading(
+        return SensorSample(
             t=self.t,
             sensors=sensors,
             object_xyz=np.array(pos),
