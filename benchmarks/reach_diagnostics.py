@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from icubwords_lib.experiments.analysis import probe_runs, word_runs
-from icubwords_lib.experiments.battery import open_loop_trial
+from icubwords_lib.experiments.open_loop import open_loop_trial
 from icubwords_lib.learning.bptt import forward_closed_loop
 from icubwords_lib.learning.files import load_controller_list, load_training_set
 from icubwords_lib.learning.network import WORD_UNITS, initial_hidden, step, unstack_params

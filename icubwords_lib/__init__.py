@@ -1,12 +1,12 @@
 """icubwords: a reproduction of Marocco, Cangelosi, Fischer & Belpaeme (2010).
 
 A simulated iCub (pybullet) learns what "action words" mean by pushing objects.
-The pipeline, module by module:
+The pipeline, layer by layer (each a package; README.md, "Architecture"):
 
-world (``robot``, ``objects``, ``vision``, ``world``) -> recording (``recording``)
--> network/BPTT (``network``, ``bptt``, ``bptt_batched``, ``training``, ``training_files``)
--> experiments -> analysis -> plots; ``pipeline`` runs them as stages, ``results`` holds
-what they found and ``report`` sets it next to the paper (README.md, "Architecture").
+``base`` -> ``sim`` (the world, the recording) -> ``learning`` (the network, BPTT, training)
+-> ``experiments`` (the open loop, the battery, the probes, the results) -> ``findings`` (the
+paper's findings judged) -> ``reports`` (figures, ``REPRODUCTION.md``) -> ``runs`` (``reproduce``,
+the sweep) -> ``course`` -> ``cli``.
 """
 
 __version__ = "0.3.0"

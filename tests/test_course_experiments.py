@@ -16,7 +16,7 @@ from conftest import TINY
 from icubwords_lib import course
 from icubwords_lib.base.errors import InputError
 from icubwords_lib.course import teacher
-from icubwords_lib.experiments.battery import word_success
+from icubwords_lib.experiments.open_loop import word_success
 from icubwords_lib.experiments.protocol import PaperReading
 from icubwords_lib.experiments.reproduce_settings import ReproduceSettings, results_world
 from icubwords_lib.learning.bptt import ClosedLoopSpec, forward_closed_loop

@@ -15,6 +15,7 @@ from skimage.measure import find_contours
 from icubwords_lib import course
 from icubwords_lib.base.errors import InputError
 from icubwords_lib.course import committed, exercises, grading, teacher
+from icubwords_lib.experiments import open_loop
 from icubwords_lib.learning import network
 from icubwords_lib.learning.training import synthetic_training_set
 from icubwords_lib.sim import vision
@@ -412,8 +413,7 @@ def _library_answers() -> list[tuple[str, str, object]]:
     """(exercise, how, answer): every library function that answers an exercise, and wrappers of it."""
     import functools
 
-    from icubwords_lib.experiments import battery
-    from icubwords_lib.experiments.battery import word_success
+    from icubwords_lib.experiments.open_loop import word_success
     from icubwords_lib.learning import bptt
     from icubwords_lib.learning.bptt import hidden_net_input_gradient as hidden_term  # an alias
 
@@ -427,10 +427,10 @@ def _library_answers() -> list[tuple[str, str, object]]:
         return touch_cycles(trial)
 
     def drive_by_library(params, world, word):
-        return battery.open_loop_trial(params, ("sphere", "box")[word], word=word).outputs
+        return open_loop.open_loop_trial(params, ("sphere", "box")[word], word=word).outputs
 
     def drive_by_policy(params, world, word):
-        policy = battery.NetworkPolicy(params, word)
+        policy = open_loop.NetworkPolicy(params, word)
         return policy
 
     def mean_by_method(rates):

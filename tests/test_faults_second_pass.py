@@ -25,6 +25,7 @@ from conftest import popen_with_ctrl_c
 from icubwords_lib.base import fileio
 from icubwords_lib.base.errors import InputError
 from icubwords_lib.base.stage_cache import marker_problem, stage_key
+from icubwords_lib.experiments import open_loop
 from icubwords_lib.experiments.protocol import reading_ids
 from icubwords_lib.experiments.reproduce_settings import results_settings
 from icubwords_lib.learning.files import save_controllers
@@ -346,7 +347,7 @@ def test_environment_variables_give_one_line(env, fragment, tmp_path):
 # ------------------------------------------------------------------ library calls
 ABORTS = """
 from icubwords_lib.base.errors import InputError
-from icubwords_lib.experiments.battery import open_loop_trial
+from icubwords_lib.experiments.open_loop import open_loop_trial
 from icubwords_lib.learning.network import init_params
 from icubwords_lib.sim.recording import run_trial
 import numpy as np
@@ -394,12 +395,12 @@ def _calls():
         (lambda: battery.run_battery([{**P, "w_hh": P["w_hh"][:2]}], quick), "w_hh has shape"),
         (lambda: battery.run_battery([{**P, "k_y": P["k_y"] * np.nan}], quick), "k_y contains NaN"),
         (lambda: battery.run_battery([P], quick, conditions="ling"), "conditions 'ling' is not allowed"),
-        (lambda: battery.open_loop_trial(P, "sphere", word=5, cycles=2), "word 5 is not allowed"),
-        (lambda: battery.open_loop_trial(P, "sphere", word="a", cycles=2), "word 'a' is not allowed"),
-        (lambda: battery.open_loop_trial(P, "sphere", word=True, cycles=2), "word True is not allowed"),
-        (lambda: battery.open_loop_trial(None, "sphere", cycles=2), "controller must be a dict"),
-        (lambda: battery.open_loop_trial(P, "box", word=0, start_word=2.0), "start_word 2.0"),
-        (lambda: battery.open_loop_trial(P, "box", roundness_input="no"), "roundness_input must be"),
+        (lambda: open_loop.open_loop_trial(P, "sphere", word=5, cycles=2), "word 5 is not allowed"),
+        (lambda: open_loop.open_loop_trial(P, "sphere", word="a", cycles=2), "word 'a' is not allowed"),
+        (lambda: open_loop.open_loop_trial(P, "sphere", word=True, cycles=2), "word True is not allowed"),
+        (lambda: open_loop.open_loop_trial(None, "sphere", cycles=2), "controller must be a dict"),
+        (lambda: open_loop.open_loop_trial(P, "box", word=0, start_word=2.0), "start_word 2.0"),
+        (lambda: open_loop.open_loop_trial(P, "box", roundness_input="no"), "roundness_input must be"),
         (lambda: analysis.probe_runs(None), "controller must be a dict"),
         (lambda: analysis.best_in_generalisation(None), "rates must map each of position, size, noling"),
         (lambda: analysis.best_in_generalisation({"position": [], "size": [], "noling": []}), "non-empty"),
@@ -433,7 +434,7 @@ def test_library_calls_with_wrong_arguments(index, tmp_path, monkeypatch):
 
 
 def test_right_arguments_still_work():
-    from icubwords_lib.experiments import analysis, battery
+    from icubwords_lib.experiments import analysis
     from icubwords_lib.sim import vision, world
     from icubwords_lib.sim.world import World
 
@@ -444,7 +445,7 @@ def test_right_arguments_still_work():
     mask = np.zeros((20, 20), int)
     mask[5:15, 5:15] = 1
     assert 0.7 < vision.roundness(mask) < 0.9 and vision.centroid(mask) == (9.5, 9.5)
-    run = battery.open_loop_trial(_params(), "sphere", word=np.int64(2), cycles=2, start_word=1)
+    run = open_loop.open_loop_trial(_params(), "sphere", word=np.int64(2), cycles=2, start_word=1)
     assert run.inputs.shape == (2, 8) and run.inputs[0, 7] == 1.0
     assert world.World("sphere", scale=np.float32(1.2)).spec.name == "sphere"
     assert analysis.best_in_generalisation({"position": [0.5, 1], "size": [1, 1], "noling": [0, 0]}) == 1

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from icubwords_lib.base.errors import InputError
-from icubwords_lib.experiments.battery import open_loop_trial
+from icubwords_lib.experiments.open_loop import open_loop_trial
 from icubwords_lib.learning import bptt, bptt_batched
 from icubwords_lib.learning import network as net
 from icubwords_lib.learning.network import N_SENSORS, WORD_UNITS

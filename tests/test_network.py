@@ -63,11 +63,11 @@ def test_step_batched_over_replications_equals_single():
     np.testing.assert_allclose(y1, y_b[:, 0], rtol=1e-13)
 
 
-def test_run_open_loop_chains_steps():
+def test_run_given_inputs_chains_steps():
     rng = np.random.default_rng(3)
     p = {k: rng.uniform(-1, 1, s) for k, s in net.PARAM_SHAPES.items()}
     inputs = rng.uniform(0, 1, (5, 8))
-    y, h = net.run_open_loop(p, inputs)
+    y, h = net.run_given_inputs(p, inputs)
     hh = net.initial_hidden()
     for t in range(5):
         yt, hh = net.step(p, inputs[t], hh)

@@ -275,9 +275,11 @@ def test_compare_with_paper_reports_the_reach_and_when_probes_are_named():
     assert probe.verdict == "not reproduced"
     assert probe.reason.startswith("label 2 from t = 0.0 s, before the first contact at 3.0 s")
     late = res.meaning.probes["fixed-box"].__class__(3, (0.0, 0.0, 1.0), (1,) * 10 + (3,) * 20, 3.0)
-    assert judge.probe_reason(late) == "label 3 from t = 5.0 s, after the first contact at 3.0 s"
+    assert judge.probe_reason(late, 0.5) == "label 3 from t = 5.0 s, after the first contact at 3.0 s"
+    # the time of a cycle is the world's, not a fixed half second
+    assert judge.probe_reason(late, 0.25).startswith("label 3 from t = 2.5 s")
     never = late.__class__(2, (0.0, 1.0, 0.0), (2,) * 30, None)
-    assert "never touches" in judge.probe_reason(never)
+    assert "never touches" in judge.probe_reason(never, 0.5)
 
 
 def test_compare_with_paper_caveats_a_match_when_every_probe_gets_one_label():

@@ -11,7 +11,7 @@ from icubwords_lib.base.errors import InputError
 from icubwords_lib.base.fileio import read_notebook
 from icubwords_lib.course import exercises, grading, teacher
 from icubwords_lib.experiments import analysis
-from icubwords_lib.experiments.battery import open_loop_trial, word_success
+from icubwords_lib.experiments.open_loop import open_loop_trial, word_success
 from icubwords_lib.learning import bptt, network
 from icubwords_lib.learning.training import synthetic_training_set
 from icubwords_lib.sim import vision

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from icubwords_lib.base.errors import InputError
-from icubwords_lib.experiments.battery import open_loop_trial
+from icubwords_lib.experiments.open_loop import open_loop_trial
 from icubwords_lib.learning import files as tf
 from icubwords_lib.learning import training as tr
 from icubwords_lib.learning.bptt import (

@@ -4,9 +4,9 @@ The message names the value, says what is allowed and, for an upper bound, why t
 bound is there (``why``). Every settings dataclass, loader and command-line type of
 the library uses these (the command line through
 :func:`icubwords_lib.cli.args.checked_int`), so that a bound and its message live in
-one place each: here for the counts several modules share (cycles, trials, workers,
-seeds), next to their default for the others (:data:`icubwords_lib.learning.network.MAX_HIDDEN`,
-:data:`icubwords_lib.learning.training.MAX_EPOCHS` and ``MAX_REPLICATIONS``).
+one place each: here for the counts several modules share (cycles, trials, workers, seeds,
+epochs, replications, the grader's timeout), next to their default for the others
+(:data:`icubwords_lib.learning.network.MAX_HIDDEN`).
 """
 
 from __future__ import annotations

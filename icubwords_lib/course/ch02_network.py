@@ -36,7 +36,7 @@ from icubwords_lib.learning.network import (
     UNIT_NAMES,
     init_params,
     param_shapes,
-    run_open_loop,
+    run_given_inputs,
     step,
 )
 from icubwords_lib.learning.training import Replication, TrainingResult, TrainingSettings, train_replications
@@ -213,7 +213,7 @@ def check_network_step(fn: object) -> bool:
         atol=1e-12,
         exercise="2.2",
         blank="define a function my_step(params, x, h_prev) returning (y, h)",
-        library=(step, run_open_loop),
+        library=(step, run_given_inputs),
         case_names=["random weights of size about 1, x and h_prev in [0, 1]"] * len(cases),
         results=("y", "h"),
         right="your step gives the same y and h as network.step (to 1e-12)",

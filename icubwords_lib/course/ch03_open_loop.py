@@ -24,17 +24,10 @@ from icubwords_lib.course.display import (
     verdict,
 )
 from icubwords_lib.experiments.analysis import spearman
-from icubwords_lib.experiments.battery import (
-    CONDITIONS,
-    BatterySettings,
-    NetworkPolicy,
-    OpenLoopTrial,
-    open_loop_trial,
-    trial_conditions,
-    word_success,
-)
+from icubwords_lib.experiments.battery import CONDITIONS, BatterySettings, trial_conditions
+from icubwords_lib.experiments.open_loop import NetworkPolicy, OpenLoopTrial, open_loop_trial, word_success
 from icubwords_lib.experiments.results import Generalization, Results
-from icubwords_lib.learning.network import UNIT_NAMES, run_open_loop
+from icubwords_lib.learning.network import UNIT_NAMES, run_given_inputs
 from icubwords_lib.reports.plots_experiments import plot_word_outputs
 from icubwords_lib.sim.objects import OBJECT_NAMES, ObjectSpec, get_object
 from icubwords_lib.sim.world import DEFAULT_SETTINGS, World, WorldSettings
@@ -296,13 +289,13 @@ def check_lowest_condition(fn: object, rates: Mapping[str, Sequence[float]]) -> 
 
 
 #: What answers exercise 3.3 in the library: an answer that uses it is not the student's own work.
-DRIVE_LIBRARY: tuple[object, ...] = (open_loop_trial, NetworkPolicy, run_open_loop, open_loop_run)
+DRIVE_LIBRARY: tuple[object, ...] = (open_loop_trial, NetworkPolicy, run_given_inputs, open_loop_run)
 
 
 def check_drive(fn: object, params: dict[str, np.ndarray], world: WorldSettings = DEFAULT_SETTINGS) -> bool:
     """Exercise 3.3 (your task): ``fn(params, world, word)`` must run the open-loop control loop on a
     reset :class:`~icubwords_lib.sim.world.World` for 30 cycles and return the network's outputs (30, 8),
-    equal (to 1e-9) to those of :func:`icubwords_lib.experiments.battery.open_loop_trial` with the word given.
+    equal (to 1e-9) to those of :func:`~icubwords_lib.experiments.open_loop.open_loop_trial`, word given.
 
     ``network.step`` may be used; :data:`DRIVE_LIBRARY` (the library's own loop) may not."""
     if not callable(fn):

@@ -33,7 +33,6 @@ from icubwords_lib.course.display import (
 )
 from icubwords_lib.course.runs import CourseRun
 from icubwords_lib.experiments.analysis import label_name
-from icubwords_lib.experiments.battery import OpenLoopTrial
 from icubwords_lib.experiments.cue_conflict import (
     BEHAVIOUR_TWINS,
     TWIN,
@@ -44,7 +43,7 @@ from icubwords_lib.experiments.cue_conflict import (
     expected_label,
     swapped_trial,
 )
-from icubwords_lib.experiments.open_loop import RunRecord
+from icubwords_lib.experiments.open_loop import OpenLoopTrial, RunRecord
 from icubwords_lib.experiments.results import Results
 from icubwords_lib.findings.judge import label_before_contact, named_before_contact
 from icubwords_lib.findings.scores import label_counts
@@ -57,7 +56,7 @@ from icubwords_lib.sim.world import DEFAULT_SETTINGS, SENSOR_NAMES, WorldSetting
 
 def verdict_text(results: Results) -> str:
     """The verdict table of ``REPRODUCTION.md``: each finding of the paper, ours beside it, the verdict."""
-    from icubwords_lib.reports.report import compare_with_paper
+    from icubwords_lib.findings.judge import compare_with_paper
 
     findings = compare_with_paper(results)
     width = max(len(f.verdict) for f in findings)

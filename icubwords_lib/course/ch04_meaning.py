@@ -24,7 +24,8 @@ from icubwords_lib.course.display import (
 )
 from icubwords_lib.course.runs import VARIANT_DIR, CourseRun
 from icubwords_lib.experiments.analysis import label_name, map_object, word_runs
-from icubwords_lib.experiments.battery import CONDITIONS, OpenLoopTrial
+from icubwords_lib.experiments.battery import CONDITIONS
+from icubwords_lib.experiments.open_loop import OpenLoopTrial
 from icubwords_lib.experiments.protocol import PaperReading
 from icubwords_lib.experiments.results import MeaningMap, Results
 from icubwords_lib.findings.sweep import read_sweep_cells

@@ -16,8 +16,7 @@ can succeed); ``size`` scales the object uniformly in 0.8 to 1.2. Trial i of
 a condition uses object i mod 3 (sphere, box, cylinder): 100 trials are 34
 spheres, 33 boxes, 33 cylinders. Roundness is available in all conditions.
 
-The names a notebook or the course imports from here (``open_loop_trial``, ``OpenLoopTrial``,
-``NetworkPolicy``, ``word_success``) live in :mod:`icubwords_lib.experiments.open_loop`.
+One open-loop run (the policy, the trial, its record) is :mod:`icubwords_lib.experiments.open_loop`.
 """
 
 from __future__ import annotations
@@ -34,11 +33,7 @@ from icubwords_lib.base.checks import check_cycles, check_float, check_seed, che
 from icubwords_lib.base.errors import InputError
 from icubwords_lib.base.fileio import read_json
 from icubwords_lib.base.workers import run_tasks
-from icubwords_lib.experiments.open_loop import NetworkPolicy as NetworkPolicy
-from icubwords_lib.experiments.open_loop import OpenLoopTrial as OpenLoopTrial
 from icubwords_lib.experiments.open_loop import RunRecord, RunTask, run_open_loop
-from icubwords_lib.experiments.open_loop import open_loop_trial as open_loop_trial
-from icubwords_lib.experiments.open_loop import word_success as word_success
 from icubwords_lib.learning.network import check_params
 from icubwords_lib.sim.objects import MAX_SCALE, MIN_SCALE, TRAINING_OBJECTS, get_object
 from icubwords_lib.sim.recording import N_CYCLES

@@ -55,7 +55,8 @@ import numpy as np
 from icubwords_lib.base.checks import check_choice, check_float, check_seed, check_trials, check_type
 from icubwords_lib.base.errors import InputError
 from icubwords_lib.base.intervals import Interval, over_controllers
-from icubwords_lib.experiments.battery import NetworkPolicy, OpenLoopTrial, check_controllers
+from icubwords_lib.experiments.battery import check_controllers
+from icubwords_lib.experiments.open_loop import NetworkPolicy, OpenLoopTrial
 from icubwords_lib.learning.network import ROUNDNESS_UNIT, SENSORY_UNITS
 from icubwords_lib.sim.objects import PAPER_PROBE_LABELS, PRESETS, PROBE_OBJECTS, TRAINING_OBJECTS
 from icubwords_lib.sim.recording import N_CYCLES, run_trial
@@ -256,10 +257,10 @@ class _ReadOverride:
         self.index = SENSOR_NAMES.index(unit)
         self.trace = trace
 
-    def __call__(self, k: int, reading: SensorSample) -> float:
-        sensors = np.array(reading.sensors, dtype=float)
+    def __call__(self, k: int, sample: SensorSample) -> float:
+        sensors = np.array(sample.sensors, dtype=float)
         sensors[self.index] = self.trace[k]
-        return self.policy(k, dataclasses.replace(reading, sensors=sensors))
+        return self.policy(k, dataclasses.replace(sample, sensors=sensors))
 
 
 def swapped_trial(

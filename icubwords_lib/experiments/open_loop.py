@@ -164,9 +164,9 @@ class NetworkPolicy:
         self.outputs: list[np.ndarray] = []
         self.hidden: list[np.ndarray] = []
 
-    def __call__(self, k: int, reading: SensorSample) -> float:
+    def __call__(self, k: int, sample: SensorSample) -> float:
         x = np.zeros(self.n_units)
-        x[SENSORY_UNITS] = reading.sensors
+        x[SENSORY_UNITS] = sample.sensors
         if not self.roundness_input:
             x[ROUNDNESS_UNIT] = 0.0
         if self.word is not None:

@@ -9,7 +9,7 @@ A :class:`PaperReading` fixes one way of reading the protocol of Marocco et al. 
   ``"feedback"`` (0 at t = 0, then the net's own word output of the previous cycle) or
   ``"zero"`` (0 at every cycle: the paper's words);
 * ``wordless_training``: also train on word-less copies of the six sequences (goes past
-  the paper; :func:`icubwords_lib.learning.training.with_wordless_copies`);
+  the paper; :func:`icubwords_lib.learning.stop_rules.with_wordless_copies`);
 * ``input_noise``: sd of the Gaussian noise on the sensory inputs in training (0: the paper);
 * ``variant``: one change of the training that gives the behaviour a fair chance against the
   look (:data:`VARIANTS`; ``docs/eyes_open.md``), or none (``""``).
@@ -99,7 +99,7 @@ class PaperReading:
         return WorldSettings(fixation=self.fixation, **WHOLE_VIEW_EYE)
 
     def training(self, max_epochs: int | None = None, recipe_name: str = "default") -> TrainingSettings:
-        """The training recipe (``recipe_name``: one of :data:`icubwords_lib.learning.training.RECIPES`, the
+        """The training recipe (``recipe_name``: one of :data:`icubwords_lib.learning.recipe.RECIPES`, the
         default one unless said), with this reading's copies and noise."""
         extra = {} if max_epochs is None else {"max_epochs": max_epochs}
         extra.update(VARIANTS.get(self.variant, {}))

@@ -17,8 +17,9 @@ contact. *Named before contact* (:func:`named_before_contact`): that label is th
 
 *The roundness dip* (:func:`dips`; the paper's Figure 7, sphere: "after the activation of the
 touch sensor, the prediction switches from 'sphere' (~0.87) to 'cube' (~0.71)"): the mean of the
-last :data:`DIP_BEFORE` roundness outputs before the first contact (1.5 s: the value the
-prediction switches *from*) minus the lowest of the :data:`DIP_AFTER` outputs from the contact on
+last :data:`~icubwords_lib.experiments.open_loop.DIP_BEFORE` roundness outputs before the first
+contact (1.5 s: the value the prediction switches *from*) minus the lowest of the
+:data:`~icubwords_lib.experiments.open_loop.DIP_AFTER` outputs from the contact on
 (3 s: until the sphere has rolled off the hand) is at least :data:`DIP_DROP`. Why these windows:
 ``docs/meaning.md``, section 8.
 
@@ -33,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from icubwords_lib.experiments.analysis import spearman
 from icubwords_lib.experiments.open_loop import RunRecord, roundness_around_contact
 from icubwords_lib.experiments.results import Generalization, LabelRun, ProbeRun, Results
 from icubwords_lib.learning.training import PAPER_EPOCHS_FASTEST, PAPER_EPOCHS_SLOWEST
@@ -272,7 +274,6 @@ def finding_position_size(r: Results) -> Finding:
 
 def finding_speed_and_position(r: Results) -> Finding:
     """The worst replication in the position test was the slowest to converge, the best the fastest."""
-    from icubwords_lib.experiments.analysis import spearman  # analysis imports this module (Figure 7's rules)
 
     epochs, pos = r.training.epochs, np.array(r.generalization.rates["position"])
     slow, fast = int(np.argmax(epochs)), int(np.argmin(epochs))
@@ -385,15 +386,16 @@ def finding_reach(r: Results) -> Finding:
     )
 
 
-def probe_reason(probe: ProbeRun) -> str:
-    """Why a probe got its label: when, against the first contact, its final label appeared."""
+def probe_reason(probe: ProbeRun, cycle: float) -> str:
+    """Why a probe got its label: when, against the first contact, its final label appeared
+    (``cycle``: the world's sensorimotor cycle, s)."""
     track = probe.label_track
     if not track:
         return ""
     k = len(track) - 1
     while k > 0 and track[k - 1] == track[-1]:
         k -= 1
-    since, contact = 0.5 * k, probe.first_contact_s
+    since, contact = cycle * k, probe.first_contact_s
     if contact is not None and since > contact:
         return f"label {track[-1]} from t = {since:.1f} s, after the first contact at {contact:.1f} s"
     if contact is None:
@@ -414,7 +416,7 @@ def finding_probe(r: Results, name: str) -> Finding:
             f"every probe gets label {got}, so this match says nothing about meaning" if one_label else ""
         )
     else:
-        reason = probe_reason(probe)
+        reason = probe_reason(probe, r.settings.world.cycle)
     return Finding(
         f"Figure 8, {name}: label {paper_label}",
         f"analysis controller: label {got}; all controllers: label {paper_label} in "

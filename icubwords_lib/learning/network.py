@@ -210,7 +210,7 @@ def step(params: dict[str, np.ndarray], x_t: np.ndarray, h_prev: np.ndarray) -> 
     return y_t, h_t
 
 
-def run_open_loop(params: dict[str, np.ndarray], inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def run_given_inputs(params: dict[str, np.ndarray], inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Feed a given input sequence (open loop) through one or R controllers.
 
     ``inputs`` has shape (T, ..., 8) for one controller or (R, T, ..., 8) for R; returns

@@ -60,7 +60,7 @@ from icubwords_lib.learning.network import (
     stack_params,
     unstack_params,
 )
-from icubwords_lib.learning.recipe import (  # noqa: F401 - re-exported: training.TrainingSettings, ... (training_settings)
+from icubwords_lib.learning.recipe import (  # noqa: F401 - re-exported: training.TrainingSettings, ... (learning.recipe)
     KEEP,
     LR_FLOOR,
     LR_IMPROVEMENT,

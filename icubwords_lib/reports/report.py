@@ -11,8 +11,7 @@ from __future__ import annotations
 from icubwords_lib.experiments.cue_conflict import CUE_UNITS as CUE_ORDER
 from icubwords_lib.experiments.protocol import grid
 from icubwords_lib.experiments.results import Results
-from icubwords_lib.findings.judge import Finding as Finding
-from icubwords_lib.findings.judge import compare_with_paper as compare_with_paper
+from icubwords_lib.findings.judge import compare_with_paper
 from icubwords_lib.sim.objects import PAPER_PROBE_LABELS
 
 #: What each score of :meth:`Results.intervals` counts, in the report's words.
