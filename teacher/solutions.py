@@ -26,14 +26,14 @@ def ex0_1_distance_moved(trial: Trial) -> float:
 
 def ex0_2_first_contact(trial: Trial) -> float | None:
     """Exercise 0.2: time (s) of the first reading whose touch sensor (column 3) is 1, or None."""
-    touching = np.flatnonzero(trial.sensors[:, 3] > 0.5)  # indices of the readings with touch = 1
+    touching = np.flatnonzero(trial.sensors[:, 3] > 0.5)  # indices of the cycles with touch = 1
     if touching.size == 0:
         return None
     return float(trial.t[touching[0]])
 
 
 def ex1_1_touch_counter(trial: Trial) -> int:
-    """Exercise 1.1: number of readings with touch = 1."""
+    """Exercise 1.1: number of cycles with touch = 1."""
     return int((trial.sensors[:, 3] > 0.5).sum())
 
 

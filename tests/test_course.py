@@ -68,7 +68,7 @@ def test_displacement_plot_draws_each_object_and_its_touches(training):
     fig = course.plot_displacement(training)
     (ax,) = fig.axes
     lines = ax.get_lines()
-    assert len(lines) == 2 * len(training)  # per trial: the displacement, then its touch readings
+    assert len(lines) == 2 * len(training)  # per trial: the displacement, then its touch cycles
     for trial, line, dots in zip(training, lines[::2], lines[1::2], strict=True):
         touched = trial.sensors[:, 3] > 0.5
         assert line.get_label() == trial.object_name

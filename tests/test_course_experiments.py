@@ -715,6 +715,21 @@ def test_named_before_contact_count_and_its_check(capsys):
     assert course.named_before_contact_count(hand_made[1:2]) == 0
     cue = make_cue_runs()
     train = course.training_object_runs(cue)
+
+    def last_hint(runs):  # exercise 4.3's last hint, word for word, must pass the check
+        from icubwords_lib.experiments.cue_conflict import expected_label
+
+        count = 0
+        for run in runs:
+            touched = [k for k, t in enumerate(run.touch) if t == 1]
+            if touched and touched[0] == 0:
+                continue
+            label = run.cycle_labels[touched[0] - 1] if touched else run.cycle_labels[-1]
+            count += label == expected_label(run.object_name)
+        return count
+
+    assert course.check_named_before_contact(last_hint, cue) is True
+    capsys.readouterr()
     assert len(train) == 12 and {r.object_name for r in train} == {"sphere", "box", "cylinder"}
     assert course.check_named_before_contact(solutions.ex4_3_count_named_before_contact, cue) is True
     want = course.named_before_contact_count(train)

@@ -545,6 +545,9 @@ def test_what_library_use_detects():
         "helper": lambda mask: helper(mask),
         "local import": local_import,
         "getattr": by_getattr,
+        "vars": lambda mask: vars(vision)["roundness"](mask),
+        "__dict__": lambda mask: vision.__dict__["roundness"](mask),
+        "globals": lambda mask: globals()["vision"].roundness(mask),
         "callable object": Callable(),
         "wraps": functools.wraps(vision.roundness)(lambda mask: 0.0),
     }
@@ -552,7 +555,20 @@ def test_what_library_use_detects():
         assert library_use(fn, lib) is not None, how
     assert library_use(vision.roundness, lib)[0] == "is"
     assert library_use(helper, lib) == ("calls", vision.roundness)
-    for fn in (solutions.ex1_3_roundness, roundness, uses_own_roundness, np.mean, None, 3, "x"):
+
+    def own_with_a_key(mask):  # a string equal to the library's name, but no attribute read by name
+        return {"roundness": solutions.ex1_3_roundness(mask)}["roundness"]
+
+    for fn in (
+        solutions.ex1_3_roundness,
+        roundness,
+        uses_own_roundness,
+        own_with_a_key,
+        np.mean,
+        None,
+        3,
+        "x",
+    ):
         assert library_use(fn, lib) is None and refusal(fn, lib) is None, fn
     # the control loop may use network.step: only the library's own loop is refused
     assert course.check_drive.__module__ and library_use(solutions.ex3_3_drive, (network.step,))[0] == "calls"

@@ -57,7 +57,7 @@ def touch_cycles(trial: Trial) -> int:
 
 
 def summarise(trial: Trial) -> dict:
-    """What happened in one trial: first contact time (s, or None), touch readings,
+    """What happened in one trial: first contact time (s, or None), touch cycles,
     final displacement of the object (m) and final shoulder encoder (scaled to [0, 1])."""
     k = trial.first_contact
     return {
@@ -76,7 +76,7 @@ def summary_table(trials: Sequence[Trial], with_roundness: bool = False) -> str:
     columns = [
         ("object", f"<{width}"),
         ("first contact (s)", ">18"),
-        ("touch readings", ">16d"),
+        ("touch cycles", ">16d"),
         ("moved (m)", ">11.3f"),
         ("shoulder", ">10.3f"),
     ]
@@ -91,7 +91,7 @@ def summary_table(trials: Sequence[Trial], with_roundness: bool = False) -> str:
 
 
 def plot_displacement(trials: Sequence[Trial]) -> plt.Figure:
-    """How far each object has moved (m) over time, with its touch readings marked as dots."""
+    """How far each object has moved (m) over time, with its touch cycles marked as dots."""
     fig, ax = plt.subplots(figsize=(6, 3.2))
     for trial in trials:
         d = trial.displacement

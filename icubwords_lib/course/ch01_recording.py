@@ -176,7 +176,7 @@ TOUCH_COUNT_LIBRARY: tuple[object, ...] = (touch_cycles, summarise, vars(Trial)[
 
 
 def check_touch_counter(fn: Callable[[Trial], object] | None, trials: Sequence[Trial]) -> bool:
-    """Exercise 1.1: ``fn(trial)`` must return the number of readings with touch = 1
+    """Exercise 1.1: ``fn(trial)`` must return the number of cycles with touch = 1
     (``course.touch_cycles`` and ``Trial.contact_cycles`` are not the student's own work)."""
     if not callable(fn):
         return verdict(False, "", "define a function touch_counter(trial) that returns an int")
@@ -191,7 +191,7 @@ def check_touch_counter(fn: Callable[[Trial], object] | None, trials: Sequence[T
                 "1.1", f"for the {trial.object_name}: got {short(got)}, wanted {touch_cycles(trial)}"
             )
     counts = ", ".join(f"{t.object_name} {touch_cycles(t)}" for t in trials)
-    return verdict(True, f"touch readings: {counts}", "")
+    return verdict(True, f"touch cycles: {counts}", "")
 
 
 def check_disc_mask(mask: object, radius: float = 15.0) -> bool:

@@ -112,7 +112,7 @@ EXERCISES: tuple[Exercise, ...] = (
     ),
     Exercise(
         "1.1",
-        "touch_counter(trial): readings with touch = 1",
+        "touch_counter(trial): cycles with touch = 1",
         "touch_counter",
         ("trials",),
         check_touch_counter,
@@ -343,10 +343,11 @@ EXERCISES: tuple[Exercise, ...] = (
         hints=(
             "For each run find the first cycle at which the touch sensor is 1; the label of the "
             "cycle before it is the name given before contact (a run never touched: its last "
-            "label; touched at cycle 0: its first label).",
-            "k = first index with run.touch[k] == 1; label = run.cycle_labels[max(k - 1, 0)] (or "
-            "run.cycle_labels[-1] if none); count the runs with label == "
-            "expected_label(run.object_name).",
+            "label; touched at cycle 0: no output came before the touch, so it is not named "
+            "before contact).",
+            "k = first index with run.touch[k] == 1; skip the run if k == 0; label = "
+            "run.cycle_labels[k - 1] (or run.cycle_labels[-1] if never touched); count the runs "
+            "with label == expected_label(run.object_name).",
         ),
     ),
     Exercise(

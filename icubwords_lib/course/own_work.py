@@ -18,7 +18,8 @@ What is detected (:func:`library_use`), without running the student's code:
   it uses is read the same way (depth up to 8); so are names it imports inside its body
   (``from icubwords_lib.sim.vision import roundness``), attributes of objects not known before the
   call (``run.label_track``, ``v.roundness`` after ``import icubwords_lib.sim.vision as v``), and
-  ``getattr(obj, "name")`` with the name written out.
+  a name written out as a string where the code reads an attribute by name
+  (``getattr(obj, "name")``, ``vars(obj)["name"]``, ``obj.__dict__["name"]``, ``globals()["name"]``).
 
 What is not detected: a name built at run time (``getattr(vision, "round" + "ness")``, ``eval``,
 ``exec``), the library's code copied out as text into the student's own function, and the
@@ -157,6 +158,13 @@ def _is_students(obj: types.FunctionType, top: object) -> bool:
     return not any(os.path.abspath(path).startswith(os.path.abspath(p) + os.sep) for p in installed)
 
 
+#: What reaches an attribute by a name written as a string: ``getattr(obj, "name")``,
+#: ``vars(obj)["name"]``, ``globals()["name"]``; and the attributes that do the same
+#: (``obj.__dict__["name"]``, ``obj.__getattribute__("name")``).
+_BY_NAME: tuple[object, ...] = (getattr, vars, globals, locals)
+_BY_NAME_ATTRS: frozenset[str] = frozenset({"__dict__", "__getattribute__", "__getattr__"})
+
+
 def _referenced(fn: types.FunctionType) -> tuple[list[object], list[str]]:
     """What the function's code reaches: resolved objects, and names it could not resolve."""
     objects: list[object] = []
@@ -185,13 +193,14 @@ def _referenced(fn: types.FunctionType) -> tuple[list[object], list[str]]:
                     current = builtins_[name]
                 else:
                     current, _ = _UNKNOWN, unresolved.append(name)
-                uses_getattr = uses_getattr or current is getattr
+                uses_getattr = uses_getattr or any(current is f for f in _BY_NAME)
             elif ins.opname in _DEREF_LOADS and name is not None and code is fn.__code__:
                 try:
                     current = cells[name].cell_contents if name in cells else _UNKNOWN
                 except ValueError:  # an empty cell
                     current = _UNKNOWN
             elif ins.opname in _ATTR_LOADS and name is not None:
+                uses_getattr = uses_getattr or name in _BY_NAME_ATTRS
                 if isinstance(current, types.ModuleType | type):
                     current = _static(current, name)
                     if current is _UNKNOWN:
@@ -205,7 +214,7 @@ def _referenced(fn: types.FunctionType) -> tuple[list[object], list[str]]:
                 continue
             if current is not _UNKNOWN:
                 objects.append(current)
-        if uses_getattr:  # getattr(obj, "name"): the name written out as a constant
+        if uses_getattr:  # getattr(obj, "name"), vars(obj)["name"]: the name written out as a constant
             unresolved.extend(c for c in code.co_consts if isinstance(c, str) and c.isidentifier())
     return objects, unresolved
 

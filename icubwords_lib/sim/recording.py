@@ -95,7 +95,7 @@ class Trial:
 
     @property
     def contact_cycles(self) -> int:
-        """Number of readings with touch = 1 (the hand touched the object during that cycle)."""
+        """Number of cycles with touch = 1 (the hand touched the object during that cycle)."""
         return int(np.count_nonzero(self.sensors[:, 3] > 0.5))
 
     @property
