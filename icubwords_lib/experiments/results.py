@@ -165,7 +165,7 @@ class LabelRun:
     final_label: int
     start_label: int
     labels_after_contact: tuple[int, ...] | None = None  #: the labels of the 5 cycles from contact on
-    #: mean roundness prediction of the 3 cycles before contact (:data:`~icubwords_lib.findings.judge.
+    #: mean roundness prediction of the 3 cycles before contact (:data:`~icubwords_lib.experiments.open_loop.
     #: DIP_BEFORE`; None if contact at t = 0)
     roundness_prediction_before_contact: float | None = None
     #: lowest of the 6 cycles from contact (:data:`~icubwords_lib.experiments.open_loop.DIP_AFTER`; None
