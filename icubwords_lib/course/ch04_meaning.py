@@ -23,11 +23,18 @@ from icubwords_lib.course.display import (
     verdict,
 )
 from icubwords_lib.course.runs import VARIANT_DIR, CourseRun
-from icubwords_lib.experiments.analysis import label_name, map_object, word_runs
+from icubwords_lib.experiments.analysis import (
+    MAP_ANGLES_DEG,
+    MAP_MASSES_KG,
+    label_name,
+    map_object,
+    word_runs,
+)
 from icubwords_lib.experiments.battery import CONDITIONS
 from icubwords_lib.experiments.open_loop import OpenLoopTrial
 from icubwords_lib.experiments.protocol import PaperReading
 from icubwords_lib.experiments.results import MeaningMap, Results
+from icubwords_lib.findings.judge import FINDINGS
 from icubwords_lib.findings.sweep import read_sweep_cells
 from icubwords_lib.reports import plots_world
 from icubwords_lib.sim.objects import PROBE_OBJECTS, TRAINING_OBJECTS
@@ -156,15 +163,16 @@ def runs_comparison_text(runs: list[Results]) -> str:
     )
 
 
-#: The scores :func:`sweep_text` shows, in its column order.
-SWEEP_KEYS = (
-    "ling",
-    "noling",
-    "touch_noling",
-    "named_before_contact",
-    "switch_after_contact",
-    "probe_agreement",
-    "roundness_dip",
+#: The findings :func:`sweep_text` shows (names of :data:`~icubwords_lib.findings.judge.FINDINGS`), in its
+#: column order, with the column's short title (the table leaves out |Ling - NoLing|, which follows).
+SWEEP_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("ling", "Ling"),
+    ("noling", "NoLg"),
+    ("touch_noling", "touch"),
+    ("named_before_contact", "named"),
+    ("switch_after_contact", "switch"),
+    ("probes", "probes"),
+    ("roundness_dip", "dip"),
 )
 
 
@@ -193,26 +201,29 @@ def sweep_text(run: CourseRun, short: bool = False) -> str:
         cells, choice = read_sweep_cells(path)
     except InputError as exc:
         return str(exc)
-    titles = ("Ling", "NoLg", "touch", "named", "switch", "probes", "dip")
-    head = f"{'reading':<34} " + " ".join(f"{t:>6}" for t in titles) + "  distance [95 % interval]"
+    head = f"{'reading':<34} " + " ".join(f"{t:>6}" for _, t in SWEEP_COLUMNS) + "  distance [95 % interval]"
     lines = [head]
     if short:
         wanted = [choice.get(k) for k in ("default", "runner_up", "closest_overall")]
         cells = [c for c in cells if c.reading.cell_id in wanted]
     for c in sorted(cells, key=lambda c: c.distance.value):
-        v = {**c.scores.values(), "probe_agreement": c.scores.probe_agreement}
+        v = c.scores.values()
         mark = " *" if c.reading.beyond_paper else ""
         d = c.intervals.get("distance")
         dist = f"{c.distance.value:.3f}" + (f" [{d.low:.3f}, {d.high:.3f}]" if d else "")
         lines.append(
-            f"{c.reading.cell_id + mark:<34} " + " ".join(f"{v[k]:6.2f}" for k in SWEEP_KEYS) + f"  {dist}"
+            f"{c.reading.cell_id + mark:<34} "
+            + " ".join("     -" if v[k] is None else f"{v[k]:6.2f}" for k, _ in SWEEP_COLUMNS)
+            + f"  {dist}"
         )
         if short:
             lines.append(f"  ({reading_in_words(c.reading)})")
     tied = choice.get("tied", [])
+    paper = {f.name: f.paper for f in FINDINGS}
+    paper_values = ", ".join(f"{paper[k]:.2g}" for k, _ in SWEEP_COLUMNS)
     lines += [
         "(* adds to the paper's protocol: word-less training copies, input noise or a variant; "
-        "the paper's values: 1, 1, 1, 0.33, 0.67, 1, 1, distance 0)",
+        f"the paper's values: {paper_values}, distance 0)",
         f"default by the rule fixed before the sweep: {choice.get('default')}; "
         f"runner-up {choice.get('runner_up')}; closest overall {choice.get('closest_overall')}",
     ]
@@ -289,11 +300,11 @@ def make_map_widget(
     callback.__name__ = _map_callback.__name__  # interactive checks the call by the function's name
     panel = PicturedInteractive(
         callback,
-        angle_deg=widgets.FloatSlider(
-            0.0, min=0.0, max=90.0, step=15.0, description="angle (deg)", continuous_update=False
+        angle_deg=widgets.SelectionSlider(
+            options=list(MAP_ANGLES_DEG), value=0.0, description="angle (deg)", continuous_update=False
         ),
         mass=widgets.SelectionSlider(
-            options=[0.05, 0.2, 0.8, 3.0, 10.0, 40.0],
+            options=list(MAP_MASSES_KG),  # the meaning map's grid
             value=0.2,
             description="mass (kg)",
             continuous_update=False,

@@ -75,6 +75,7 @@ from icubwords_lib.learning.recipe import (  # noqa: F401 - re-exported: trainin
     recipe,
 )
 from icubwords_lib.learning.stop_rules import checked_outputs, with_wordless_copies
+from icubwords_lib.sim.objects import PAPER_ROUNDNESS, TRAINING_OBJECTS
 from icubwords_lib.sim.units import check_training_set
 
 
@@ -420,7 +421,7 @@ def synthetic_training_set(n_steps: int = 30) -> np.ndarray:
     ranges only.
     """
     t = np.arange(n_steps, dtype=float)
-    roundness = (0.87, 0.71, 0.43)  # one object per word
+    roundness = tuple(PAPER_ROUNDNESS[name] for name in TRAINING_OBJECTS)  # one object per word
     n_obj = len(roundness)
     out = np.zeros((2 * n_obj, n_steps, N_SENSORS + n_obj))
     for k in range(n_obj):

@@ -11,6 +11,7 @@ from matplotlib.patches import Patch
 from icubwords_lib.experiments.cue_conflict import CueConflictResult
 from icubwords_lib.reports.plots_experiments import WORD_COLOURS
 from icubwords_lib.reports.plots_world import plt, save_figure
+from icubwords_lib.sim.objects import PAPER_ROUNDNESS
 
 
 def label_grid(result: CueConflictResult, donor: str, trial: int = 0) -> tuple[np.ndarray, list[str]]:
@@ -99,7 +100,10 @@ def figure7_with_roundness(
     for row in pred:
         bottom.plot(t, row, color="0.6", lw=0.7)
     bottom.plot(t, np.median(pred, axis=0), color="k", lw=1.8, label="median over controllers")
-    bottom.axhline(0.71, color="tab:blue", ls="--", lw=1, label="0.71 (the paper's dip: the box's roundness)")
+    box = PAPER_ROUNDNESS["box"]
+    bottom.axhline(
+        box, color="tab:blue", ls="--", lw=1, label=f"{box:.2f} (the paper's dip: the box's roundness)"
+    )
     bottom.set_ylim(0, 1)
     bottom.set_xlabel("time (s)")
     bottom.set_ylabel("roundness prediction")

@@ -17,11 +17,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from icubwords_lib.base.fileio import atomic_path  # noqa: E402
+from icubwords_lib.sim.objects import PAPER_ROUNDNESS  # noqa: E402
 from icubwords_lib.sim.recording import Trial  # noqa: E402
 from icubwords_lib.sim.world import SENSOR_NAMES  # noqa: E402
 
 SENSOR_COLOURS = ("tab:blue", "tab:orange", "tab:green", "black", "tab:red")
-PAPER_ROUNDNESS = {"sphere": 0.87, "box": 0.71, "cylinder": 0.43}
 
 
 def save_figure(fig: plt.Figure, path: str | Path | None, dpi: int = 120) -> plt.Figure:

@@ -196,6 +196,9 @@ TRAINING_OBJECTS: tuple[str, ...] = ("sphere", "box", "cylinder")
 PROBE_OBJECTS: tuple[str, ...] = ("rolling-cylinder", "sliding-cylinder", "fixed-box")
 #: The label (1, 2, 3) the paper's Figure 8 reports for each probe: rolls, slides, is fixed.
 PAPER_PROBE_LABELS: dict[str, int] = {"rolling-cylinder": 1, "sliding-cylinder": 2, "fixed-box": 3}
+#: The roundness the paper gives each training object (its Figure 7 and text: sphere ~0.87, box ~0.71,
+#: cylinder ~0.43), in [0, 1].
+PAPER_ROUNDNESS: dict[str, float] = {"sphere": 0.87, "box": 0.71, "cylinder": 0.43}
 
 
 def get_object(name: str | ObjectSpec) -> ObjectSpec:
