@@ -10,6 +10,7 @@ import pytest
 from icubwords_lib.base.checks import check_workers
 from icubwords_lib.base.errors import InputError
 from icubwords_lib.experiments import battery as E
+from icubwords_lib.experiments.open_loop import OpenLoopTrial, open_loop_trial
 from icubwords_lib.learning.network import init_params
 from icubwords_lib.sim.world import path_direction
 
@@ -26,7 +27,7 @@ def constant_controller(shoulder: float, words=(0.9, 0.05, 0.05)) -> dict:
 
 def test_policy_word_input_ling_then_self_generated():
     params = init_params(np.random.default_rng(1), scale=1.0)
-    tr = E.open_loop_trial(params, "box", word=1, cycles=4)
+    tr = open_loop_trial(params, "box", word=1, cycles=4)
     assert tr.inputs.shape == (4, 8) and tr.outputs.shape == (4, 8) and tr.hidden.shape == (4, 10)
     assert np.array_equal(tr.inputs[0, 5:], [0, 0.1, 0])  # the word at t = 0, as in training (0.1 m*)
     assert np.allclose(tr.inputs[1:, 5:], tr.outputs[:-1, 5:])  # then its own word output
@@ -35,25 +36,25 @@ def test_policy_word_input_ling_then_self_generated():
 
 def test_policy_noling_and_no_roundness():
     params = init_params(np.random.default_rng(2), scale=1.0)
-    tr = E.open_loop_trial(params, "sphere", word=None, roundness_input=False, cycles=3, word_feedback=False)
+    tr = open_loop_trial(params, "sphere", word=None, roundness_input=False, cycles=3, word_feedback=False)
     assert np.all(tr.inputs[:, 5:] == 0) and np.all(tr.inputs[:, 4] == 0)
-    fed = E.open_loop_trial(params, "sphere", word=None, cycles=3)  # default: own word output fed back
+    fed = open_loop_trial(params, "sphere", word=None, cycles=3)  # default: own word output fed back
     assert np.all(fed.inputs[0, 5:] == 0) and np.allclose(fed.inputs[1:, 5:], fed.outputs[:-1, 5:])
     assert np.all(tr.trial.sensors[:, 4] > 0.5)  # the eye still sees the sphere
 
 
 def test_network_shoulder_output_drives_the_arm():
-    tr = E.open_loop_trial(constant_controller(0.35), "cylinder", cycles=12)
+    tr = open_loop_trial(constant_controller(0.35), "cylinder", cycles=12)
     assert np.allclose(tr.trial.targets, 0.35, atol=1e-9)
     assert tr.trial.sensors[-1, 0] == pytest.approx(0.35, abs=0.01)  # the PID reached the target
-    tr2 = E.open_loop_trial(constant_controller(0.0), "cylinder", cycles=16)
+    tr2 = open_loop_trial(constant_controller(0.0), "cylinder", cycles=16)
     assert tr2.trial.sensors[-1, 0] > 0.2  # the fixed cylinder stops the arm short of 0
 
 
-def make_trial(final_words) -> E.OpenLoopTrial:
+def make_trial(final_words) -> OpenLoopTrial:
     outputs = np.zeros((3, 8))
     outputs[-1, 5:] = final_words
-    return E.OpenLoopTrial(
+    return OpenLoopTrial(
         trial=None,
         word=None,
         roundness_input=True,
@@ -100,6 +101,49 @@ def test_trial_conditions_are_seeded_and_in_range():
             seen.append(tuple(off))
         assert len(set(seen)) == 30  # trials differ
     assert E.trial_conditions("ling", 0, 0, test) != E.trial_conditions("ling", 1, 0, test)
+
+
+def _reference_offsets(
+    seed: int, stream: int, controller: int, index: int, jitter: float, cond: str = ""
+) -> tuple:
+    """The jitter as the battery, the probes and the cue conflict each drew it before
+    :func:`~icubwords_lib.experiments.battery.jitter_offset` (the reference), with the battery's
+    position and size draws continuing the same Generator."""
+    rng = np.random.default_rng([seed, stream, controller, index])
+    offset = rng.uniform(-jitter, jitter, size=2)
+    scale = 1.0
+    if cond == "position":
+        heading = path_direction()
+        offset = offset + rng.uniform(-0.07, 0.07) * np.array([math.cos(heading), math.sin(heading)])
+    elif cond == "size":
+        scale = float(rng.uniform(1.0 - 0.15, 1.0 + 0.15))
+    return (float(offset[0]), float(offset[1])), scale
+
+
+def test_jitter_offset_is_the_formula_each_experiment_drew_by_hand():
+    import zlib
+
+    from icubwords_lib.experiments.analysis import probe_offset
+    from icubwords_lib.experiments.cue_conflict import CueConflictSettings
+    from icubwords_lib.sim.objects import PROBE_OBJECTS
+
+    for seed in (0, 7):
+        for jitter in (0.005, 0.02):
+            test = E.BatterySettings(seed=seed, jitter=jitter, position_range=0.07, size_range=0.15)
+            cues = CueConflictSettings(seed=seed, jitter=jitter)
+            for r in range(3):
+                for i in range(12):
+                    for k, cond in enumerate(E.CONDITIONS):
+                        name, off, scale = E.trial_conditions(cond, r, i, test)
+                        assert (off, scale) == _reference_offsets(seed, k, r, i, jitter, cond)
+                    for k, name in enumerate(PROBE_OBJECTS):
+                        assert (
+                            probe_offset(test, name, r, i)
+                            == _reference_offsets(seed, 100 + k, r, i, jitter)[0]
+                        )
+                    for name in cues.objects:
+                        stream = zlib.crc32(name.encode())
+                        assert cues.offset(name, r, i) == _reference_offsets(seed, stream, r, i, jitter)[0]
 
 
 def test_battery_identical_for_one_and_two_workers():
@@ -173,7 +217,7 @@ def test_policy_noling_word_feedback_option():
     """word_feedback: no word at t = 0, then the network's own word output; on by default."""
     assert E.BatterySettings().noling_word_feedback is True
     params = init_params(np.random.default_rng(2), scale=1.0)
-    tr = E.open_loop_trial(params, "sphere", word=None, word_feedback=True, cycles=4)
+    tr = open_loop_trial(params, "sphere", word=None, word_feedback=True, cycles=4)
     assert np.all(tr.inputs[0, 5:] == 0)
     assert np.allclose(tr.inputs[1:, 5:], tr.outputs[:-1, 5:]) and np.any(tr.inputs[1:, 5:] != 0)
     assert np.allclose(tr.inputs[:, :5], tr.trial.sensors)
@@ -183,7 +227,7 @@ def test_policy_ling_start_word_option():
     """start_word scales the word given at t = 0; the default is 0.1, as in training; bad values raise."""
     assert E.BatterySettings().ling_start_word == 0.1
     params = init_params(np.random.default_rng(1), scale=1.0)
-    tr = E.open_loop_trial(params, "box", word=1, start_word=0.1, cycles=3)
+    tr = open_loop_trial(params, "box", word=1, start_word=0.1, cycles=3)
     assert np.allclose(tr.inputs[0, 5:], [0, 0.1, 0])
     assert np.allclose(tr.inputs[1:, 5:], tr.outputs[:-1, 5:])
     for bad in (0.0, 1.5, math.nan):

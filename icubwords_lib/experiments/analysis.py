@@ -31,7 +31,7 @@ import numpy as np
 from icubwords_lib.base.checks import check_float
 from icubwords_lib.base.errors import InputError
 from icubwords_lib.base.workers import run_tasks
-from icubwords_lib.experiments.battery import BatteryResult, BatterySettings
+from icubwords_lib.experiments.battery import BatteryResult, BatterySettings, jitter_offset
 from icubwords_lib.experiments.open_loop import (
     OpenLoopTrial,
     RunRecord,
@@ -179,10 +179,8 @@ def word_runs(
 
 def probe_offset(test: BatterySettings, name: str, controller: int, index: int) -> tuple[float, float]:
     """Offset (m) of probe trial ``index`` of ``name`` for ``controller``: the battery's jitter,
-    drawn from ``default_rng([seed, 100 + probe number, controller, index])``."""
-    rng = np.random.default_rng([test.seed, 100 + PROBE_OBJECTS.index(name), controller, index])
-    offset = rng.uniform(-test.jitter, test.jitter, size=2)
-    return float(offset[0]), float(offset[1])
+    stream ``100 +`` the probe's number (:func:`~icubwords_lib.experiments.battery.jitter_offset`)."""
+    return jitter_offset(test.seed, 100 + PROBE_OBJECTS.index(name), controller, index, test.jitter)[0]
 
 
 def probe_statistics(

@@ -84,6 +84,23 @@ class BatterySettings:
         check_type(self.noling_word_feedback, "noling_word_feedback", bool, "true or false")
 
 
+def jitter_offset(
+    seed: int, stream: int, controller: int, index: int, jitter: float
+) -> tuple[tuple[float, float], np.random.Generator]:
+    """The jitter offset (m, x and y, each uniform in +-``jitter``) of trial ``index`` of
+    ``stream`` for ``controller``, and the Generator it was drawn from (a trial's further draws
+    continue it).
+
+    The one trial-to-trial variation of every open-loop experiment (module docstring): drawn
+    from ``default_rng([seed, stream, controller, index])``; ``stream`` tells the experiments'
+    trials apart (a battery condition's number, ``100 +`` a probe's number, a cue-conflict
+    object's ``crc32``).
+    """
+    rng = np.random.default_rng([seed, stream, controller, index])
+    dx, dy = rng.uniform(-jitter, jitter, size=2)
+    return (float(dx), float(dy)), rng
+
+
 def trial_conditions(
     condition: str,
     controller: int,
@@ -93,18 +110,18 @@ def trial_conditions(
 ) -> tuple[str, tuple[float, float], float]:
     """Object name, offset (m) and scale of trial ``index`` of ``condition`` for ``controller``.
 
-    Drawn from ``default_rng([seed, condition number, controller, index])``.
+    Drawn from ``default_rng([seed, condition number, controller, index])``
+    (:func:`jitter_offset`).
     """
     if condition not in CONDITIONS:
         raise InputError(f"unknown condition {condition!r}; allowed: {', '.join(CONDITIONS)}")
-    rng = np.random.default_rng([test.seed, CONDITIONS.index(condition), controller, index])
+    offset, rng = jitter_offset(test.seed, CONDITIONS.index(condition), controller, index, test.jitter)
     name = TRAINING_OBJECTS[index % len(TRAINING_OBJECTS)]
-    offset = rng.uniform(-test.jitter, test.jitter, size=2)
     scale = 1.0
     if condition == "position":
         along = rng.uniform(-test.position_range, test.position_range)
         heading = path_direction(settings)
-        offset = offset + along * np.array([math.cos(heading), math.sin(heading)])
+        offset = (offset[0] + along * math.cos(heading), offset[1] + along * math.sin(heading))
     elif condition == "size":
         scale = float(rng.uniform(1.0 - test.size_range, 1.0 + test.size_range))
     return name, (float(offset[0]), float(offset[1])), scale

@@ -55,7 +55,7 @@ import numpy as np
 from icubwords_lib.base.checks import check_choice, check_float, check_seed, check_trials, check_type
 from icubwords_lib.base.errors import InputError
 from icubwords_lib.base.intervals import Interval, over_controllers
-from icubwords_lib.experiments.battery import check_controllers
+from icubwords_lib.experiments.battery import check_controllers, jitter_offset
 from icubwords_lib.experiments.open_loop import NetworkPolicy, OpenLoopTrial
 from icubwords_lib.learning.network import ROUNDNESS_UNIT, SENSORY_UNITS
 from icubwords_lib.sim.objects import PAPER_PROBE_LABELS, PRESETS, PROBE_OBJECTS, TRAINING_OBJECTS
@@ -129,9 +129,7 @@ class CueConflictSettings:
 
     def offset(self, name: str, controller: int, trial: int) -> tuple[float, float]:
         """Offset (m) of trial ``trial`` of object ``name`` for ``controller`` (module docstring)."""
-        rng = np.random.default_rng([self.seed, zlib.crc32(name.encode()), controller, trial])
-        dx, dy = rng.uniform(-self.jitter, self.jitter, size=2)
-        return float(dx), float(dy)
+        return jitter_offset(self.seed, zlib.crc32(name.encode()), controller, trial, self.jitter)[0]
 
 
 @dataclass(frozen=True)
