@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -277,3 +278,75 @@ def test_a_stored_file_from_before_the_markers_is_reused(tmp_path):
     (out / "sweep.json").unlink()
     with pytest.raises(InputError, match="desk.npz' was made with other settings.*give --force"):
         run_sweep(out, CELLS[:1], TINY, workers=1, progress=False, log=lambda s: None)
+
+
+def _hand_built_unit_tasks(reading: PaperReading, part: str, controllers, settings: SweepSettings) -> list:
+    """The sweep's open-loop tasks as ``unit_tasks`` built them by hand before it used the battery's
+    and the probes' task builders (the reference)."""
+    from icubwords_lib.experiments.analysis import probe_offset
+    from icubwords_lib.experiments.battery import trial_conditions
+    from icubwords_lib.experiments.open_loop import RunTask
+    from icubwords_lib.sim.objects import PROBE_OBJECTS, get_object
+
+    test, world, tasks = reading.battery(settings.trials, settings.seed), reading.world(), []
+
+    def add(kind: str, r: int, i: int, name: str, offset: tuple[float, float], roundness: bool) -> None:
+        word = get_object(name).word if kind == "ling" else None
+        tasks.append(
+            RunTask(
+                kind,
+                r,
+                i,
+                controllers[r],
+                name,
+                word,
+                offset,
+                roundness_input=roundness,
+                cycles=settings.cycles,
+                world=world,
+                word_feedback=test.noling_word_feedback,
+            )
+        )
+
+    for r in range(len(controllers)):
+        if part == "ling":
+            for i in range(settings.trials):
+                name, offset, _ = trial_conditions("ling", r, i, test, world)
+                add("ling", r, i, name, offset, True)
+            continue
+        for i in range(settings.trials):
+            name, offset, _ = trial_conditions("noling", r, i, test, world)
+            add("noling", r, i, name, offset, True)
+            add("noround", r, i, name, offset, False)
+        for name in PROBE_OBJECTS:
+            for i in range(settings.probe_trials):
+                offset = probe_offset(test, name, r, i)
+                add("probe", r, i, name, offset, True)
+                add("probe-noround", r, i, name, offset, False)
+    return tasks
+
+
+def test_the_sweep_tasks_of_every_committed_cell_are_those_it_built_by_hand():
+    import dataclasses
+
+    from icubwords_lib.learning.network import init_params
+    from icubwords_lib.runs.sweep_runner import cell_units, unit_tasks
+
+    data = load_sweep(Path(__file__).resolve().parents[1] / "figures" / "sweep" / "sweep.json")
+    for settings in (SweepSettings(**data["settings"]), TINY):
+        controllers = [init_params(np.random.default_rng(r)) for r in range(settings.replications)]
+        for cell in data["cells"]:
+            reading = PaperReading.from_json(cell["reading"])
+            for _, part in cell_units(reading):
+                ours, reference = (
+                    unit_tasks(reading, part, controllers, settings),
+                    _hand_built_unit_tasks(reading, part, controllers, settings),
+                )
+                assert len(ours) == len(reference) > 0
+                for a, b in zip(ours, reference, strict=True):
+                    for f in dataclasses.fields(a):
+                        x, y = getattr(a, f.name), getattr(b, f.name)
+                        if f.name == "params":
+                            assert x.keys() == y.keys() and all(np.array_equal(x[k], y[k]) for k in x)
+                        else:
+                            assert type(x) is type(y) and x == y, (reading.cell_id, part, f.name)

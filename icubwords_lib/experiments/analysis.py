@@ -183,6 +183,32 @@ def probe_offset(test: BatterySettings, name: str, controller: int, index: int) 
     return jitter_offset(test.seed, 100 + PROBE_OBJECTS.index(name), controller, index, test.jitter)[0]
 
 
+def probe_task(
+    name: str,
+    controller: int,
+    index: int,
+    params: dict[str, np.ndarray],
+    test: BatterySettings,
+    settings: WorldSettings = DEFAULT_SETTINGS,
+    roundness_input: bool = True,
+) -> RunTask:
+    """Probe trial ``index`` of ``name`` for ``controller`` (offset :func:`probe_offset`) as a task of
+    :func:`~icubwords_lib.experiments.open_loop.run_open_loop`: no word input, the word feedback of
+    ``test.noling_word_feedback``, kind ``"probe"`` (``"probe-noround"`` without roundness input),
+    the run's default length (:data:`~icubwords_lib.sim.recording.N_CYCLES` cycles)."""
+    return RunTask(
+        kind="probe" if roundness_input else "probe-noround",
+        controller=controller,
+        index=index,
+        params=params,
+        obj=name,
+        offset=probe_offset(test, name, controller, index),
+        roundness_input=roundness_input,
+        world=settings,
+        word_feedback=test.noling_word_feedback,
+    )
+
+
 def probe_statistics(
     controllers: Sequence[dict[str, np.ndarray]],
     trials: int = 10,
@@ -200,17 +226,7 @@ def probe_statistics(
     """
     test = test or BatterySettings()
     tasks = [
-        RunTask(
-            kind="probe" if roundness_input else "probe-noround",
-            controller=r,
-            index=i,
-            params=controllers[r],
-            obj=name,
-            offset=probe_offset(test, name, r, i),
-            roundness_input=roundness_input,
-            world=settings,
-            word_feedback=test.noling_word_feedback,
-        )
+        probe_task(name, r, i, controllers[r], test, settings, roundness_input)
         for name in PROBE_OBJECTS
         for r in range(len(controllers))
         for i in range(trials)

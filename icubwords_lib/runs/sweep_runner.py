@@ -23,8 +23,8 @@ from icubwords_lib.base.fileio import ensure_writable_dir, save_json, save_npz, 
 from icubwords_lib.base.progress import progress_bar
 from icubwords_lib.base.stage_cache import stage_key
 from icubwords_lib.base.workers import executor, timed
-from icubwords_lib.experiments.analysis import probe_offset
-from icubwords_lib.experiments.battery import trial_conditions
+from icubwords_lib.experiments.analysis import probe_task
+from icubwords_lib.experiments.battery import battery_task
 from icubwords_lib.experiments.open_loop import RunRecord, RunTask, run_open_loop
 from icubwords_lib.experiments.protocol import PaperReading, grid
 from icubwords_lib.findings.scores import score_intervals, score_runs
@@ -40,7 +40,7 @@ from icubwords_lib.learning.files import load_controllers, save_controllers
 from icubwords_lib.learning.training import TrainingResult, train_replications
 from icubwords_lib.reports.plots_sweep import draw_sweep_map
 from icubwords_lib.runs.sweep_files import load_cell_runs, load_matching, save_cell_runs, save_marked
-from icubwords_lib.sim.objects import PROBE_OBJECTS, get_object
+from icubwords_lib.sim.objects import PROBE_OBJECTS
 from icubwords_lib.sim.recording import record_training_set
 from icubwords_lib.sim.vision import FIXATION_MODES
 from icubwords_lib.sim.world import WorldSettings
@@ -72,40 +72,21 @@ def unit_tasks(
     """
     test = reading.battery(settings.trials, settings.seed)
     world = reading.world()
-    tasks = []
 
-    def add(kind: str, r: int, i: int, name: str, offset: tuple[float, float], roundness: bool) -> None:
-        tasks.append(
-            RunTask(
-                kind=kind,
-                controller=r,
-                index=i,
-                params=controllers[r],
-                obj=name,
-                word=get_object(name).word if kind == "ling" else None,
-                offset=offset,
-                roundness_input=roundness,
-                cycles=settings.cycles,
-                world=world,
-                word_feedback=test.noling_word_feedback,
-            )
-        )
+    def cycled(task: RunTask) -> RunTask:
+        return dataclasses.replace(task, cycles=settings.cycles)
 
-    for r in range(len(controllers)):
+    tasks: list[RunTask] = []
+    for r, params in enumerate(controllers):
         if part == "ling":
-            for i in range(settings.trials):
-                name, offset, _ = trial_conditions("ling", r, i, test, world)
-                add("ling", r, i, name, offset, True)
+            tasks += [cycled(battery_task("ling", r, i, params, test, world)) for i in range(settings.trials)]
             continue
         for i in range(settings.trials):
-            name, offset, _ = trial_conditions("noling", r, i, test, world)
-            add("noling", r, i, name, offset, True)
-            add("noround", r, i, name, offset, False)
+            noling = cycled(battery_task("noling", r, i, params, test, world))
+            tasks += [noling, dataclasses.replace(noling, kind="noround", roundness_input=False)]
         for name in PROBE_OBJECTS:
             for i in range(settings.probe_trials):
-                offset = probe_offset(test, name, r, i)
-                add("probe", r, i, name, offset, True)
-                add("probe-noround", r, i, name, offset, False)
+                tasks += [cycled(probe_task(name, r, i, params, test, world, rnd)) for rnd in (True, False)]
     return tasks
 
 
