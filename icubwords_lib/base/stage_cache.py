@@ -1,6 +1,6 @@
 """The stage cache of ``reproduce`` and of the sweep: the key of a stage's inputs and its marker.
 
-A stage (one of :data:`icubwords_lib.runs.pipeline.STAGES`, or one stored file of the sweep,
+A stage (one of :data:`icubwords_lib.runs.stages.STAGES`, or one stored file of the sweep,
 :mod:`icubwords_lib.runs.sweep_runner`) writes its outputs into a folder and then its marker
 ``.stage-NAME.json`` beside them (:func:`write_marker`): a :class:`Marker`, the key of the
 stage's settings and inputs (:func:`stage_key`), the seconds it took and, for ``reproduce``,
@@ -81,9 +81,15 @@ def marker_problem(stored: object) -> str | None:
     return None
 
 
+#: The file name of a stage's marker, ``{}`` its stage's name (:func:`marker_path`).
+MARKER_NAME = ".stage-{}.json"
+#: The glob pattern of every stage marker in a folder.
+MARKER_GLOB = MARKER_NAME.format("*")
+
+
 def marker_path(folder: Path, name: str) -> Path:
-    """Where the marker of stage ``name`` lives: ``folder/.stage-NAME.json``."""
-    return Path(folder) / f".stage-{name}.json"
+    """Where the marker of stage ``name`` lives: ``folder/.stage-NAME.json`` (:data:`MARKER_NAME`)."""
+    return Path(folder) / MARKER_NAME.format(name)
 
 
 def read_marker(folder: Path, name: str) -> Marker | None:

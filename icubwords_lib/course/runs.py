@@ -24,6 +24,7 @@ from IPython import display as ipython_display
 
 from icubwords_lib.base.checkout import FIGURES
 from icubwords_lib.base.errors import InputError
+from icubwords_lib.base.stage_cache import marker_path
 from icubwords_lib.experiments.reproduce_settings import ReproduceSettings, results_settings
 from icubwords_lib.experiments.results import Results, read_results_file
 from icubwords_lib.learning.files import load_controller_list, load_training_set
@@ -188,7 +189,7 @@ def seed_from_committed(folder: Path, settings: ReproduceSettings, log=print) ->
             break
         if ours[stage.name].problem is None:
             continue
-        for name in (*stage.outputs, f".stage-{stage.name}.json"):
+        for name in (*stage.outputs, marker_path(source, stage.name).name):
             shutil.copy2(source / name, folder / name)
         copied.append(stage.name)
     if all(s.problem is None for s in theirs):

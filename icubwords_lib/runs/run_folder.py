@@ -16,7 +16,7 @@ from pathlib import Path
 
 from icubwords_lib.base.errors import InputError
 from icubwords_lib.base.fileio import read_json
-from icubwords_lib.base.stage_cache import Marker, finished, marker_path, stage_key, write_marker
+from icubwords_lib.base.stage_cache import MARKER_GLOB, Marker, finished, marker_path, stage_key, write_marker
 from icubwords_lib.experiments import battery
 from icubwords_lib.experiments.results import Meaning, read_results_file
 from icubwords_lib.learning.files import load_controller_list, load_training_set
@@ -92,7 +92,7 @@ class Stages:
 def holds_run(folder: str | Path) -> bool:
     """True if ``folder`` holds a reproduction run, finished or not (a ``results.json`` or a stage marker)."""
     folder = Path(folder)
-    return folder.is_dir() and ((folder / "results.json").is_file() or any(folder.glob(".stage-*.json")))
+    return folder.is_dir() and ((folder / "results.json").is_file() or any(folder.glob(MARKER_GLOB)))
 
 
 def guard_run_files(folder: str | Path, files: list[str], command: str, force: bool) -> None:
@@ -115,7 +115,7 @@ def guard_run_files(folder: str | Path, files: list[str], command: str, force: b
 def holds_full_run(folder: Path) -> bool:
     """True if ``folder`` holds a full (not quick) run, finished or not, that a quick run would replace."""
     results = Path(folder) / "results.json"
-    markers = sorted(Path(folder).glob(".stage-*.json")) if Path(folder).is_dir() else []
+    markers = sorted(Path(folder).glob(MARKER_GLOB)) if Path(folder).is_dir() else []
     for path in (results, *markers):
         try:
             data = read_json(path, "results")
