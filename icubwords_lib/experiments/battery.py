@@ -8,8 +8,9 @@ policy, the word input and the success test), made by the one worker entry point
 Trial-to-trial variation (the paper: "given the variation of the initial
 condition"): every trial displaces the object by a uniform random offset of at
 most :attr:`BatterySettings.jitter` (5 mm) in x and y, drawn from a Generator seeded
-by (seed, condition, controller, trial), so results do not depend on the number
-of worker processes. ``position`` adds an offset along the hand's path, uniform
+by (seed, condition, controller, trial) (:func:`jitter_offset`, the probes' and the cue
+conflict's jitter too), so results do not depend on the number of worker processes.
+``position`` adds an offset along the hand's path, uniform
 in +-10 cm (moving the object earlier or later on the hand's arc; a radial
 offset of 10 cm would move it outside the hand's reach, where no controller
 can succeed); ``size`` scales the object uniformly in 0.8 to 1.2. Trial i of
