@@ -510,6 +510,13 @@ def test_check_success_fn(capsys):
     assert out.count("not yet") == 3 and "IndexError" in out
 
 
+def test_tied_with_lowest_names_the_conditions_whose_intervals_overlap():
+    rates = {"ling": [1.0, 0.98, 0.99, 1.0], "a": [0.2, 0.3, 0.25, 0.2], "b": [0.22, 0.28, 0.3, 0.2]}
+    assert course.ch03_open_loop.tied_with_lowest(rates, "a") == ["b"]
+    assert course.ch03_open_loop.tied_with_lowest({"a": [0.1, 0.1], "b": [0.9, 0.9]}, "a") == []
+    assert course.ch03_open_loop.tied_with_lowest({"a": [0.1], "b": [0.2, 0.3]}, "a") == []
+
+
 def test_lowest_condition_and_its_check(results, capsys):
     rates = results.generalization.rates
     assert course.lowest_condition(rates) == ["position"]
@@ -520,7 +527,11 @@ def test_lowest_condition_and_its_check(results, capsys):
     assert course.check_lowest_condition(lambda r: min(r), rates) is False  # the first name, not the lowest
     assert course.check_lowest_condition(course.lowest_condition, rates) is False  # the library's
     out = capsys.readouterr().out.splitlines()
-    assert out[0] == "right: position: 73.3 % on average over 3 controllers"
+    assert out[0] == (
+        "right: position: 73.3 % on average over 3 controllers; but its 95 % interval over controllers "
+        "overlaps those of ling and noling and size, so these conditions are not told apart (the unit that "
+        "varies is the controller)"
+    )
     assert out[2].startswith("not yet: case 2 of 4 (rates {'ling': [1.0, 1.0], ")
     assert out[2].endswith("got 'position', wanted 'noling'; for a hint: course.show_hint(\"3.2\")")
     assert "use your own code" in out[4]

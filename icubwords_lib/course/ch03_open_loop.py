@@ -9,6 +9,7 @@ from functools import partial
 import ipywidgets as widgets
 import numpy as np
 
+from icubwords_lib.base.intervals import over_controllers
 from icubwords_lib.course.display import (
     PicturedInteractive,
     call_safely,
@@ -283,9 +284,32 @@ def check_lowest_condition(fn: object, rates: Mapping[str, Sequence[float]]) -> 
             return not_yet("3.2", f"{what}: got {short(got)}, wanted {want[0]!r}")
     low = lowest_condition(rates)
     mean = 100 * float(np.mean(rates[low[0]]))
-    return verdict(
-        True, f"{' and '.join(low)}: {mean:.1f} % on average over {len(rates[low[0]])} controllers", ""
+    tied = tied_with_lowest(rates, low[0])
+    caveat = (
+        f"; but its 95 % interval over controllers overlaps those of {' and '.join(tied)}, so these "
+        "conditions are not told apart (the unit that varies is the controller)"
+        if tied
+        else ""
     )
+    return verdict(
+        True,
+        f"{' and '.join(low)}: {mean:.1f} % on average over {len(rates[low[0]])} controllers{caveat}",
+        "",
+    )
+
+
+def tied_with_lowest(rates: Mapping[str, Sequence[float]], lowest: str) -> list[str]:
+    """The conditions whose mean success (95 % interval over controllers,
+    :func:`~icubwords_lib.base.intervals.over_controllers`) overlaps that of ``lowest``; ``rates``:
+    condition -> success rate of each controller (none when the conditions have different numbers of
+    controllers: then the intervals are not over the same controllers)."""
+    names = list(rates)
+    if len({len(rates[c]) for c in names}) != 1:
+        return []
+    table = np.column_stack([np.asarray(rates[c], dtype=float) for c in names])
+    n = table.shape[0]
+    iv = over_controllers(table, lambda s: s / n, names)
+    return [c for c in names if c != lowest and iv[c].overlaps(iv[lowest])]
 
 
 #: What answers exercise 3.3 in the library: an answer that uses it is not the student's own work.

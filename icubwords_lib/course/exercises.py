@@ -233,7 +233,8 @@ EXERCISES: tuple[Exercise, ...] = (
         "output_delta = ex2_4_output_delta",
         task=True,
         hints=(
-            "The delta of a logistic output unit is its error times the slope of the logistic at its output.",
+            "Eq. 3 multiplies the output's error by how steep the logistic is where the output sits; "
+            "the logistic's slope can be written with its own output y.",
             "delta = (y* - y) y (1 - y), elementwise.",
         ),
     ),
