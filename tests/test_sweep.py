@@ -350,3 +350,22 @@ def test_the_sweep_tasks_of_every_committed_cell_are_those_it_built_by_hand():
                             assert x.keys() == y.keys() and all(np.array_equal(x[k], y[k]) for k in x)
                         else:
                             assert type(x) is type(y) and x == y, (reading.cell_id, part, f.name)
+
+
+def test_a_stage_input_is_keyed_by_its_arrays_not_by_how_they_are_stored(tmp_path):
+    """``arrays_digest``: the same arrays give the same key stored plain, compressed or in another
+    order; one changed value, dtype or name gives another."""
+    from icubwords_lib.base.stage_cache import arrays_digest
+
+    arrays = {"w": np.linspace(0.0, 1.0, 12).reshape(3, 4), "n": np.arange(5), "s": np.array("x")}
+    np.savez(tmp_path / "plain.npz", **arrays)
+    np.savez_compressed(tmp_path / "packed.npz", **dict(reversed(arrays.items())))
+    assert (tmp_path / "plain.npz").read_bytes() != (tmp_path / "packed.npz").read_bytes()
+    assert arrays_digest(tmp_path / "plain.npz") == arrays_digest(tmp_path / "packed.npz")
+    for changed in (
+        {**arrays, "w": np.nextafter(arrays["w"], 2.0)},  # every value one ulp up
+        {**arrays, "n": arrays["n"].astype(np.int32)},
+        {"v": arrays["w"], "n": arrays["n"], "s": arrays["s"]},
+    ):
+        np.savez(tmp_path / "other.npz", **changed)
+        assert arrays_digest(tmp_path / "other.npz") != arrays_digest(tmp_path / "plain.npz")

@@ -270,14 +270,18 @@ def atomic_path(final: str | os.PathLike[str]) -> Iterator[Path]:
 
 
 def save_npz(final: str | os.PathLike[str], **arrays: Any) -> Path:
-    """Save arrays (no object arrays) to ``final`` (.npz) atomically; return the path."""
+    """Save arrays (no object arrays) to ``final`` (.npz) atomically; return the path.
+
+    Compressed: the committed default run's ``controllers.npz`` (30 controllers' training curves)
+    would take 2.7 MB instead of 7.4. A later stage keys on the arrays, not the file's bytes
+    (:func:`~icubwords_lib.base.stage_cache.arrays_digest`)."""
     final = Path(final)
     for name, value in arrays.items():
         if np.asarray(value).dtype == object:
             raise TypeError(f"array {name!r} has dtype object; it would need pickle to load")
     with atomic_path(final) as tmp:
         with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
+            np.savez_compressed(fh, **arrays)
     return final
 
 

@@ -17,8 +17,10 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from icubwords_lib.base.errors import InputError
-from icubwords_lib.base.fileio import read_json, save_json
+from icubwords_lib.base.fileio import read_json, read_npz, save_json
 
 #: Hex digits of a stage key and of a file digest (64 bits: no two settings of a project collide).
 KEY_DIGITS = 16
@@ -42,9 +44,17 @@ def stage_key(obj: object) -> str:
     return text_key(canonical_json(obj))
 
 
-def file_digest(path: Path) -> str:
-    """The sha256 of a file's bytes, :data:`KEY_DIGITS` hex digits (an input of a later stage's key)."""
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:KEY_DIGITS]
+def arrays_digest(path: Path) -> str:
+    """The sha256 of the arrays an ``.npz`` file holds (each one's name, dtype, shape and values, in
+    name order), :data:`KEY_DIGITS` hex digits: an input of a later stage's key. It depends on what
+    the file holds, not on how it is stored (compressed or not, the order of its members)."""
+    arrays = read_npz(Path(path), "stage input")
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(canonical_json([name, a.dtype.str, list(a.shape)]).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()[:KEY_DIGITS]
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ from pathlib import Path
 from icubwords_lib import __version__
 from icubwords_lib.base.fileio import save_json
 from icubwords_lib.base.progress import progress_bar
-from icubwords_lib.base.stage_cache import file_digest
+from icubwords_lib.base.stage_cache import arrays_digest
 from icubwords_lib.experiments import analysis, battery
 from icubwords_lib.experiments.cue_conflict import (
     CueConflictSettings,
@@ -126,7 +126,7 @@ def train_key(run: Run) -> dict:
     """The training set's digest, the recipe, the replications and the seed."""
     return {
         **run.tag,
-        "data": file_digest(run.out / "training_set.npz"),
+        "data": arrays_digest(run.out / "training_set.npz"),
         "train": run.train_settings.key(),
         "reps": run.settings.replications,
         "seed": run.settings.seed,
@@ -160,7 +160,7 @@ def battery_key(run: Run) -> dict:
     """The controllers' digest, the battery's settings and the world."""
     return {
         **run.tag,
-        "controllers": file_digest(run.out / "controllers.npz"),
+        "controllers": arrays_digest(run.out / "controllers.npz"),
         "test": asdict(run.test),
         "world": run.world.to_json(),
     }
