@@ -51,14 +51,6 @@ def positive_float(text: str) -> float:
     return value
 
 
-def nonneg_float(text: str) -> float:
-    """A finite number >= 0."""
-    value = finite_float(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number >= 0")
-    return value
-
-
 def checked_int(check: Callable[[int], int]) -> Callable[[str], int]:
     """An argparse type: an integer that the library's ``check`` accepts (its bounds, its message)."""
 

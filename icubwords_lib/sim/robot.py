@@ -71,9 +71,8 @@ POSTURE: dict[str, float] = {
 #: Links that keep their collision meshes: the right wrist and hand (see the module docstring).
 COLLIDING_LINKS = frozenset({"r_wrist_1", "r_hand"})
 
-#: The hand link (the touch sensor's link) and the head link (the eye hangs on it).
+#: The hand link (the touch sensor's link).
 HAND_LINK = "r_hand"
-HEAD_LINK = "head"
 
 #: Mass and inertia given to links that have no <inertial> in the official model.
 TINY_MASS_KG = 1e-3
